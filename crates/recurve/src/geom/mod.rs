@@ -1,0 +1,9 @@
+//! Geometry primitives shared by every stage: [`Point`], [`BBox`], [`Polyline`].
+//!
+//! This module depends on nothing else in the crate. All coordinates are `f64`.
+
+mod point;
+mod polyline;
+
+pub use point::{BBox, Point};
+pub use polyline::Polyline;

@@ -1,0 +1,49 @@
+use super::Point;
+
+/// A polyline in the plane, open or closed.
+///
+/// A closed polyline does **not** repeat its first vertex at the end; the closing edge from the
+/// last vertex back to the first is implied by [`closed`](Self::closed).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Polyline {
+    /// `true` when the last vertex connects back to the first.
+    pub closed: bool,
+    /// The vertices in order.
+    pub points: Vec<Point>,
+}
+
+impl Polyline {
+    /// Creates a polyline.
+    pub fn new(points: Vec<Point>, closed: bool) -> Self {
+        Polyline { closed, points }
+    }
+
+    /// Number of edges (`n` for a closed polyline of `n ≥ 2` vertices, `n − 1` for an open one).
+    pub fn edge_count(&self) -> usize {
+        let n = self.points.len();
+        match (self.closed, n) {
+            (_, 0) | (_, 1) => 0,
+            (true, _) => n,
+            (false, _) => n - 1,
+        }
+    }
+
+    /// The edges as `(start, end)` pairs, including the closing edge of a closed polyline.
+    pub fn edges(&self) -> impl Iterator<Item = (Point, Point)> + '_ {
+        let n = self.points.len();
+        (0..self.edge_count()).map(move |i| (self.points[i], self.points[(i + 1) % n]))
+    }
+
+    /// Total length of all edges.
+    pub fn length(&self) -> f64 {
+        self.edges().map(|(a, b)| a.dist(b)).sum()
+    }
+
+    /// Signed area (positive for counter-clockwise); `0` for open polylines.
+    pub fn signed_area(&self) -> f64 {
+        if !self.closed {
+            return 0.0;
+        }
+        0.5 * self.edges().map(|(a, b)| a.cross(b)).sum::<f64>()
+    }
+}

@@ -1,0 +1,3 @@
+//! Placeholder; replaced below.
+pub mod geom;
+pub mod metrics;
