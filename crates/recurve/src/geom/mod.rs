@@ -3,7 +3,9 @@
 //! This module depends on nothing else in the crate. All coordinates are `f64`.
 
 mod point;
+mod graph;
 mod polyline;
 
 pub use point::{BBox, Point};
+pub use graph::Graph;
 pub use polyline::Polyline;

@@ -1,0 +1,88 @@
+//! The crate's error type.
+
+use thiserror::Error as ThisError;
+
+/// Everything that can go wrong in [`Pipeline::run`](crate::Pipeline::run) and the readers.
+///
+/// Variants separate "the input or the parameters are unusable" (all but [`Error::Internal`])
+/// from "recurve has a bug" ([`Error::Internal`]).
+#[derive(Debug, ThisError)]
+#[non_exhaustive]
+pub enum Error {
+    /// Fewer usable points than the pipeline needs (returned for 0–2 points, or when all points
+    /// coincide).
+    #[error("too few distinct points: found {found}, need at least {needed}")]
+    TooFewPoints {
+        /// Number of distinct usable points found.
+        found: usize,
+        /// Minimum number needed.
+        needed: usize,
+    },
+    /// A point has a NaN or infinite coordinate.
+    #[error("point {index} has a non-finite coordinate")]
+    NonFinite {
+        /// Zero-based index of the offending point.
+        index: usize,
+    },
+    /// A parameter is out of its valid range.
+    #[error("invalid parameter {name}: {message}")]
+    InvalidParam {
+        /// The parameter's name as in [`Params`](crate::Params) (and the CLI flag).
+        name: &'static str,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// The grid would need more cells than allowed.
+    #[error(
+        "grid of {nx} x {ny} cells exceeds the limit of {limit} cells (lower --depth, \
+         or raise GridParams::max_cells)"
+    )]
+    GridTooLarge {
+        /// Cells along x (with padding).
+        nx: usize,
+        /// Cells along y (with padding).
+        ny: usize,
+        /// The limit in force.
+        limit: usize,
+    },
+    /// A line of a text input could not be parsed.
+    #[error("line {line}: {message}")]
+    Parse {
+        /// One-based line number.
+        line: usize,
+        /// What is wrong with the line.
+        message: String,
+    },
+    /// A stage produced an output that violates its invariants: a bug in recurve.
+    #[error("internal error (please report): {0}")]
+    Internal(String),
+}
+
+/// Shorthand for `Result<T, recurve::Error>`.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// A violated invariant of a stage output, found by a `validate` method.
+#[derive(Debug, Clone, PartialEq, ThisError)]
+#[error("{stage}: {message}")]
+pub struct InvariantError {
+    /// The stage whose output is invalid.
+    pub stage: &'static str,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl InvariantError {
+    /// Creates an invariant error.
+    pub fn new(stage: &'static str, message: impl Into<String>) -> Self {
+        InvariantError {
+            stage,
+            message: message.into(),
+        }
+    }
+}
+
+impl From<InvariantError> for Error {
+    fn from(e: InvariantError) -> Self {
+        Error::Internal(e.to_string())
+    }
+}

@@ -1,0 +1,317 @@
+//! [`Pipeline`]: the stages of ALGORITHM.md §1 chained, every output kept in a
+//! [`Reconstruction`].
+
+use crate::error::Result;
+use crate::geom::{Point, Polyline};
+use crate::params::Params;
+use crate::stages::boundary::{self, Boundaries};
+use crate::stages::components::{self, Components};
+use crate::stages::density::{self, DepthChoice};
+use crate::stages::grid::{self, OccupancyGrid};
+use crate::stages::medial_axis::{self, Skeleton};
+use crate::stages::normalize::{self, Normalized};
+use crate::stages::normals;
+use crate::stages::partition::{self, Paths};
+use crate::stages::projection::{self, CurveSet, InitialCurves};
+use crate::stages::prune::{self, PrunedSkeleton};
+use crate::stages::smooth::{self, SmoothedBoundaries};
+use std::time::Instant;
+
+/// The values actually used for the paper's parameters (derived ones included).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct UsedParams {
+    /// `d`, cells per unit-box side.
+    pub depth: usize,
+    /// `τ`, minimum cells per segment.
+    pub tau: f64,
+    /// `ξ`, branch length in cells.
+    pub xi: f64,
+    /// `n`, normal-filter passes.
+    pub iterations: usize,
+    /// Enclosed holes below this many cells were filled.
+    pub fill_holes_below: f64,
+    /// Cell side in input units.
+    pub cell_size: f64,
+    /// `true` when `d` was derived from the data.
+    pub depth_auto: bool,
+    /// Every parameter, as given (unset ones as `null`).
+    pub all: Params,
+}
+
+/// Wall time of each stage, in seconds.
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct StageTimes {
+    /// Stage 1.
+    pub normalize: f64,
+    /// Automatic `d` (0 when `d` was given).
+    pub density: f64,
+    /// Stage 2.
+    pub grid: f64,
+    /// Stage 3.
+    pub components: f64,
+    /// Stage 4.
+    pub boundary: f64,
+    /// Stage 5.
+    pub smooth: f64,
+    /// Stage 6.
+    pub skeleton: f64,
+    /// Stage 7.
+    pub prune: f64,
+    /// Stage 8.
+    pub partition: f64,
+    /// Stage 9.
+    pub projection: f64,
+    /// Stage 10.
+    pub feature: f64,
+    /// Stage 11.
+    pub output: f64,
+    /// All stages.
+    pub total: f64,
+}
+
+/// Counts describing a run.
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct Stats {
+    /// Points given.
+    pub input_points: usize,
+    /// Grid cells along x (padding included).
+    pub grid_nx: usize,
+    /// Grid cells along y (padding included).
+    pub grid_ny: usize,
+    /// Occupied cells.
+    pub occupied_cells: usize,
+    /// Segments kept.
+    pub segments_kept: usize,
+    /// Segments removed as outliers.
+    pub segments_removed: usize,
+    /// Input points discarded as outliers (in removed segments).
+    pub outlier_points: usize,
+    /// Void cells filled as small holes.
+    pub filled_hole_cells: usize,
+    /// Contours traced (outer + holes).
+    pub contours: usize,
+    /// Skeleton vertices before pruning.
+    pub skeleton_vertices: usize,
+    /// Skeleton vertices after pruning.
+    pub skeleton_vertices_pruned: usize,
+    /// Skeleton paths.
+    pub paths: usize,
+    /// Skeleton vertices whose circular neighbourhood was empty.
+    pub empty_neighbourhoods: usize,
+    /// Output curves.
+    pub curves: usize,
+    /// Wall time per stage.
+    pub seconds: StageTimes,
+}
+
+/// Every stage's output of one run. Stage outputs are in unit-box coordinates; `curves` is in
+/// the input's coordinates.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Reconstruction {
+    /// The parameters used.
+    pub params: UsedParams,
+    /// The automatic choice of `d`, when it was made.
+    pub depth_choice: Option<DepthChoice>,
+    /// Stage 1.
+    pub normalized: Normalized,
+    /// Stage 2.
+    pub grid: OccupancyGrid,
+    /// Stage 3.
+    pub components: Components,
+    /// Stage 4.
+    pub boundaries: Boundaries,
+    /// Stage 5.
+    pub smoothed: SmoothedBoundaries,
+    /// Stage 6.
+    pub skeleton: Skeleton,
+    /// Stage 7.
+    pub pruned: PrunedSkeleton,
+    /// Stage 8.
+    pub paths: Paths,
+    /// Stage 9.
+    pub initial: InitialCurves,
+    /// Stage 10 (unit-box coordinates).
+    pub smoothed_curves: CurveSet,
+    /// Stage 11: the result, in input coordinates.
+    pub curves: Vec<Polyline>,
+    /// Counts and timings.
+    pub stats: Stats,
+}
+
+impl Reconstruction {
+    /// Runs every stage output's `validate`; used by the tests after every run.
+    pub fn validate(&self) -> Result<(), crate::InvariantError> {
+        self.grid.validate()?;
+        self.components.validate()?;
+        self.boundaries.validate()?;
+        self.smoothed.validate()?;
+        self.skeleton.validate()?;
+        self.pruned.validate(&self.skeleton)?;
+        self.paths.validate(&self.pruned)?;
+        self.initial.skeleton.validate("projection")?;
+        self.initial.curves.validate("projection")?;
+        self.smoothed_curves.validate("feature")?;
+        for c in &self.curves {
+            if c.points.iter().any(|p| !p.is_finite()) {
+                return Err(crate::InvariantError::new("output", "non-finite output point"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The reconstruction pipeline with fixed parameters.
+#[derive(Clone, Debug, Default)]
+pub struct Pipeline {
+    params: Params,
+}
+
+impl Pipeline {
+    /// Creates a pipeline.
+    pub fn new(params: Params) -> Self {
+        Pipeline { params }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Reconstructs curves from `points` (input coordinates).
+    pub fn run(&self, points: &[Point]) -> Result<Reconstruction> {
+        let p = &self.params;
+        p.validate()?;
+        let mut t = StageTimes::default();
+        let t0 = Instant::now();
+        let mut clock = Instant::now();
+        let mut lap = |slot: &mut f64| {
+            let now = Instant::now();
+            *slot = (now - clock).as_secs_f64();
+            clock = now;
+        };
+
+        let normalized = normalize::normalize(points)?;
+        lap(&mut t.normalize);
+
+        let (depth, depth_choice) = match p.grid.depth {
+            Some(d) => (d, None),
+            None => {
+                let c = density::choose_depth(&normalized.points, normalized.extent, p);
+                (c.depth, Some(c))
+            }
+        };
+        lap(&mut t.density);
+
+        let grid = grid::build(&normalized.points, normalized.extent, depth, p.grid.max_cells)?;
+        lap(&mut t.grid);
+
+        let tau = p.tau_for(depth);
+        let fill = p.segment.fill_holes_below.unwrap_or(tau);
+        let components = components::segment(&grid, tau, fill);
+        lap(&mut t.components);
+
+        let boundaries = boundary::trace(&components);
+        lap(&mut t.boundary);
+
+        let smoothed = smooth::smooth(&boundaries, &grid, &p.smooth);
+        lap(&mut t.smooth);
+
+        let skeleton = medial_axis::extract(&smoothed, &grid, &p.skeleton);
+        lap(&mut t.skeleton);
+
+        let pruned = prune::prune(&skeleton, p.prune.branch_length, grid.h);
+        lap(&mut t.prune);
+
+        let paths = partition::partition(&pruned, &p.partition);
+        lap(&mut t.partition);
+
+        let initial = projection::project(
+            &normalized.points,
+            &grid,
+            &components,
+            &skeleton,
+            &pruned,
+            &paths,
+            p.partition.resample_cells * grid.h,
+            p.projection.use_attached,
+        );
+        lap(&mut t.projection);
+
+        let smoothed_curves = normals::smooth_features(&initial.curves, grid.h, &p.feature);
+        lap(&mut t.feature);
+
+        let curves = to_output(&smoothed_curves, &normalized);
+        lap(&mut t.output);
+        t.total = t0.elapsed().as_secs_f64();
+
+        let stats = Stats {
+            input_points: points.len(),
+            grid_nx: grid.nx,
+            grid_ny: grid.ny,
+            occupied_cells: grid.occupied(),
+            segments_kept: components.segments.len(),
+            segments_removed: components.removed_segments,
+            outlier_points: components.removed_points,
+            filled_hole_cells: components.filled_cells,
+            contours: boundaries.segments.iter().map(|s| 1 + s.holes.len()).sum(),
+            skeleton_vertices: skeleton.vertex_count(),
+            skeleton_vertices_pruned: pruned.vertex_count(),
+            paths: paths.count(),
+            empty_neighbourhoods: initial.empty_neighbourhoods,
+            curves: curves.len(),
+            seconds: t,
+        };
+        let params = UsedParams {
+            depth,
+            tau,
+            xi: p.prune.branch_length,
+            iterations: p.feature.normal_iterations,
+            fill_holes_below: fill,
+            cell_size: normalized.transform.inverse_len(grid.h),
+            depth_auto: p.grid.depth.is_none(),
+            all: p.clone(),
+        };
+        Ok(Reconstruction {
+            params,
+            depth_choice,
+            normalized,
+            grid,
+            components,
+            boundaries,
+            smoothed,
+            skeleton,
+            pruned,
+            paths,
+            initial,
+            smoothed_curves,
+            curves,
+            stats,
+        })
+    }
+}
+
+/// Stage 11: curves back in input coordinates, consecutive duplicates removed; a closed curve
+/// left with fewer than 3 distinct vertices becomes open, one with fewer than 2 is dropped.
+fn to_output(set: &CurveSet, n: &Normalized) -> Vec<Polyline> {
+    let mut out = Vec::new();
+    for c in &set.curves {
+        let mut pts: Vec<Point> = Vec::with_capacity(c.verts.len());
+        for &v in &c.verts {
+            let q = n.transform.inverse(set.vertices[v as usize]);
+            if pts.last() != Some(&q) {
+                pts.push(q);
+            }
+        }
+        let mut closed = c.closed;
+        if closed && pts.len() > 1 && pts.first() == pts.last() {
+            pts.pop();
+        }
+        if closed && pts.len() < 3 {
+            closed = false;
+        }
+        if pts.len() >= 2 {
+            out.push(Polyline::new(pts, closed));
+        }
+    }
+    out
+}

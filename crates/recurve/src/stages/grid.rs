@@ -1,0 +1,199 @@
+//! Stage 2 — the uniform grid: the paper's "uniform quadtree of depth d" (§3.1.1) as a flat
+//! array of per-cell point counts.
+//!
+//! A quadtree whose leaves all sit at one level has exactly the leaf set of a uniform grid, so
+//! a flat array replaces the tree. **Reading of "depth"** (ALGORITHM.md, Stage 2, reading B):
+//! `d` is the number of cells along the longer side of the unit box, cell side `h = 1/d`;
+//! the other side gets `ceil(extent·d)` cells. One void cell of padding surrounds the grid so
+//! that every occupied cell has eight in-range neighbours.
+//!
+//! The grid also buckets the points by cell (a counting sort): `start[c]..start[c+1]` indexes
+//! `order`, the points of cell `c`. Stage 9 uses this as its spatial index.
+//!
+//! Cost: O(N + G) time, 4·G + 8·N bytes, G = nx·ny.
+
+use crate::error::{Error, InvariantError, Result};
+use crate::geom::Point;
+
+/// Output of Stage 2.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct OccupancyGrid {
+    /// Cells per unit-box side (the paper's `d`).
+    pub depth: usize,
+    /// Cells along x, padding included.
+    pub nx: usize,
+    /// Cells along y, padding included.
+    pub ny: usize,
+    /// Cell side in unit-box coordinates, `1/d`.
+    pub h: f64,
+    /// Points per cell, row-major (`index = j·nx + i`).
+    pub counts: Vec<u32>,
+    /// Prefix sums of `counts`: the points of cell `c` are `order[start[c]..start[c+1]]`.
+    #[serde(skip)]
+    pub start: Vec<u32>,
+    /// Point indices sorted by cell.
+    #[serde(skip)]
+    pub order: Vec<u32>,
+}
+
+impl OccupancyGrid {
+    /// Row-major index of cell `(i, j)`.
+    #[inline]
+    pub fn index(&self, i: usize, j: usize) -> usize {
+        j * self.nx + i
+    }
+
+    /// `(i, j)` of a row-major cell index.
+    #[inline]
+    pub fn coords(&self, c: usize) -> (usize, usize) {
+        (c % self.nx, c / self.nx)
+    }
+
+    /// The cell containing unit-box point `p` (clamped into the unpadded range).
+    #[inline]
+    pub fn cell_of(&self, p: Point) -> (usize, usize) {
+        let i = ((p.x * self.depth as f64).floor() as isize + 1).clamp(1, self.nx as isize - 2);
+        let j = ((p.y * self.depth as f64).floor() as isize + 1).clamp(1, self.ny as isize - 2);
+        (i as usize, j as usize)
+    }
+
+    /// Unit-box position of grid vertex `(i, j)` (the lower-left corner of cell `(i, j)`).
+    #[inline]
+    pub fn vertex_pos(&self, i: f64, j: f64) -> Point {
+        Point::new((i - 1.0) * self.h, (j - 1.0) * self.h)
+    }
+
+    /// Grid coordinates (in cells, fractional) of a unit-box point; inverse of
+    /// [`vertex_pos`](Self::vertex_pos).
+    #[inline]
+    pub fn to_grid(&self, p: Point) -> Point {
+        Point::new(p.x / self.h + 1.0, p.y / self.h + 1.0)
+    }
+
+    /// Indices of the points in cell `c`.
+    #[inline]
+    pub fn points_in(&self, c: usize) -> &[u32] {
+        &self.order[self.start[c] as usize..self.start[c + 1] as usize]
+    }
+
+    /// Number of occupied cells.
+    pub fn occupied(&self) -> usize {
+        self.counts.iter().filter(|&&c| c > 0).count()
+    }
+
+    /// Checks the invariants: sizes agree, padding is void, counts sum to the point count.
+    pub fn validate(&self) -> Result<(), InvariantError> {
+        let e = |m: String| Err(InvariantError::new("grid", m));
+        if self.counts.len() != self.nx * self.ny {
+            return e(format!("{} counts for {}x{}", self.counts.len(), self.nx, self.ny));
+        }
+        if self.start.len() != self.counts.len() + 1 {
+            return e("start has the wrong length".into());
+        }
+        let total: u64 = self.counts.iter().map(|&c| c as u64).sum();
+        if total != self.order.len() as u64 {
+            return e(format!("counts sum to {total}, {} points", self.order.len()));
+        }
+        for i in 0..self.nx {
+            for j in [0, self.ny - 1] {
+                if self.counts[self.index(i, j)] != 0 {
+                    return e(format!("padding cell ({i}, {j}) is occupied"));
+                }
+            }
+        }
+        for j in 0..self.ny {
+            for i in [0, self.nx - 1] {
+                if self.counts[self.index(i, j)] != 0 {
+                    return e(format!("padding cell ({i}, {j}) is occupied"));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The grid dimensions `(nx, ny)`, padding included, for depth `d` and unit-box extent, or
+/// [`Error::GridTooLarge`] beyond `max_cells`.
+pub fn dimensions(depth: usize, extent: Point, max_cells: usize) -> Result<(usize, usize)> {
+    let side = |e: f64| ((e * depth as f64).ceil() as usize).clamp(1, depth) + 2;
+    let (nx, ny) = (side(extent.x), side(extent.y));
+    match nx.checked_mul(ny) {
+        Some(g) if g <= max_cells => Ok((nx, ny)),
+        _ => Err(Error::GridTooLarge {
+            nx,
+            ny,
+            limit: max_cells,
+        }),
+    }
+}
+
+/// Bins unit-box `points` into a grid of `depth` cells per side.
+pub fn build(points: &[Point], extent: Point, depth: usize, max_cells: usize) -> Result<OccupancyGrid> {
+    if depth == 0 {
+        return Err(Error::InvalidParam {
+            name: "depth",
+            message: "must be at least 1".into(),
+        });
+    }
+    let (nx, ny) = dimensions(depth, extent, max_cells)?;
+    let mut grid = OccupancyGrid {
+        depth,
+        nx,
+        ny,
+        h: 1.0 / depth as f64,
+        counts: vec![0; nx * ny],
+        start: Vec::new(),
+        order: Vec::new(),
+    };
+    let cell: Vec<u32> = points
+        .iter()
+        .map(|&p| {
+            let (i, j) = grid.cell_of(p);
+            grid.index(i, j) as u32
+        })
+        .collect();
+    for &c in &cell {
+        grid.counts[c as usize] += 1;
+    }
+    let mut start = Vec::with_capacity(nx * ny + 1);
+    let mut acc = 0u32;
+    start.push(0);
+    for &c in &grid.counts {
+        acc += c;
+        start.push(acc);
+    }
+    let mut next = start.clone();
+    let mut order = vec![0u32; points.len()];
+    for (k, &c) in cell.iter().enumerate() {
+        let slot = &mut next[c as usize];
+        order[*slot as usize] = k as u32;
+        *slot += 1;
+    }
+    grid.start = start;
+    grid.order = order;
+    Ok(grid)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bins_with_padding_and_clamping() {
+        let pts = vec![Point::new(0.0, 0.0), Point::new(1.0, 0.5), Point::new(0.55, 0.25)];
+        let g = build(&pts, Point::new(1.0, 0.5), 10, 1 << 20).unwrap();
+        assert_eq!((g.nx, g.ny), (12, 7));
+        g.validate().unwrap();
+        assert_eq!(g.cell_of(pts[0]), (1, 1));
+        assert_eq!(g.cell_of(pts[1]), (10, 5));
+        assert_eq!(g.cell_of(pts[2]), (6, 3));
+        assert_eq!(g.points_in(g.index(6, 3)), &[2]);
+        assert_eq!(g.occupied(), 3);
+    }
+
+    #[test]
+    fn refuses_huge_grids() {
+        let r = build(&[Point::ZERO], Point::new(1.0, 1.0), 100_000, 1 << 26);
+        assert!(matches!(r, Err(Error::GridTooLarge { .. })));
+    }
+}

@@ -1,0 +1,16 @@
+//! The pipeline stages, one module each, in pipeline order (ALGORITHM.md §1).
+//!
+//! Each stage is a pure function from typed inputs to a typed output; [`crate::Pipeline`]
+//! chains them and keeps every output in a [`crate::Reconstruction`].
+
+pub mod normalize;
+pub mod density;
+pub mod grid;
+pub mod components;
+pub mod boundary;
+pub mod smooth;
+pub mod medial_axis;
+pub mod prune;
+pub mod partition;
+pub mod projection;
+pub mod normals;

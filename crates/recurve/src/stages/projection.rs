@@ -1,0 +1,338 @@
+//! Stage 9 — circular neighbouring projection (paper §4.4, Eqs. 4–5, Figs. 9–10).
+//!
+//! Each skeleton vertex `v_i` with inscribed radius `r_i` gathers the input points inside its
+//! maximal inscribed circle, `CirNgbr(v_i) = {p : ‖p − v_i‖ < r_i}` (Eq. 4), projects them on the
+//! line through `v_i` along the normal `n_i` and moves to the centroid of the projections
+//! (Eq. 5). The extracted Eq. 5 lacks the final factor `n_i`; since Eq. 5 is linear in `p` it is
+//! `v'_i = v_i + ((p̄ − v_i)·n_i) n_i` with `p̄` the plain centroid (ALGORITHM.md Stage 9), so
+//! only the count and coordinate sum of the neighbourhood are needed. `n_i` is the normal of the
+//! bisector line, `perp(unit(u1 − u0))` with `u0`, `u1` the unit vectors to the neighbours,
+//! which stays defined on straight runs; at an open end it is the perp of the single edge.
+//!
+//! **Branch roots (Fig. 10):** when pruned branches hang from `v_i`, the neighbourhood is the
+//! union of the circles of `v_i` and of every attached vertex (each point counted once).
+//!
+//! [our choice] The points are the input after outlier-segment removal; vertices where three or
+//! more paths meet are left for Stage 10; an empty neighbourhood keeps `v_i`; all vertices are
+//! updated simultaneously from their original positions.
+//!
+//! **Deviation (ALGORITHM.md §5.9), default on:** before projecting, every path is resampled at
+//! [`PartitionParams::resample_cells`](crate::params::PartitionParams::resample_cells) (½ cell)
+//! with linearly interpolated radii: raw Voronoi vertices cluster, giving near-zero edges whose
+//! normals are undefined in Stage 10. Path ends (possibly shared junctions) are kept exactly and
+//! attached circles go to the resampled vertex nearest to their root.
+//!
+//! The grid is the spatial index: the points of the cells overlapping a circle's bounding box
+//! are tested. Cost O(Σ |cells in the box| + |points tested|).
+
+use crate::error::InvariantError;
+use crate::geom::Point;
+use crate::stages::components::Components;
+use crate::stages::grid::OccupancyGrid;
+use crate::stages::medial_axis::Skeleton;
+use crate::stages::partition::Paths;
+use crate::stages::prune::PrunedSkeleton;
+
+/// Curves as index lists into one shared vertex pool, so that paths meeting at a junction
+/// share that vertex (Stages 9–10).
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct CurveSet {
+    /// Vertex positions (unit-box coordinates).
+    pub vertices: Vec<Point>,
+    /// The curves.
+    pub curves: Vec<CurveRef>,
+}
+
+/// One curve of a [`CurveSet`].
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CurveRef {
+    /// Segment the curve came from.
+    pub segment: u32,
+    /// Indices into [`CurveSet::vertices`]; a closed curve does not repeat its first vertex.
+    pub verts: Vec<u32>,
+    /// `true` for a closed curve.
+    pub closed: bool,
+}
+
+impl CurveSet {
+    /// Number of curve edges incident to each vertex.
+    pub fn incidence(&self) -> Vec<u32> {
+        let mut inc = vec![0u32; self.vertices.len()];
+        for c in &self.curves {
+            let n = c.verts.len();
+            let m = if c.closed { n } else { n.saturating_sub(1) };
+            for k in 0..m {
+                inc[c.verts[k] as usize] += 1;
+                inc[c.verts[(k + 1) % n] as usize] += 1;
+            }
+        }
+        inc
+    }
+
+    /// Checks: indices in range, finite coordinates, ≥ 2 vertices per curve (≥ 3 if closed).
+    pub fn validate(&self, stage: &'static str) -> Result<(), InvariantError> {
+        if self.vertices.iter().any(|p| !p.is_finite()) {
+            return Err(InvariantError::new(stage, "non-finite vertex"));
+        }
+        let n = self.vertices.len() as u32;
+        for c in &self.curves {
+            if c.verts.iter().any(|&v| v >= n) {
+                return Err(InvariantError::new(stage, "vertex index out of range"));
+            }
+            if c.verts.len() < 2 || (c.closed && c.verts.len() < 3) {
+                return Err(InvariantError::new(stage, format!("curve with {} vertices", c.verts.len())));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Output of Stage 9: the initial curves, plus the skeleton curves they were projected from.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct InitialCurves {
+    /// The (resampled) skeleton paths before projection.
+    pub skeleton: CurveSet,
+    /// Inscribed radius at each skeleton vertex.
+    pub radius: Vec<f64>,
+    /// The projected curves (same topology as `skeleton`).
+    pub curves: CurveSet,
+    /// Vertices with an empty neighbourhood (left in place).
+    pub empty_neighbourhoods: usize,
+}
+
+/// A path sample before projection: position, radius and attached circles.
+struct Sample {
+    pos: Point,
+    radius: f64,
+    attached: Vec<(Point, f64)>,
+}
+
+/// Builds the resampled path polylines with their radii and attached circles.
+fn build_samples(
+    skel: &Skeleton,
+    pruned: &PrunedSkeleton,
+    paths: &Paths,
+    spacing: f64,
+) -> (CurveSet, Vec<f64>, Vec<Vec<(Point, f64)>>) {
+    let mut set = CurveSet::default();
+    let mut radius = Vec::new();
+    let mut attached_out = Vec::new();
+    for ((sp, ps), sk) in paths.segments.iter().zip(&pruned.segments).zip(&skel.segments) {
+        let g = &ps.graph;
+        let circles = |v: u32| -> Vec<(Point, f64)> {
+            ps.attached[v as usize]
+                .iter()
+                .map(|&o| (sk.graph.pos[o as usize], sk.graph.radius[o as usize]))
+                .collect()
+        };
+        // Shared pool ids for path ends (junctions can be shared).
+        let mut end_id = std::collections::HashMap::new();
+        let mut degree = vec![0u32; g.len()];
+        for e in &g.edges {
+            degree[e[0] as usize] += 1;
+            degree[e[1] as usize] += 1;
+        }
+        for path in &sp.paths {
+            let n = path.verts.len();
+            let m = if path.closed { n } else { n - 1 };
+            // Arc length along the raw path.
+            let mut raw: Vec<u32> = path.verts.clone();
+            if path.closed {
+                raw.push(path.verts[0]);
+            }
+            let mut samples: Vec<Sample> = Vec::new();
+            let mut ends: Vec<Option<u32>> = Vec::new(); // pool id for kept raw vertices
+            for k in 0..m {
+                let (a, b) = (raw[k], raw[k + 1]);
+                let (pa, pb) = (g.pos[a as usize], g.pos[b as usize]);
+                let (ra, rb) = (g.radius[a as usize], g.radius[b as usize]);
+                if k == 0 {
+                    samples.push(Sample {
+                        pos: pa,
+                        radius: ra,
+                        attached: circles(a),
+                    });
+                    ends.push(Some(a));
+                }
+                let l = pa.dist(pb);
+                let pieces = if spacing > 0.0 {
+                    ((l / spacing).ceil() as usize).max(1)
+                } else {
+                    1
+                };
+                for s in 1..pieces {
+                    let t = s as f64 / pieces as f64;
+                    samples.push(Sample {
+                        pos: pa.lerp(pb, t),
+                        radius: ra + (rb - ra) * t,
+                        attached: Vec::new(),
+                    });
+                    ends.push(None);
+                }
+                let last = k + 1 == m;
+                if !(path.closed && last) {
+                    // Attached circles of b go to b's own sample (the resampled vertex nearest to it).
+                    samples.push(Sample {
+                        pos: pb,
+                        radius: rb,
+                        attached: circles(b),
+                    });
+                    ends.push(Some(b));
+                }
+            }
+            let mut verts = Vec::with_capacity(samples.len());
+            for (k, s) in samples.into_iter().enumerate() {
+                // Junctions and terminals (degree != 2) are shared by every path through them.
+                let shared = ends[k].filter(|&v| degree[v as usize] != 2);
+                let id = if let Some(raw_v) = shared {
+                    *end_id.entry(raw_v).or_insert_with(|| {
+                        set.vertices.push(s.pos);
+                        radius.push(s.radius);
+                        attached_out.push(Vec::new());
+                        set.vertices.len() as u32 - 1
+                    })
+                } else {
+                    set.vertices.push(s.pos);
+                    radius.push(s.radius);
+                    attached_out.push(Vec::new());
+                    set.vertices.len() as u32 - 1
+                };
+                // Attached circles are recorded once per pool vertex.
+                if attached_out[id as usize].is_empty() {
+                    attached_out[id as usize] = s.attached;
+                }
+                verts.push(id);
+            }
+            set.curves.push(CurveRef {
+                segment: sp.segment,
+                verts,
+                closed: path.closed,
+            });
+        }
+    }
+    (set, radius, attached_out)
+}
+
+/// Normal of the bisector line at vertex `k` of curve `c`.
+pub(crate) fn vertex_normal(pos: &[Point], verts: &[u32], closed: bool, k: usize) -> Option<Point> {
+    let n = verts.len();
+    let p = |i: usize| pos[verts[i] as usize];
+    let (prev, next) = if closed {
+        (Some(p((k + n - 1) % n)), Some(p((k + 1) % n)))
+    } else {
+        (k.checked_sub(1).map(p), (k + 1 < n).then(|| p(k + 1)))
+    };
+    let v = p(k);
+    match (prev, next) {
+        (Some(a), Some(b)) => {
+            let u0 = (a - v).normalized();
+            let u1 = (b - v).normalized();
+            match (u0, u1) {
+                (Some(u0), Some(u1)) => (u1 - u0).normalized().map(Point::perp),
+                (None, Some(u1)) => Some(u1.perp()),
+                (Some(u0), None) => Some((-u0).perp()),
+                _ => None,
+            }
+        }
+        (None, Some(b)) => (b - v).normalized().map(Point::perp),
+        (Some(a), None) => (v - a).normalized().map(Point::perp),
+        _ => None,
+    }
+}
+
+/// Runs Stage 9.
+pub fn project(
+    points: &[Point],
+    grid: &OccupancyGrid,
+    comps: &Components,
+    skel: &Skeleton,
+    pruned: &PrunedSkeleton,
+    paths: &Paths,
+    resample: f64,
+    use_attached: bool,
+) -> InitialCurves {
+    let (skeleton, radius, attached) = build_samples(skel, pruned, paths, resample);
+    let inc = skeleton.incidence();
+    let mut out = skeleton.vertices.clone();
+    let mut done = vec![false; out.len()];
+    let mut stamp = vec![0u32; points.len()];
+    let mut tick = 0u32;
+    let mut empty = 0;
+    for c in &skeleton.curves {
+        for k in 0..c.verts.len() {
+            let v = c.verts[k] as usize;
+            if done[v] || inc[v] >= 3 {
+                continue;
+            }
+            done[v] = true;
+            let Some(n) = vertex_normal(&skeleton.vertices, &c.verts, c.closed, k) else {
+                continue;
+            };
+            tick += 1;
+            let mut sum = Point::ZERO;
+            let mut count = 0usize;
+            let centre = skeleton.vertices[v];
+            let mut circles = vec![(centre, radius[v])];
+            if use_attached {
+                circles.extend_from_slice(&attached[v]);
+            }
+            for (q, r) in circles {
+                gather(points, grid, comps, q, r, &mut stamp, tick, &mut sum, &mut count);
+            }
+            if count == 0 {
+                empty += 1;
+                continue;
+            }
+            let mean = sum / count as f64;
+            out[v] = centre + n * (mean - centre).dot(n);
+        }
+    }
+    let curves = CurveSet {
+        vertices: out,
+        curves: skeleton.curves.clone(),
+    };
+    InitialCurves {
+        skeleton,
+        radius,
+        curves,
+        empty_neighbourhoods: empty,
+    }
+}
+
+/// Adds the points strictly inside circle `(q, r)` not yet stamped with `tick`.
+#[allow(clippy::too_many_arguments)]
+fn gather(
+    points: &[Point],
+    grid: &OccupancyGrid,
+    comps: &Components,
+    q: Point,
+    r: f64,
+    stamp: &mut [u32],
+    tick: u32,
+    sum: &mut Point,
+    count: &mut usize,
+) {
+    let lo = grid.to_grid(Point::new(q.x - r, q.y - r));
+    let hi = grid.to_grid(Point::new(q.x + r, q.y + r));
+    let i0 = (lo.x.floor().max(0.0)) as usize;
+    let j0 = (lo.y.floor().max(0.0)) as usize;
+    let i1 = (hi.x.floor() as usize).min(grid.nx - 1);
+    let j1 = (hi.y.floor() as usize).min(grid.ny - 1);
+    let r2 = r * r;
+    for j in j0..=j1 {
+        for i in i0..=i1 {
+            let c = grid.index(i, j);
+            if comps.labels[c] == 0 {
+                continue;
+            }
+            for &pi in grid.points_in(c) {
+                let p = points[pi as usize];
+                if p.dist2(q) < r2 && stamp[pi as usize] != tick {
+                    stamp[pi as usize] = tick;
+                    *sum += p;
+                    *count += 1;
+                }
+            }
+        }
+    }
+}
