@@ -60,6 +60,14 @@ pub struct SegmentParams {
     /// holes inside a thick band become skeleton loops that pruning cannot remove. `None`
     /// (default): use `τ`. `Some(0.0)` disables filling (the paper's behaviour).
     pub fill_holes_below: Option<f64>,
+    /// A cell is valid when it holds at least this many points. `None` (default): derived from
+    /// the background (outlier) rate, see [`crate::stages::components::min_points_for`]; the
+    /// paper's rule is 1 ("a node containing at least one point").
+    pub min_points: Option<u32>,
+    /// Largest tolerated probability that a cell of pure background reaches
+    /// [`SegmentParams::min_points`] (ALGORITHM.md §5.3). Isolated background cells are removed by
+    /// `τ` anyway, so the tail can be lenient. Default 0.05.
+    pub background_tail: f64,
 }
 
 impl SegmentParams {
@@ -67,6 +75,8 @@ impl SegmentParams {
     pub const DEFAULT_TAU_RATIO: f64 = 0.07;
     /// Lower bound of the derived τ.
     pub const MIN_TAU: f64 = 3.0;
+    /// Default of [`SegmentParams::background_tail`].
+    pub const DEFAULT_BACKGROUND_TAIL: f64 = 0.05;
 }
 
 impl Default for SegmentParams {
@@ -74,6 +84,8 @@ impl Default for SegmentParams {
         SegmentParams {
             min_cells: None,
             fill_holes_below: None,
+            min_points: None,
+            background_tail: Self::DEFAULT_BACKGROUND_TAIL,
         }
     }
 }
@@ -319,6 +331,10 @@ impl Params {
             if !(t.is_finite() && t >= 0.0) {
                 return bad("tau", "must be a finite number >= 0");
             }
+        }
+        let tail = self.segment.background_tail;
+        if !(tail > 0.0 && tail < 1.0) {
+            return bad("segment.background_tail", "must be in (0, 1)");
         }
         let xi = self.prune.branch_length;
         if !(xi.is_finite() && xi >= 0.0) {

@@ -30,6 +30,10 @@ pub struct UsedParams {
     pub iterations: usize,
     /// Enclosed holes below this many cells were filled.
     pub fill_holes_below: f64,
+    /// Minimum points per valid cell.
+    pub min_points: u32,
+    /// Estimated background (outlier) points per cell.
+    pub background_rate: f64,
     /// Cell side in input units.
     pub cell_size: f64,
     /// `true` when `d` was derived from the data.
@@ -84,7 +88,8 @@ pub struct Stats {
     pub segments_kept: usize,
     /// Segments removed as outliers.
     pub segments_removed: usize,
-    /// Input points discarded as outliers (in removed segments).
+    /// Input points discarded as outliers (in removed segments or in cells below the
+    /// minimum count).
     pub outlier_points: usize,
     /// Void cells filled as small holes.
     pub filled_hole_cells: usize,
@@ -205,9 +210,8 @@ impl Pipeline {
         let grid = grid::build(&normalized.points, normalized.extent, depth, p.grid.max_cells)?;
         lap(&mut t.grid);
 
-        let tau = p.tau_for(depth);
-        let fill = p.segment.fill_holes_below.unwrap_or(tau);
-        let components = components::segment(&grid, tau, fill);
+        let components = components::segment_with(&grid, p);
+        let (tau, fill) = (components.tau, p.segment.fill_holes_below.unwrap_or(components.tau));
         lap(&mut t.components);
 
         let boundaries = boundary::trace(&components);
@@ -251,7 +255,7 @@ impl Pipeline {
             occupied_cells: grid.occupied(),
             segments_kept: components.segments.len(),
             segments_removed: components.removed_segments,
-            outlier_points: components.removed_points,
+            outlier_points: components.removed_points + components.sparse_points,
             filled_hole_cells: components.filled_cells,
             contours: boundaries.segments.iter().map(|s| 1 + s.holes.len()).sum(),
             skeleton_vertices: skeleton.vertex_count(),
@@ -267,6 +271,8 @@ impl Pipeline {
             xi: p.prune.branch_length,
             iterations: p.feature.normal_iterations,
             fill_holes_below: fill,
+            min_points: components.min_points,
+            background_rate: components.background_rate,
             cell_size: normalized.transform.inverse_len(grid.h),
             depth_auto: p.grid.depth.is_none(),
             all: p.clone(),

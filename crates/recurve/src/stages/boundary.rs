@@ -215,7 +215,7 @@ mod tests {
         }
         let ext = Point::new(rows[0].len() as f64 * h, rows.len() as f64 * h);
         let g = grid::build(&pts, ext, d, 1 << 20).unwrap();
-        components::segment(&g, 1.0, 0.0)
+        components::segment(&g, 1.0, 0.0, 1)
     }
 
     #[test]

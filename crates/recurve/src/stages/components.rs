@@ -11,6 +11,13 @@
 //! the tree-based pruning of Stage 7 cannot remove. Large holes — the inside of a closed
 //! curve — are kept. `fill_holes_below = 0` restores the paper's behaviour.
 //!
+//! **Deviation (ALGORITHM.md §5.3), on by default:** with dense uniform outliers nearly every
+//! cell holds a point, so the paper's "valid = at least one point" joins the whole box into one
+//! segment (its Fig. 26d). A cell is valid when it holds at least `m` points, with `m` the
+//! smallest count that pure background reaches with probability below `background_tail`,
+//! background counts being Poisson with a rate estimated from the grid itself
+//! ([`background_rate`]). Without outliers the rate is tiny and `m = 1`, the paper's rule.
+//!
 //! Segment ids are 1, 2, … in the order of each segment's lowest cell index (row-major), so the
 //! result is deterministic. Cost O(G).
 
@@ -47,6 +54,12 @@ pub struct Components {
     pub filled_cells: usize,
     /// The `τ` applied.
     pub tau: f64,
+    /// Minimum points per valid cell applied.
+    pub min_points: u32,
+    /// Estimated background (outlier) points per cell.
+    pub background_rate: f64,
+    /// Input points in occupied cells below `min_points` (discarded as background).
+    pub sparse_points: usize,
 }
 
 impl Components {
@@ -138,11 +151,142 @@ fn label_components(
     (labels, comps)
 }
 
-/// Segments the occupied cells of `grid`, removes segments with fewer than `tau` cells and
-/// fills enclosed holes smaller than `fill_holes_below` cells.
-pub fn segment(grid: &OccupancyGrid, tau: f64, fill_holes_below: f64) -> Components {
+/// Segments `grid` with the τ, hole filling and cell threshold that `params` gives for its
+/// resolution (the derived defaults where unset).
+pub fn segment_with(grid: &OccupancyGrid, params: &crate::params::Params) -> Components {
+    let tau = params.tau_for(grid.depth);
+    let fill = params.segment.fill_holes_below.unwrap_or(tau);
+    let lambda = background_rate(grid);
+    let m = params
+        .segment
+        .min_points
+        .unwrap_or_else(|| min_points_for(lambda, params.segment.background_tail));
+    let mut c = segment(grid, tau, fill, m);
+    c.background_rate = lambda;
+    c
+}
+
+/// Estimated background (outlier) points per cell.
+///
+/// Uniform outliers make the counts of cells away from the curves Poisson(λ); the curves cover
+/// a small fraction of the cells but can hold most of the points, so the estimator must not
+/// count curve cells as background:
+/// 1. Background cells are occupied with probability `q = 1 − e^{−λ}` independently, so an
+///    occupied cell has no occupied 8-neighbour with probability `(1 − q)⁸`, while curve cells
+///    almost always have occupied neighbours. With `I` isolated occupied cells and `E` empty
+///    cells (nearly all background), `q (1 − q)⁷ ≈ I/E`.
+///    Its small root is right while the background is sparse.
+/// 2. When few cells are empty (under half, or under 70 % when isolated cells exist), the
+///    background is dense: curves alone rarely cover that much of their bounding box. Then
+///    `λ = −ln(empty fraction)` (an upper bound: curve cells only remove empty cells) or, once
+///    the median count reaches 3, the median (median of Poisson(λ) ≈ λ − 1/3), whichever is
+///    larger. Points outside the outliers' box (the noise margin) bias it low.
+pub fn background_rate(grid: &OccupancyGrid) -> f64 {
     let (nx, ny) = (grid.nx, grid.ny);
-    let mut valid: Vec<bool> = grid.counts.iter().map(|&c| c > 0).collect();
+    let (mut n0, mut n1, mut isolated, mut total) = (0usize, 0usize, 0usize, 0usize);
+    let mut hist = vec![0usize; 64];
+    for j in 1..ny - 1 {
+        for i in 1..nx - 1 {
+            let c = grid.counts[grid.index(i, j)] as usize;
+            total += 1;
+            hist[c.min(63)] += 1;
+            match c {
+                0 => {
+                    n0 += 1;
+                    continue;
+                }
+                1 => n1 += 1,
+                _ => {}
+            }
+            let lonely = N8.iter().all(|&(di, dj)| {
+                grid.counts[grid.index((i as i64 + di) as usize, (j as i64 + dj) as usize)] == 0
+            });
+            if lonely {
+                isolated += 1;
+            }
+        }
+    }
+    let mut acc = 0;
+    let mut median = 0;
+    for (k, &h) in hist.iter().enumerate() {
+        acc += h;
+        if 2 * acc >= total {
+            median = k;
+            break;
+        }
+    }
+    let med_rule = if median >= 3 { median as f64 + 1.0 / 3.0 } else { 0.0 };
+    if n0 == 0 {
+        // Every cell occupied: dense background.
+        return med_rule.max(3.0);
+    }
+    let p0 = n0 as f64 / total as f64;
+    let r = isolated as f64 / n0 as f64;
+    // q (1 − q)^7 rises on [0, 1/8] and falls on [1/8, 1]; its peak is ≈ 0.0491.
+    let f = |q: f64| q * (1.0 - q).powi(7);
+    let r = r.min(f(0.125));
+    let root = |mut lo: f64, mut hi: f64, rising: bool| {
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if (f(mid) < r) == rising {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let q_small = root(0.0, 0.125, true);
+    let lambda = |q: f64| -(1.0 - q).ln();
+    // Few empty cells mean dense background: curves alone rarely cover half the box, and
+    // isolated occupied cells next to many occupied cells mean background too. There
+    // −ln(empty fraction) (an upper bound, curve cells only remove empty cells) and the median
+    // estimate λ; otherwise the background is sparse and the small root is right.
+    let dense_below = if r < ISOLATED_NEGLIGIBLE { 0.5 } else { 0.7 };
+    if p0 < dense_below {
+        (-p0.ln()).max(med_rule)
+    } else {
+        lambda(q_small)
+    }
+}
+
+/// Below this ratio of isolated occupied cells to empty cells the isolated-cell estimate is
+/// taken as "no isolated cells" (q (1 − q)^7 = 0.002 at q = 0.002 or q ≈ 0.58).
+const ISOLATED_NEGLIGIBLE: f64 = 0.002;
+
+/// The smallest `m ≥ 1` with `P(Poisson(λ) ≥ m) ≤ tail`.
+pub fn min_points_for(lambda: f64, tail: f64) -> u32 {
+    if !(lambda > 0.0) {
+        return 1;
+    }
+    // P(X >= m) = 1 - sum_{k<m} P(X = k), summed in log space to stay finite for large λ.
+    let mut cdf = 0.0;
+    let mut log_pk = -lambda; // log P(X = 0)
+    let mut m = 0u32;
+    while m < 100_000 {
+        let tail_m = 1.0 - cdf;
+        if m >= 1 && tail_m <= tail {
+            return m;
+        }
+        cdf += log_pk.exp();
+        m += 1;
+        log_pk += lambda.ln() - (m as f64).ln();
+    }
+    m
+}
+
+/// Segments the cells of `grid` holding at least `min_points` points, removes segments with
+/// fewer than `tau` cells and fills enclosed holes smaller than `fill_holes_below` cells.
+pub fn segment(grid: &OccupancyGrid, tau: f64, fill_holes_below: f64, min_points: u32) -> Components {
+    let (nx, ny) = (grid.nx, grid.ny);
+    let min_points = min_points.max(1);
+    let mut valid: Vec<bool> = grid.counts.iter().map(|&c| c >= min_points).collect();
+    let sparse_points: usize = grid
+        .counts
+        .iter()
+        .filter(|&&c| c > 0 && c < min_points)
+        .map(|&c| c as usize)
+        .sum();
 
     // Fill small enclosed void components first, so they never become contours.
     let mut filled_cells = 0;
@@ -179,7 +323,6 @@ pub fn segment(grid: &OccupancyGrid, tau: f64, fill_holes_below: f64) -> Compone
         segments.push(Segment { id, cells, points });
     }
     let labels = raw_labels.into_iter().map(|l| remap[l as usize]).collect();
-    // Removed segments may have contained filled cells; recount what stays filled.
     Components {
         nx,
         ny,
@@ -189,6 +332,9 @@ pub fn segment(grid: &OccupancyGrid, tau: f64, fill_holes_below: f64) -> Compone
         removed_points,
         filled_cells,
         tau,
+        min_points,
+        background_rate: 0.0,
+        sparse_points,
     }
 }
 
@@ -218,7 +364,7 @@ mod tests {
     #[test]
     fn diagonal_contact_connects_and_small_segments_go() {
         let g = grid_from(&["##....", "##....", "..#...", ".....#"]);
-        let c = segment(&g, 2.0, 0.0);
+        let c = segment(&g, 2.0, 0.0, 1);
         c.validate().unwrap();
         assert_eq!(c.segments.len(), 1);
         assert_eq!(c.segments[0].cells.len(), 5);
@@ -226,14 +372,23 @@ mod tests {
     }
 
     #[test]
+    fn poisson_threshold() {
+        assert_eq!(min_points_for(0.0, 0.05), 1);
+        assert_eq!(min_points_for(0.01, 0.05), 1);
+        // Poisson(5): P(X >= 9) = 0.068, P(X >= 10) = 0.032.
+        assert_eq!(min_points_for(5.0, 0.05), 10);
+        assert!(min_points_for(400.0, 0.05) > 420);
+    }
+
+    #[test]
     fn fills_small_holes_only() {
         let g = grid_from(&[
             "#######", "#.#####", "####..#", "####..#", "#######",
         ]);
-        let c = segment(&g, 1.0, 2.0);
+        let c = segment(&g, 1.0, 2.0, 1);
         c.validate().unwrap();
         assert_eq!(c.filled_cells, 1);
-        let c = segment(&g, 1.0, 0.0);
+        let c = segment(&g, 1.0, 0.0, 1);
         assert_eq!(c.filled_cells, 0);
     }
 }

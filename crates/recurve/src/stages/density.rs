@@ -7,11 +7,18 @@
 //! 1. `d0 = round(1 / median(distance to the 6th nearest neighbour))` in unit-box units, over a
 //!    deterministic subsample of at most 10⁵ points (k-d tree: `kiddo`).
 //! 2. Scan a geometric series `d0·1.25^k`: for every `d`, segment the grid with its τ and hole
-//!    filling and count the kept segments and the small enclosed holes. The *plateau* is the
-//!    longest run of consecutive scales with the same segment count (coarser wins ties): finer
-//!    grids first break sparse parts apart, coarser ones merge separate curves.
-//! 3. Take the largest `d` of the plateau whose filled pin-hole cells stay below 1 % of the
-//!    segment cells (a band with holes is a sign of a grid too fine for the density).
+//!    filling and cell threshold and measure the *signal points* (points in kept segments minus
+//!    the background expected in their cells) and the small enclosed holes.
+//! 3. Take the finest `d` that keeps at least 90 % of the best scale's signal points (finer
+//!    grids first break sparse parts into pieces that τ removes, or drop the curve below the
+//!    outlier threshold), whose filled pin-hole cells stay below 1 % of the segment cells (a
+//!    band with holes is a sign of a grid too fine for the density), and whose count of
+//!    segments of at least 2τ cells is the same at the next finer scale (a curve that starts to fragment gains pieces at
+//!    every refinement, while curves that separate stay separated).
+//!
+//! Deviation from ALGORITHM.md §2: its plateau rule (the longest run of equal segment counts)
+//! picked merged curves whenever the merged run was longest (e.g. a glyph 'R' with 1 % noise
+//! merged at d ≤ 33 and separated at 41–64); the signal rule does not depend on counts.
 //!
 //! Cost: the k-NN pass plus one O(N + G) binning per scale.
 
@@ -27,19 +34,40 @@ pub struct DepthChoice {
     pub knn6_median: f64,
     /// The initial estimate `round(1/knn6_median)`.
     pub d0: usize,
-    /// Every scale tried: `(d, kept segments, filled hole cells / segment cells)`.
-    pub scan: Vec<(usize, usize, f64)>,
+    /// Every scale tried, coarse to fine.
+    pub scan: Vec<ScanEntry>,
     /// The chosen `d`.
     pub depth: usize,
 }
 
+/// One scale of the density scan.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct ScanEntry {
+    /// Cells per unit-box side.
+    pub depth: usize,
+    /// Minimum points per valid cell at this scale.
+    pub min_points: u32,
+    /// Kept segments.
+    pub segments: usize,
+    /// Kept segments with at least `LARGE_SEGMENT_TAUS·τ` cells.
+    pub large_segments: usize,
+    /// Filled pin-hole cells / segment cells.
+    pub hole_fraction: f64,
+    /// Points in kept segments minus the background expected in their cells.
+    pub signal_points: f64,
+}
+
+/// Segments with at least this many times τ cells count in the stability test.
+const LARGE_SEGMENT_TAUS: f64 = 2.0;
+/// Fraction of the best scale's signal points a finer scale must keep.
+const MIN_SIGNAL_RETAINED: f64 = 0.9;
 /// Smallest and largest automatic `d`.
 pub const DEPTH_RANGE: (usize, usize) = (4, 4096);
 /// Points used for the k-NN statistic at most.
 const KNN_SAMPLE: usize = 100_000;
 /// Scales tried below and above `d0` (factor 1.25 each).
 const SCAN_STEPS: (i32, i32) = (-8, 4);
-/// Hole criterion of step 3.
+/// Hole criterion of step 3 (ALGORITHM.md §2).
 const MAX_HOLE_FRACTION: f64 = 0.01;
 
 /// Median distance to the `k`-th nearest neighbour over a deterministic subsample.
@@ -81,41 +109,65 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
         let Ok(g) = grid::build(points, extent, d, params.grid.max_cells) else {
             break;
         };
-        let tau = params.tau_for(d);
-        let fill = params.segment.fill_holes_below.unwrap_or(tau);
-        let c = components::segment(&g, tau, fill);
+        let c = components::segment_with(&g, params);
+        // Segments of a few τ are typical of background clusters: the stability test of step 3
+        // counts only the larger ones.
+        let large = c
+            .segments
+            .iter()
+            .filter(|s| s.cells.len() as f64 >= LARGE_SEGMENT_TAUS * c.tau)
+            .count();
         let cells: usize = c.segments.iter().map(|s| s.cells.len()).sum();
         let holes = if cells > 0 {
             c.filled_cells as f64 / cells as f64
         } else {
             1.0
         };
-        scan.push((d, c.segments.len(), holes));
-    }
-    // Longest run of equal non-zero counts; coarser wins ties.
-    let (mut best_start, mut best_len) = (0, 0);
-    let mut i = 0;
-    while i < scan.len() {
-        let mut j = i;
-        while j + 1 < scan.len() && scan[j + 1].1 == scan[i].1 {
-            j += 1;
+        let kept: usize = c.segments.iter().map(|s| s.points).sum();
+        if std::env::var_os("RECURVE_DEBUG_SCAN").is_some() {
+            eprintln!(
+                "scan d={d} m={} lambda={:.3} K={} large={large} kept={:.3} holes={:.4} cells={cells}",
+                c.min_points,
+                c.background_rate,
+                c.segments.len(),
+                kept as f64 / points.len() as f64,
+                holes
+            );
         }
-        if scan[i].1 > 0 && j - i + 1 > best_len {
-            best_start = i;
-            best_len = j - i + 1;
-        }
-        i = j + 1;
+        let signal = kept as f64 - c.background_rate * cells as f64;
+        scan.push(ScanEntry {
+            depth: d,
+            min_points: c.min_points,
+            segments: c.segments.len(),
+            large_segments: large,
+            hole_fraction: holes,
+            signal_points: signal,
+        });
     }
-    let depth = if best_len == 0 {
-        d0
-    } else {
-        let run = &scan[best_start..best_start + best_len];
-        run.iter()
-            .rev()
-            .find(|s| s.2 < MAX_HOLE_FRACTION)
-            .unwrap_or(&run[0])
-            .0
-    };
+    // The finest scale that keeps the band solid and keeps most of the signal.
+    // The reference signal comes from the scales no finer than d0: at much finer scales a
+    // background rate estimated too low would count outliers as signal.
+    let best_signal = scan
+        .iter()
+        .filter(|e| e.depth <= d0)
+        .map(|e| e.signal_points)
+        .fold(0.0, f64::max);
+    let depth = (0..scan.len())
+        .rev()
+        .find(|&k| {
+            let e = &scan[k];
+            e.segments > 0
+                && e.hole_fraction < MAX_HOLE_FRACTION
+                && e.signal_points >= MIN_SIGNAL_RETAINED * best_signal
+                && scan.get(k + 1).is_some_and(|n| n.large_segments == e.large_segments)
+        })
+        .map(|k| scan[k].depth)
+        .or_else(|| {
+            scan.iter()
+                .find(|e| e.depth <= d0 && e.signal_points >= best_signal)
+                .map(|e| e.depth)
+        })
+        .unwrap_or(d0);
     DepthChoice {
         knn6_median: med,
         d0,

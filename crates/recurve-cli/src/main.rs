@@ -1,0 +1,140 @@
+//! `recurve`: reconstruct curves from scattered 2D points, and look at the result.
+
+mod render;
+mod stages_io;
+mod draw;
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use recurve::{Params, Pipeline, Point};
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+#[derive(Parser)]
+#[command(name = "recurve", version, about = "Robust reconstruction of 2D curves from scattered noisy points")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Reconstruct curves from a point file (Wang et al. 2014).
+    Reconstruct(ReconstructArgs),
+    /// Draw the input points and the curves (and optionally every stage) to SVG or PNG.
+    Render(RenderArgs),
+}
+
+#[derive(clap::Args)]
+struct ReconstructArgs {
+    /// Input points: text, one "x y" per line (spaces, tabs or one comma; '#' comments);
+    /// '-' reads standard input.
+    input: PathBuf,
+    /// Output JSON file (standard output when omitted).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// d: grid cells per side of the unit box (derived from the point density when omitted).
+    #[arg(long)]
+    depth: Option<usize>,
+    /// τ: segments with fewer cells are outliers (default max(3, round(0.07·d))).
+    #[arg(long)]
+    tau: Option<f64>,
+    /// ξ: skeleton branches shorter than this many cells are pruned.
+    #[arg(long, default_value_t = recurve::PruneParams::DEFAULT_BRANCH_LENGTH)]
+    xi: f64,
+    /// n: bilateral normal-filter passes.
+    #[arg(long, default_value_t = recurve::FeatureParams::DEFAULT_NORMAL_ITERATIONS)]
+    iterations: usize,
+    /// Write every stage's output as its own JSON file into this directory.
+    #[arg(long)]
+    stages: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// The input points (as given to `reconstruct`).
+    input: PathBuf,
+    /// The result JSON of `reconstruct`.
+    recon: PathBuf,
+    /// Output picture: .svg or .png.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also draw every stage, from a directory written by `reconstruct --stages`.
+    #[arg(long)]
+    stages: Option<PathBuf>,
+    /// Ground truth curves (JSON with a "curves" list) drawn in green under the result.
+    #[arg(long)]
+    truth: Option<PathBuf>,
+    /// Width of one panel in pixels.
+    #[arg(long, default_value_t = 600)]
+    width: u32,
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let r = match cli.command {
+        Command::Reconstruct(a) => reconstruct(a),
+        Command::Render(a) => render_cmd(a),
+    };
+    if let Err(e) = r {
+        eprintln!("recurve: error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+/// Reads a point file ('-' = standard input); errors name the file and line.
+pub(crate) fn read_points(path: &Path) -> Result<Vec<Point>> {
+    let bytes = if path.as_os_str() == "-" {
+        let mut b = Vec::new();
+        std::io::stdin().read_to_end(&mut b).context("reading standard input")?;
+        b
+    } else {
+        std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?
+    };
+    recurve::io::xy::parse_points_bytes(&bytes).with_context(|| format!("{}", path.display()))
+}
+
+fn reconstruct(a: ReconstructArgs) -> Result<()> {
+    let pts = read_points(&a.input)?;
+    if pts.is_empty() {
+        bail!("{}: no points (the file is empty or has only comments)", a.input.display());
+    }
+    let mut params = Params::default().with_xi(a.xi).with_iterations(a.iterations);
+    if let Some(d) = a.depth {
+        params = params.with_depth(d);
+    }
+    if let Some(t) = a.tau {
+        params = params.with_tau(t);
+    }
+    let rec = Pipeline::new(params)
+        .run(&pts)
+        .with_context(|| format!("reconstructing {}", a.input.display()))?;
+    if let Some(dir) = &a.stages {
+        stages_io::write_stages(&rec, dir)?;
+    }
+    let json = recurve::io::json::to_json(&rec);
+    match &a.output {
+        Some(p) => std::fs::write(p, json + "\n").with_context(|| format!("cannot write {}", p.display()))?,
+        None => {
+            let mut out = std::io::stdout().lock();
+            writeln!(out, "{json}").context("writing standard output")?;
+        }
+    }
+    Ok(())
+}
+
+fn render_cmd(a: RenderArgs) -> Result<()> {
+    let pts = read_points(&a.input)?;
+    let text = std::fs::read_to_string(&a.recon).with_context(|| format!("cannot read {}", a.recon.display()))?;
+    let curves = stages_io::read_curves(&text).with_context(|| format!("{}", a.recon.display()))?;
+    let truth = match &a.truth {
+        Some(p) => {
+            let t = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+            stages_io::read_curves(&t).with_context(|| format!("{}", p.display()))?
+        }
+        None => Vec::new(),
+    };
+    let fig = draw::figure(&pts, &curves, &truth, a.stages.as_deref(), a.width)?;
+    render::write(&fig, &a.output).with_context(|| format!("cannot write {}", a.output.display()))?;
+    Ok(())
+}
