@@ -4,6 +4,7 @@
 
 mod point;
 mod graph;
+pub(crate) mod kdtree;
 mod polyline;
 
 pub use point::{BBox, Point};

@@ -183,7 +183,7 @@ pub fn segment_with(grid: &OccupancyGrid, params: &crate::params::Params) -> Com
 ///    larger. Points outside the outliers' box (the noise margin) bias it low.
 pub fn background_rate(grid: &OccupancyGrid) -> f64 {
     let (nx, ny) = (grid.nx, grid.ny);
-    let (mut n0, mut n1, mut isolated, mut total) = (0usize, 0usize, 0usize, 0usize);
+    let (mut n0, mut isolated, mut total) = (0usize, 0usize, 0usize);
     let mut hist = vec![0usize; 64];
     for j in 1..ny - 1 {
         for i in 1..nx - 1 {
@@ -195,7 +195,7 @@ pub fn background_rate(grid: &OccupancyGrid) -> f64 {
                     n0 += 1;
                     continue;
                 }
-                1 => n1 += 1,
+
                 _ => {}
             }
             let lonely = N8.iter().all(|&(di, dj)| {

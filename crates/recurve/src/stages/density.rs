@@ -5,7 +5,7 @@
 //! the corrected `κ·diag/d_avg` overshoots on noise-free data. We follow ALGORITHM.md §2:
 //!
 //! 1. `d0 = round(1 / median(distance to the 6th nearest neighbour))` in unit-box units, over a
-//!    deterministic subsample of at most 10⁵ points (k-d tree: `kiddo`).
+//!    deterministic subsample of at most 10⁵ points (the crate's k-d tree, see `geom`).
 //! 2. Scan a geometric series `d0·1.25^k`: for every `d`, segment the grid with its τ and hole
 //!    filling and cell threshold and measure the *signal points* (points in kept segments minus
 //!    the background expected in their cells) and the small enclosed holes.
@@ -25,7 +25,7 @@
 use crate::geom::Point;
 use crate::params::Params;
 use crate::stages::{components, grid};
-use kiddo::{KdTree, SquaredEuclidean};
+use crate::geom::kdtree::KdTree;
 
 /// What the density scan measured and chose.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
@@ -76,17 +76,19 @@ pub fn knn_median(points: &[Point], k: usize) -> f64 {
     if n <= k {
         return 0.0;
     }
-    let mut tree: KdTree<f64, 2> = KdTree::with_capacity(n);
-    for (i, p) in points.iter().enumerate() {
-        tree.add(&[p.x, p.y], i as u64);
-    }
+    let tree = KdTree::new(points.iter().map(|p| (p.x, p.y)));
     let step = n.div_ceil(KNN_SAMPLE).max(1);
+    let mut buf = vec![(0.0f64, 0usize); k + 1];
     let mut d: Vec<f64> = points
         .iter()
         .step_by(step)
         .map(|p| {
-            let nn = tree.nearest_n::<SquaredEuclidean>(&[p.x, p.y], k + 1);
-            nn.last().map_or(0.0, |m| m.distance.sqrt())
+            let got = tree.nearest(p.x, p.y, &mut buf);
+            if got == 0 {
+                0.0
+            } else {
+                buf[got - 1].0.sqrt()
+            }
         })
         .collect();
     d.sort_by(f64::total_cmp);
