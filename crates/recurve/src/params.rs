@@ -61,8 +61,8 @@ pub struct SegmentParams {
     /// (default): use `τ`. `Some(0.0)` disables filling (the paper's behaviour).
     pub fill_holes_below: Option<f64>,
     /// A cell is valid when it holds at least this many points. `None` (default): derived from
-    /// the background (outlier) rate, see [`crate::stages::components::min_points_for`]; the
-    /// paper's rule is 1 ("a node containing at least one point").
+    /// the background (outlier) density, see [`crate::stages::components::segment_with`]; 1 is
+    /// the paper's rule ("a node containing at least one point").
     pub min_points: Option<u32>,
     /// Largest tolerated probability that a cell of pure background reaches
     /// [`SegmentParams::min_points`] (ALGORITHM.md §5.3). Isolated background cells are removed by

@@ -210,7 +210,8 @@ impl Pipeline {
         let grid = grid::build(&normalized.points, normalized.extent, depth, p.grid.max_cells)?;
         lap(&mut t.grid);
 
-        let components = components::segment_with(&grid, p);
+        let background = components::background_density(&normalized.points, normalized.extent);
+        let components = components::segment_with(&grid, p, background);
         let (tau, fill) = (components.tau, p.segment.fill_holes_below.unwrap_or(components.tau));
         lap(&mut t.components);
 

@@ -15,13 +15,15 @@
 //! cell holds a point, so the paper's "valid = at least one point" joins the whole box into one
 //! segment (its Fig. 26d). A cell is valid when it holds at least `m` points, with `m` the
 //! smallest count that pure background reaches with probability below `background_tail`,
-//! background counts being Poisson with a rate estimated from the grid itself
-//! ([`background_rate`]). Without outliers the rate is tiny and `m = 1`, the paper's rule.
+//! background counts being Poisson with a density estimated from coarse blocks of the box
+//! ([`background_density`]). (A test on 3×3 neighbourhood sums was tried and measured worse
+//! on the shared outlier cases: outlier-case median Hausdorff 0.043 → 0.109.) Without outliers the rate is tiny and `m = 1`, the paper's rule.
 //!
 //! Segment ids are 1, 2, … in the order of each segment's lowest cell index (row-major), so the
 //! result is deterministic. Cost O(G).
 
 use crate::error::InvariantError;
+use crate::geom::Point;
 use crate::stages::grid::OccupancyGrid;
 
 /// One 8-connected segment of valid cells.
@@ -153,10 +155,16 @@ fn label_components(
 
 /// Segments `grid` with the τ, hole filling and cell threshold that `params` gives for its
 /// resolution (the derived defaults where unset).
-pub fn segment_with(grid: &OccupancyGrid, params: &crate::params::Params) -> Components {
+///
+/// `background` is the background density of [`background_density`] (points per unit area).
+pub fn segment_with(
+    grid: &OccupancyGrid,
+    params: &crate::params::Params,
+    background: f64,
+) -> Components {
     let tau = params.tau_for(grid.depth);
     let fill = params.segment.fill_holes_below.unwrap_or(tau);
-    let lambda = background_rate(grid);
+    let lambda = background * grid.h * grid.h;
     let m = params
         .segment
         .min_points
@@ -166,93 +174,59 @@ pub fn segment_with(grid: &OccupancyGrid, params: &crate::params::Params) -> Com
     c
 }
 
-/// Estimated background (outlier) points per cell.
+/// Estimated density of background (outlier) points, in points per unit area of the unit box.
 ///
-/// Uniform outliers make the counts of cells away from the curves Poisson(λ); the curves cover
-/// a small fraction of the cells but can hold most of the points, so the estimator must not
-/// count curve cells as background:
-/// 1. Background cells are occupied with probability `q = 1 − e^{−λ}` independently, so an
-///    occupied cell has no occupied 8-neighbour with probability `(1 − q)⁸`, while curve cells
-///    almost always have occupied neighbours. With `I` isolated occupied cells and `E` empty
-///    cells (nearly all background), `q (1 − q)⁷ ≈ I/E`.
-///    Its small root is right while the background is sparse.
-/// 2. When few cells are empty (under half, or under 70 % when isolated cells exist), the
-///    background is dense: curves alone rarely cover that much of their bounding box. Then
-///    `λ = −ln(empty fraction)` (an upper bound: curve cells only remove empty cells) or, once
-///    the median count reaches 3, the median (median of Poisson(λ) ≈ λ − 1/3), whichever is
-///    larger. Points outside the outliers' box (the noise margin) bias it low.
-pub fn background_rate(grid: &OccupancyGrid) -> f64 {
-    let (nx, ny) = (grid.nx, grid.ny);
-    let (mut n0, mut isolated, mut total) = (0usize, 0usize, 0usize);
-    let mut hist = vec![0usize; 64];
-    for j in 1..ny - 1 {
-        for i in 1..nx - 1 {
-            let c = grid.counts[grid.index(i, j)] as usize;
-            total += 1;
-            hist[c.min(63)] += 1;
-            match c {
-                0 => {
-                    n0 += 1;
-                    continue;
-                }
-
-                _ => {}
-            }
-            let lonely = N8.iter().all(|&(di, dj)| {
-                grid.counts[grid.index((i as i64 + di) as usize, (j as i64 + dj) as usize)] == 0
-            });
-            if lonely {
-                isolated += 1;
-            }
-        }
+/// Uniform outliers put Poisson-distributed counts into every region of the box, while the
+/// curves cover a small part of it. The box is cut into square blocks,
+/// [`BACKGROUND_BLOCKS`] along its longer side, independently of the grid resolution:
+/// - if at least 30 % of the blocks are empty, any background is sparse: its points are
+///   isolated and `τ` removes them, so the estimate is 0 and cells keep the paper's rule
+///   (valid = at least one point);
+/// - otherwise the 30th percentile `q` of the block counts estimates the background level
+///   (curves raise the counts of the blocks they cross, and a margin of noisy curve points
+///   outside the outliers' box lowers some; the low quantile is robust to both up to 30 % of
+///   the blocks): for Poisson(λ) the 30th percentile is ≈ λ − 0.52·√λ, so
+///   `λ ≈ q + 0.52·√q`.
+///
+/// This replaced a cell-level estimator that read thick noisy bands on coarse grids as dense
+/// background (issue 2 note).
+pub fn background_density(points: &[Point], extent: Point) -> f64 {
+    let nb = BACKGROUND_BLOCKS;
+    let bx = ((extent.x * nb as f64).ceil() as usize).clamp(1, nb);
+    let by = ((extent.y * nb as f64).ceil() as usize).clamp(1, nb);
+    // Only full blocks inside the box count (the last row/column may stick out).
+    let full_x = ((extent.x * nb as f64).floor() as usize).max(1).min(bx);
+    let full_y = ((extent.y * nb as f64).floor() as usize).max(1).min(by);
+    let mut counts = vec![0u32; bx * by];
+    for p in points {
+        let i = ((p.x * nb as f64) as usize).min(bx - 1);
+        let j = ((p.y * nb as f64) as usize).min(by - 1);
+        counts[j * bx + i] += 1;
     }
-    let mut acc = 0;
-    let mut median = 0;
-    for (k, &h) in hist.iter().enumerate() {
-        acc += h;
-        if 2 * acc >= total {
-            median = k;
-            break;
-        }
+    let mut full: Vec<u32> = (0..full_y)
+        .flat_map(|j| (0..full_x).map(move |i| (i, j)))
+        .map(|(i, j)| counts[j * bx + i])
+        .collect();
+    if full.is_empty() {
+        return 0.0;
     }
-    let med_rule = if median >= 3 { median as f64 + 1.0 / 3.0 } else { 0.0 };
-    if n0 == 0 {
-        // Every cell occupied: dense background.
-        return med_rule.max(3.0);
+    let empty = full.iter().filter(|&&c| c == 0).count();
+    if empty as f64 >= SPARSE_EMPTY_BLOCKS * full.len() as f64 {
+        return 0.0;
     }
-    let p0 = n0 as f64 / total as f64;
-    let r = isolated as f64 / n0 as f64;
-    // q (1 − q)^7 rises on [0, 1/8] and falls on [1/8, 1]; its peak is ≈ 0.0491.
-    let f = |q: f64| q * (1.0 - q).powi(7);
-    let r = r.min(f(0.125));
-    let root = |mut lo: f64, mut hi: f64, rising: bool| {
-        for _ in 0..60 {
-            let mid = 0.5 * (lo + hi);
-            if (f(mid) < r) == rising {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        0.5 * (lo + hi)
-    };
-    let q_small = root(0.0, 0.125, true);
-    let lambda = |q: f64| -(1.0 - q).ln();
-    // Few empty cells mean dense background: curves alone rarely cover half the box, and
-    // isolated occupied cells next to many occupied cells mean background too. There
-    // −ln(empty fraction) (an upper bound, curve cells only remove empty cells) and the median
-    // estimate λ; otherwise the background is sparse and the small root is right.
-    let dense_below = if r < ISOLATED_NEGLIGIBLE { 0.5 } else { 0.7 };
-    if p0 < dense_below {
-        (-p0.ln()).max(med_rule)
-    } else {
-        lambda(q_small)
-    }
+    full.sort_unstable();
+    let q = full[(BACKGROUND_QUANTILE * (full.len() - 1) as f64).round() as usize] as f64;
+    let lambda = q + 0.52 * q.sqrt();
+    let block_area = 1.0 / (nb * nb) as f64;
+    lambda / block_area
 }
 
-/// Below this ratio of isolated occupied cells to empty cells the isolated-cell estimate is
-/// taken as "no isolated cells" (q (1 − q)^7 = 0.002 at q = 0.002 or q ≈ 0.58).
-const ISOLATED_NEGLIGIBLE: f64 = 0.002;
+/// Blocks along the longer side of the unit box for [`background_density`].
+pub const BACKGROUND_BLOCKS: usize = 32;
+/// At least this fraction of empty blocks means sparse background.
+const SPARSE_EMPTY_BLOCKS: f64 = 0.3;
+/// The block-count quantile taken as the background level.
+const BACKGROUND_QUANTILE: f64 = 0.3;
 
 /// The smallest `m ≥ 1` with `P(Poisson(λ) ≥ m) ≤ tail`.
 pub fn min_points_for(lambda: f64, tail: f64) -> u32 {
@@ -281,11 +255,9 @@ pub fn segment(grid: &OccupancyGrid, tau: f64, fill_holes_below: f64, min_points
     let (nx, ny) = (grid.nx, grid.ny);
     let min_points = min_points.max(1);
     let mut valid: Vec<bool> = grid.counts.iter().map(|&c| c >= min_points).collect();
-    let sparse_points: usize = grid
-        .counts
-        .iter()
-        .filter(|&&c| c > 0 && c < min_points)
-        .map(|&c| c as usize)
+    let sparse_points: usize = (0..nx * ny)
+        .filter(|&c| grid.counts[c] > 0 && !valid[c])
+        .map(|c| grid.counts[c] as usize)
         .sum();
 
     // Fill small enclosed void components first, so they never become contours.
@@ -369,6 +341,27 @@ mod tests {
         assert_eq!(c.segments.len(), 1);
         assert_eq!(c.segments[0].cells.len(), 5);
         assert_eq!((c.removed_segments, c.removed_points), (1, 1));
+    }
+
+    #[test]
+    fn background_density_of_uniform_points_and_of_a_curve() {
+        // A clean circle: no background.
+        let circle: Vec<Point> = (0..5000)
+            .map(|k| {
+                let t = k as f64 * 0.001_256_6;
+                Point::new(0.5 + 0.45 * t.cos(), 0.5 + 0.45 * t.sin())
+            })
+            .collect();
+        assert_eq!(background_density(&circle, Point::new(1.0, 1.0)), 0.0);
+        // 20 000 uniform points (a deterministic low-discrepancy set) plus the circle.
+        let mut pts = circle.clone();
+        for k in 0..20_000u32 {
+            let x = (k as f64 * 0.618_033_988_75).fract();
+            let y = (k as f64 * 0.754_877_666_25).fract();
+            pts.push(Point::new(x, y));
+        }
+        let rho = background_density(&pts, Point::new(1.0, 1.0));
+        assert!((rho - 20_000.0).abs() < 0.15 * 20_000.0, "{rho}");
     }
 
     #[test]

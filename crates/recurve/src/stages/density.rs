@@ -100,6 +100,7 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
     let med = knn_median(points, 6);
     let clamp = |d: f64| (d.round() as usize).clamp(DEPTH_RANGE.0, DEPTH_RANGE.1);
     let d0 = if med > 0.0 { clamp(1.0 / med) } else { DEPTH_RANGE.1 / 4 };
+    let background = components::background_density(points, extent);
     let mut scan = Vec::new();
     let mut last = 0;
     for k in SCAN_STEPS.0..=SCAN_STEPS.1 {
@@ -111,7 +112,7 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
         let Ok(g) = grid::build(points, extent, d, params.grid.max_cells) else {
             break;
         };
-        let c = components::segment_with(&g, params);
+        let c = components::segment_with(&g, params, background);
         // Segments of a few τ are typical of background clusters: the stability test of step 3
         // counts only the larger ones.
         let large = c
