@@ -45,6 +45,12 @@ struct ReconstructArgs {
     /// n: bilateral normal-filter passes.
     #[arg(long, default_value_t = recurve::FeatureParams::DEFAULT_NORMAL_ITERATIONS)]
     iterations: usize,
+    /// Skip corner restoration (Stage 10b; not in the paper).
+    #[arg(long)]
+    no_corners: bool,
+    /// Skip open-end extension (Stage 10b; not in the paper).
+    #[arg(long)]
+    no_end_extension: bool,
     /// Write every stage's output as its own JSON file into this directory.
     #[arg(long)]
     stages: Option<PathBuf>,
@@ -106,6 +112,8 @@ fn reconstruct(a: ReconstructArgs) -> Result<()> {
     if let Some(t) = a.tau {
         params = params.with_tau(t);
     }
+    params.corners.restore_corners = !a.no_corners;
+    params.corners.extend_ends = !a.no_end_extension;
     let rec = Pipeline::new(params)
         .run(&pts)
         .with_context(|| format!("reconstructing {}", a.input.display()))?;

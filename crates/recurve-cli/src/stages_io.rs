@@ -44,7 +44,7 @@ pub fn write_stages(rec: &Reconstruction, dir: &Path) -> Result<()> {
     put(dir, FILES[6], &rec.pruned)?;
     put(dir, FILES[7], &rec.paths)?;
     put(dir, FILES[8], &rec.initial)?;
-    put(dir, FILES[9], &rec.smoothed_curves)?;
+    put(dir, FILES[9], &rec.refined_curves)?;
     put(dir, FILES[10], &rec.curves)?;
     Ok(())
 }

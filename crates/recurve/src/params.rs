@@ -280,6 +280,8 @@ pub struct Params {
     pub projection: ProjectionParams,
     /// Stage 10.
     pub feature: FeatureParams,
+    /// Stage 10b (corner restoration and end extension; not in the paper).
+    pub corners: crate::stages::corners::CornerParams,
 }
 
 impl Params {

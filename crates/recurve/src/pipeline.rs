@@ -10,7 +10,7 @@ use crate::stages::density::{self, DepthChoice};
 use crate::stages::grid::{self, OccupancyGrid};
 use crate::stages::medial_axis::{self, Skeleton};
 use crate::stages::normalize::{self, Normalized};
-use crate::stages::normals;
+use crate::stages::{corners, normals};
 use crate::stages::partition::{self, Paths};
 use crate::stages::projection::{self, CurveSet, InitialCurves};
 use crate::stages::prune::{self, PrunedSkeleton};
@@ -67,6 +67,8 @@ pub struct StageTimes {
     pub projection: f64,
     /// Stage 10.
     pub feature: f64,
+    /// Stage 10b.
+    pub corners: f64,
     /// Stage 11.
     pub output: f64,
     /// All stages.
@@ -103,6 +105,10 @@ pub struct Stats {
     pub paths: usize,
     /// Skeleton vertices whose circular neighbourhood was empty.
     pub empty_neighbourhoods: usize,
+    /// Corners restored (Stage 10b).
+    pub corners_restored: usize,
+    /// Open ends extended (Stage 10b).
+    pub ends_extended: usize,
     /// Output curves.
     pub curves: usize,
     /// Wall time per stage.
@@ -137,6 +143,8 @@ pub struct Reconstruction {
     pub initial: InitialCurves,
     /// Stage 10 (unit-box coordinates).
     pub smoothed_curves: CurveSet,
+    /// Stage 10b: corners restored, open ends extended (unit-box coordinates).
+    pub refined_curves: CurveSet,
     /// Stage 11: the result, in input coordinates.
     pub curves: Vec<Polyline>,
     /// Counts and timings.
@@ -156,6 +164,7 @@ impl Reconstruction {
         self.initial.skeleton.validate("projection")?;
         self.initial.curves.validate("projection")?;
         self.smoothed_curves.validate("feature")?;
+        self.refined_curves.validate("corners")?;
         for c in &self.curves {
             if c.points.iter().any(|p| !p.is_finite()) {
                 return Err(crate::InvariantError::new("output", "non-finite output point"));
@@ -245,7 +254,16 @@ impl Pipeline {
         let smoothed_curves = normals::smooth_features(&initial.curves, grid.h, &p.feature);
         lap(&mut t.feature);
 
-        let curves = to_output(&smoothed_curves, &normalized);
+        let index = corners::PointIndex {
+            points: &normalized.points,
+            grid: &grid,
+            comps: &components,
+        };
+        let (refined_curves, corner_report) =
+            corners::refine(&smoothed_curves, &initial.radius, &index, grid.h, &p.corners);
+        lap(&mut t.corners);
+
+        let curves = to_output(&refined_curves, &normalized);
         lap(&mut t.output);
         t.total = t0.elapsed().as_secs_f64();
 
@@ -263,6 +281,8 @@ impl Pipeline {
             skeleton_vertices_pruned: pruned.vertex_count(),
             paths: paths.count(),
             empty_neighbourhoods: initial.empty_neighbourhoods,
+            corners_restored: corner_report.corners,
+            ends_extended: corner_report.ends_extended,
             curves: curves.len(),
             seconds: t,
         };
@@ -291,6 +311,7 @@ impl Pipeline {
             paths,
             initial,
             smoothed_curves,
+            refined_curves,
             curves,
             stats,
         })

@@ -14,3 +14,4 @@ pub mod prune;
 pub mod partition;
 pub mod projection;
 pub mod normals;
+pub mod corners;

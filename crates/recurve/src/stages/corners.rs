@@ -1,0 +1,456 @@
+//! Stage 10b — corner restoration and open-end extension (ALGORITHM.md §5.7–5.8; not in the
+//! paper, on by default).
+//!
+//! The grid, the boundary smoothing and the medial axis all cut corners by about one
+//! inscribed radius, and the bilateral filter of Stage 10 keeps sharp what is sharp but cannot
+//! re-create a corner that arrives rounded (its normals turn gradually). Likewise the medial
+//! axis of an open curve's band stops about one radius short of the curve's end.
+//!
+//! **Corners.** At every vertex, lines are fitted (total least squares) to the curve's vertices
+//! on each side, over the arc-length windows `[ε, L]` before and after it, skipping the rounded
+//! part `(−ε, ε)`. Local maxima of the angle between the two lines above
+//! [`CornerParams::min_angle_deg`] are corner candidates; the candidate point is the lines'
+//! intersection. A candidate is accepted only if the input points near it are fitted better
+//! by the two lines meeting at the intersection than by the current curve (mean squared
+//! distance), and only if the angle between the arms measured further out, over `[L, 2L − ε]`,
+//! is about the same (straight arms; on a circular arc it grows ≈ 1.8×), and only if a disc
+//! at the apex holds at least 30 % of the input points of discs on the arms (two corners closer than the window, as at the end of a
+//! narrow bar, make the arms meet far outside the points). Both reject smooth bends of high curvature. An accepted corner replaces the vertices within `ε` of it by the
+//! intersection. `ε = max(2h, 1.5·r)` and `L = ε + max(3h, 2·r)`, with `r` the inscribed
+//! radius at the vertex and `h` the cell side.
+//!
+//! **Open ends.** At a terminal end with tangent `t`, the input points within `max(3h, 2r)` of
+//! the end vertex are projected on `t`; the end moves along `t` to the 90th percentile of the
+//! positive projections.
+//!
+//! Cost O(V·w + points near candidates), `w` the window size in vertices.
+
+use crate::geom::Point;
+use crate::stages::components::Components;
+use crate::stages::grid::OccupancyGrid;
+use crate::stages::projection::CurveSet;
+
+/// Parameters of corner restoration and end extension.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[non_exhaustive]
+pub struct CornerParams {
+    /// Restore corners. Default `true`.
+    pub restore_corners: bool,
+    /// Smallest angle between the two arm lines of a corner, degrees. Default 25.
+    pub min_angle_deg: f64,
+    /// Extend open ends to the end of their points. Default `true`.
+    pub extend_ends: bool,
+}
+
+impl CornerParams {
+    /// Default of [`CornerParams::min_angle_deg`].
+    pub const DEFAULT_MIN_ANGLE_DEG: f64 = 25.0;
+}
+
+impl Default for CornerParams {
+    fn default() -> Self {
+        CornerParams {
+            restore_corners: true,
+            min_angle_deg: Self::DEFAULT_MIN_ANGLE_DEG,
+            extend_ends: true,
+        }
+    }
+}
+
+/// What the stage did.
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct CornerReport {
+    /// Corners restored.
+    pub corners: usize,
+    /// Candidates rejected by the point test.
+    pub rejected: usize,
+    /// Open ends extended.
+    pub ends_extended: usize,
+}
+
+/// The input points (after outlier removal) with their grid index, for local queries.
+pub struct PointIndex<'a> {
+    /// Unit-box points.
+    pub points: &'a [Point],
+    /// The grid bucketing them.
+    pub grid: &'a OccupancyGrid,
+    /// Valid cells (points in void cells are outliers).
+    pub comps: &'a Components,
+}
+
+impl PointIndex<'_> {
+    /// Calls `f` for every kept point within `r` of `q`.
+    pub fn for_each_near(&self, q: Point, r: f64, mut f: impl FnMut(Point)) {
+        let g = self.grid;
+        let lo = g.to_grid(Point::new(q.x - r, q.y - r));
+        let hi = g.to_grid(Point::new(q.x + r, q.y + r));
+        let i0 = lo.x.floor().max(0.0) as usize;
+        let j0 = lo.y.floor().max(0.0) as usize;
+        let i1 = (hi.x.floor().max(0.0) as usize).min(g.nx - 1);
+        let j1 = (hi.y.floor().max(0.0) as usize).min(g.ny - 1);
+        let r2 = r * r;
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let c = g.index(i, j);
+                if self.comps.labels[c] == 0 {
+                    continue;
+                }
+                for &pi in g.points_in(c) {
+                    let p = self.points[pi as usize];
+                    if p.dist2(q) < r2 {
+                        f(p);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Radius, in cells, of the discs of the apex density test (or twice the better model's RMS
+/// residual, if larger).
+const APEX_REACH_CELLS: f64 = 1.5;
+
+/// The disc at an accepted apex holds at least this fraction of the points of discs on its
+/// arms.
+const APEX_DENSITY: f64 = 0.3;
+
+/// Scale test: with arms twice as long, a corner's angle may grow at most by this factor
+/// plus [`SCALE_SLACK_DEG`] (a circular arc's angle doubles).
+const SCALE_GROWTH: f64 = 1.25;
+/// Slack of the scale test, degrees (noise in the fitted directions).
+const SCALE_SLACK_DEG: f64 = 5.0;
+
+/// Total-least-squares line through `pts`: (centroid, unit direction), or `None`.
+fn fit_line(pts: &[Point]) -> Option<(Point, Point)> {
+    if pts.len() < 2 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let c = pts.iter().fold(Point::ZERO, |a, &p| a + p) / n;
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for p in pts {
+        let d = *p - c;
+        sxx += d.x * d.x;
+        sxy += d.x * d.y;
+        syy += d.y * d.y;
+    }
+    let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    Some((c, Point::new(theta.cos(), theta.sin())))
+}
+
+/// Intersection of two lines given as (point, direction).
+fn intersect(a: (Point, Point), b: (Point, Point)) -> Option<Point> {
+    let den = a.1.cross(b.1);
+    if den.abs() < 1e-9 {
+        return None;
+    }
+    let t = (b.0 - a.0).cross(b.1) / den;
+    Some(a.0 + a.1 * t)
+}
+
+/// Squared distance from `p` to the polyline `poly` (open).
+fn dist2_polyline(p: Point, poly: &[Point]) -> f64 {
+    poly.windows(2)
+        .map(|w| p.dist_to_segment(w[0], w[1]).powi(2))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Restores corners and extends open ends of every curve of `set` (unit-box coordinates).
+pub fn refine(
+    set: &CurveSet,
+    radius: &[f64],
+    index: &PointIndex,
+    h: f64,
+    p: &CornerParams,
+) -> (CurveSet, CornerReport) {
+    let mut report = CornerReport::default();
+    let inc = set.incidence();
+    let mut out = CurveSet {
+        vertices: set.vertices.clone(),
+        curves: Vec::with_capacity(set.curves.len()),
+    };
+    for c in &set.curves {
+        let mut verts = c.verts.clone();
+        if p.restore_corners {
+            verts = restore(&mut out.vertices, &verts, c.closed, radius, &inc, index, h, p, &mut report);
+        }
+        out.curves.push(crate::stages::projection::CurveRef {
+            segment: c.segment,
+            verts,
+            closed: c.closed,
+        });
+    }
+    if p.extend_ends {
+        for ci in 0..out.curves.len() {
+            let c = out.curves[ci].clone();
+            if c.closed || c.verts.len() < 3 {
+                continue;
+            }
+            for end in [0usize, c.verts.len() - 1] {
+                let v = c.verts[end] as usize;
+                if inc[v] != 1 {
+                    continue;
+                }
+                let inner = if end == 0 { &c.verts[1..] } else { &c.verts[..end] };
+                let e = out.vertices[v];
+                // Tangent from the end over about two radii of arc.
+                let r = radius.get(v).copied().unwrap_or(h).max(h);
+                let reach = (2.0 * r).max(3.0 * h);
+                let mut prev = e;
+                let mut acc = 0.0;
+                let order: Vec<u32> = if end == 0 {
+                    inner.to_vec()
+                } else {
+                    inner.iter().rev().copied().collect()
+                };
+                for &w in &order {
+                    let q = out.vertices[w as usize];
+                    acc += q.dist(prev);
+                    prev = q;
+                    if acc >= reach {
+                        break;
+                    }
+                }
+                let Some(t) = (e - prev).normalized() else { continue };
+                let mut proj: Vec<f64> = Vec::new();
+                index.for_each_near(e, reach, |q| {
+                    let s = (q - e).dot(t);
+                    if s > 0.0 {
+                        proj.push(s);
+                    }
+                });
+                if proj.len() < 3 {
+                    continue;
+                }
+                proj.sort_by(f64::total_cmp);
+                let s = proj[(0.9 * (proj.len() - 1) as f64) as usize];
+                if s > 0.25 * h {
+                    out.vertices[v] = e + t * s;
+                    report.ends_extended += 1;
+                }
+            }
+        }
+    }
+    (out, report)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn restore(
+    pos: &mut [Point],
+    verts: &[u32],
+    closed: bool,
+    radius: &[f64],
+    inc: &[u32],
+    index: &PointIndex,
+    h: f64,
+    p: &CornerParams,
+    report: &mut CornerReport,
+) -> Vec<u32> {
+    let n = verts.len();
+    if n < 8 {
+        return verts.to_vec();
+    }
+    let at = |k: isize| -> usize {
+        if closed {
+            k.rem_euclid(n as isize) as usize
+        } else {
+            k.clamp(0, n as isize - 1) as usize
+        }
+    };
+    // Cumulative arc length (closed: of the unrolled sequence).
+    let mut s = vec![0.0; n + 1];
+    for k in 0..n {
+        let next = if k + 1 < n { verts[k + 1] } else if closed { verts[0] } else { verts[k] };
+        s[k + 1] = s[k] + pos[verts[k] as usize].dist(pos[next as usize]);
+    }
+    let total = s[n];
+    // Arc distance from k to k + o (o may be negative), following the curve.
+    let arc = |k: usize, o: isize| -> f64 {
+        let j = k as isize + o;
+        if closed {
+            let jj = j.rem_euclid(n as isize) as usize;
+            let d = s[jj] - s[k] + if j >= n as isize { total } else if j < 0 { -total } else { 0.0 };
+            d.abs()
+        } else {
+            let jj = j.clamp(0, n as isize - 1) as usize;
+            (s[jj] - s[k]).abs()
+        }
+    };
+    let min_cos = p.min_angle_deg.to_radians().cos();
+    let mut angle = vec![0.0f64; n];
+    let mut cand: Vec<Option<(Point, f64, f64, Point, Point)>> = vec![None; n];
+    for k in 0..n {
+        let v = verts[k] as usize;
+        if inc[v] >= 3 {
+            continue;
+        }
+        let r = radius.get(v).copied().unwrap_or(h);
+        let eps = (2.0 * h).max(1.5 * r);
+        let len = eps + (3.0 * h).max(2.0 * r);
+        if !closed && (s[k] < len || total - s[k] < len) {
+            continue;
+        }
+        if closed && total < 4.0 * len {
+            continue;
+        }
+        // Oriented total-least-squares lines of the arms over the arc window [lo, hi] each side.
+        let arms = |lo: f64, hi: f64| -> Option<((Point, Point), (Point, Point))> {
+            let side = |sign: isize| {
+                let mut pts = Vec::new();
+                let mut o = 1isize;
+                while (o as usize) < n {
+                    let j = k as isize + sign * o;
+                    if !closed && (j < 0 || j >= n as isize) {
+                        break;
+                    }
+                    let d = arc(k, sign * o);
+                    if d > hi {
+                        break;
+                    }
+                    if d >= lo {
+                        pts.push(pos[verts[at(j)] as usize]);
+                    }
+                    o += 1;
+                }
+                pts
+            };
+            let (before, after) = (side(-1), side(1));
+            if before.len() < 3 || after.len() < 3 {
+                return None;
+            }
+            let (la, lb) = (fit_line(&before)?, fit_line(&after)?);
+            // Orient both directions along the curve.
+            let da = if (before[0] - before[before.len() - 1]).dot(la.1) > 0.0 { la.1 } else { -la.1 };
+            let db = if (after[after.len() - 1] - after[0]).dot(lb.1) > 0.0 { lb.1 } else { -lb.1 };
+            Some(((la.0, da), (lb.0, db)))
+        };
+        let Some((la, lb)) = arms(eps, len) else { continue };
+        let cos = la.1.dot(lb.1);
+        if cos > min_cos {
+            continue;
+        }
+        let Some(x) = intersect(la, lb) else { continue };
+        if x.dist(pos[v]) > 2.0 * eps {
+            continue;
+        }
+        // Scale test: the angle between the arms measured further out, over [len, 2·len − eps],
+        // stays the same at a corner (straight arms) and grows on a smooth bend (by the ratio of
+        // the windows' mid-arcs, (3·len − eps)/(len + eps) ≈ 1.8 on a circular arc).
+        if let Some((la2, lb2)) = arms(len, 2.0 * len - eps) {
+            let a1 = cos.clamp(-1.0, 1.0).acos();
+            let a2 = la2.1.dot(lb2.1).clamp(-1.0, 1.0).acos();
+            if a2 > SCALE_GROWTH * a1 + SCALE_SLACK_DEG.to_radians() {
+                continue;
+            }
+        }
+        angle[k] = cos.clamp(-1.0, 1.0).acos();
+        cand[k] = Some((x, eps, len, la.0, lb.0));
+    }
+    // Local maxima of the angle within ±eps.
+    let mut remove = vec![false; n];
+    let mut replace: Vec<(usize, Point)> = Vec::new();
+    for k in 0..n {
+        let Some((x, eps, len, arm_a, arm_b)) = cand[k] else { continue };
+        let mut is_max = true;
+        let mut o = 1isize;
+        while (o as usize) < n && arc(k, o) <= eps {
+            for kk in [at(k as isize + o), at(k as isize - o)] {
+                if angle[kk] > angle[k] || (angle[kk] == angle[k] && kk < k) {
+                    is_max = false;
+                }
+            }
+            o += 1;
+        }
+        if !is_max {
+            continue;
+        }
+        // Model test on the input points near the corner: the local curve over ±len, in order.
+        let reach = |sign: isize| {
+            let mut o = 0isize;
+            while ((o + 1) as usize) < n && arc(k, sign * (o + 1)) <= len {
+                o += 1;
+            }
+            o
+        };
+        let (back, fwd) = (reach(-1), reach(1));
+        if closed && back + fwd + 1 > n as isize {
+            continue;
+        }
+        let ordered: Vec<Point> = (-back..=fwd)
+            .map(|o| pos[verts[at(k as isize + o)] as usize])
+            .collect();
+        let first = ordered[0];
+        let last = ordered[ordered.len() - 1];
+        let corner_model = [first, x, last];
+        // Squared distances are capped at eps²: points of other parts of the shape that fall
+        // in the disc (the far side of a narrow bar) are far from both models and must not
+        // decide between them.
+        let cap = eps * eps;
+        let (mut e_curve, mut e_corner, mut m) = (0.0, 0.0, 0usize);
+        index.for_each_near(x, len, |q| {
+            let (a, b) = (dist2_polyline(q, &ordered), dist2_polyline(q, &corner_model));
+            if a < cap || b < cap {
+                e_curve += a.min(cap);
+                e_corner += b.min(cap);
+                m += 1;
+            }
+        });
+        if std::env::var_os("RECURVE_DEBUG_CORNERS").is_some() {
+            eprintln!(
+                "corner at ({:.4},{:.4}) angle {:.0} apex {:.2}h eps {:.2}h pts {m} e_curve {:.3e} e_corner {:.3e}",
+                x.x,
+                x.y,
+                angle[k].to_degrees(),
+                x.dist(pos[verts[k] as usize]) / h,
+                eps / h,
+                e_curve,
+                e_corner
+            );
+        }
+        // The apex must lie on the data: a disc around it holds about as many input points as
+        // discs on the arms (both cover about two radii of curve), not just a noise tail. Two
+        // corners closer than the arm window (the end of a narrow bar) make the fitted arms
+        // meet far outside the points.
+        let rms = (e_curve.min(e_corner) / m.max(1) as f64).sqrt();
+        let rho = (APEX_REACH_CELLS * h).max(2.0 * rms);
+        let count = |q: Point| {
+            let mut c = 0usize;
+            index.for_each_near(q, rho, |_| c += 1);
+            c as f64
+        };
+        let (cx, ca, cb) = (count(x), count(arm_a), count(arm_b));
+        let near_apex = cx >= APEX_DENSITY * 0.5 * (ca + cb);
+        if std::env::var_os("RECURVE_DEBUG_CORNERS").is_some() {
+            eprintln!("  apex density {cx} arms {ca} {cb} rho {:.2}h", rho / h);
+        }
+        if m < 5 || e_corner >= e_curve || !near_apex {
+            report.rejected += 1;
+            continue;
+        }
+        report.corners += 1;
+        let mut o = 1isize;
+        while (o as usize) < n && arc(k, o) < eps {
+            remove[at(k as isize + o)] = true;
+            remove[at(k as isize - o)] = true;
+            o += 1;
+        }
+        replace.push((k, x));
+    }
+    for &(k, x) in &replace {
+        remove[k] = false;
+        pos[verts[k] as usize] = x;
+    }
+    // Never remove a shared vertex or an end.
+    let mut kept = Vec::with_capacity(n);
+    for k in 0..n {
+        let v = verts[k];
+        if remove[k] && inc[v as usize] == 2 && !(!closed && (k == 0 || k + 1 == n)) {
+            continue;
+        }
+        kept.push(v);
+    }
+    if kept.len() < if closed { 3 } else { 2 } {
+        return verts.to_vec();
+    }
+    kept
+}
