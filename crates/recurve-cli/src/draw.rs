@@ -20,14 +20,24 @@ fn xy(p: Point) -> Xy {
 
 fn points_layer(pts: &[Point]) -> (Shape, Style) {
     let r = if pts.len() > 20_000 { 0.8 } else { 1.4 };
-    (Shape::Points(pts.iter().map(|&p| xy(p)).collect()), Style::points(palette::POINTS, r))
+    (
+        Shape::Points(pts.iter().map(|&p| xy(p)).collect()),
+        Style::points(palette::POINTS, r),
+    )
 }
 
 fn curve_layers(panel: &mut Panel, curves: &[Polyline], width: f32) {
     for (i, c) in curves.iter().enumerate() {
-        let color = if curves.len() == 1 { palette::CURVE } else { palette::curve_color(i) };
+        let color = if curves.len() == 1 {
+            palette::CURVE
+        } else {
+            palette::curve_color(i)
+        };
         panel.push(
-            Shape::Polyline { points: c.points.iter().map(|&p| xy(p)).collect(), closed: c.closed },
+            Shape::Polyline {
+                points: c.points.iter().map(|&p| xy(p)).collect(),
+                closed: c.closed,
+            },
             Style::line(color, width),
         );
     }
@@ -36,7 +46,10 @@ fn curve_layers(panel: &mut Panel, curves: &[Polyline], width: f32) {
 fn truth_layers(panel: &mut Panel, truth: &[Polyline]) {
     for c in truth {
         panel.push(
-            Shape::Polyline { points: c.points.iter().map(|&p| xy(p)).collect(), closed: c.closed },
+            Shape::Polyline {
+                points: c.points.iter().map(|&p| xy(p)).collect(),
+                closed: c.closed,
+            },
             Style::line(palette::with_alpha(palette::TRUTH, 200), 3.0),
         );
     }
@@ -45,7 +58,12 @@ fn truth_layers(panel: &mut Panel, truth: &[Polyline]) {
 fn graph_segments(g: &Graph, t: &Transform) -> Vec<[Xy; 2]> {
     g.edges
         .iter()
-        .map(|e| [xy(t.inverse(g.pos[e[0] as usize])), xy(t.inverse(g.pos[e[1] as usize]))])
+        .map(|e| {
+            [
+                xy(t.inverse(g.pos[e[0] as usize])),
+                xy(t.inverse(g.pos[e[1] as usize])),
+            ]
+        })
         .collect()
 }
 
@@ -53,7 +71,13 @@ fn set_polylines(set: &CurveSet, t: &Transform) -> Vec<Polyline> {
     set.curves
         .iter()
         .map(|c| {
-            Polyline::new(c.verts.iter().map(|&v| t.inverse(set.vertices[v as usize])).collect(), c.closed)
+            Polyline::new(
+                c.verts
+                    .iter()
+                    .map(|&v| t.inverse(set.vertices[v as usize]))
+                    .collect(),
+                c.closed,
+            )
         })
         .collect()
 }
@@ -84,43 +108,98 @@ pub fn figure(
 
         panels.push(Panel::new(format!("input: {} points", pts.len())).layer(s.clone(), st));
 
-        let mut p = Panel::new(format!("grid d={} + segments ({} kept, {} removed)", grid.depth, comps.segments.len(), comps.removed_segments));
+        let mut p = Panel::new(format!(
+            "grid d={} + segments ({} kept, {} removed)",
+            grid.depth,
+            comps.segments.len(),
+            comps.removed_segments
+        ));
         let occupied: Vec<[i64; 2]> = (0..grid.counts.len())
             .filter(|&c| grid.counts[c] > 0 && comps.labels[c] == 0)
             .map(|c| [(c % grid.nx) as i64, (c / grid.nx) as i64])
             .collect();
-        p.push(Shape::Cells { origin, cell, cells: occupied }, Style::cells([150, 150, 150, 120]));
+        p.push(
+            Shape::Cells {
+                origin,
+                cell,
+                cells: occupied,
+            },
+            Style::cells([150, 150, 150, 120]),
+        );
         for seg in &comps.segments {
-            let cells = seg.cells.iter().map(|&c| [(c as usize % grid.nx) as i64, (c as usize / grid.nx) as i64]).collect();
-            p.push(Shape::Cells { origin, cell, cells }, Style::cells(palette::with_alpha(palette::curve_color(seg.id as usize - 1), 150)));
+            let cells = seg
+                .cells
+                .iter()
+                .map(|&c| [(c as usize % grid.nx) as i64, (c as usize / grid.nx) as i64])
+                .collect();
+            p.push(
+                Shape::Cells {
+                    origin,
+                    cell,
+                    cells,
+                },
+                Style::cells(palette::with_alpha(
+                    palette::curve_color(seg.id as usize - 1),
+                    150,
+                )),
+            );
         }
         panels.push(p);
 
         let mut p = Panel::new("contours: traced (grey), smoothed (red)");
         for sb in &bounds.segments {
             for c in std::iter::once(&sb.outer).chain(&sb.holes) {
-                let pts = c.verts.iter().map(|v| xy(t.inverse(grid.vertex_pos(v[0] as f64, v[1] as f64)))).collect();
-                p.push(Shape::Polyline { points: pts, closed: true }, Style::line([120, 120, 120, 255], 1.0));
+                let pts = c
+                    .verts
+                    .iter()
+                    .map(|v| xy(t.inverse(grid.vertex_pos(v[0] as f64, v[1] as f64))))
+                    .collect();
+                p.push(
+                    Shape::Polyline {
+                        points: pts,
+                        closed: true,
+                    },
+                    Style::line([120, 120, 120, 255], 1.0),
+                );
             }
         }
         for sp in &smooth.segments {
             for poly in &sp.polygons {
                 let pts = poly.verts.iter().map(|&v| xy(t.inverse(v))).collect();
-                let color = if poly.is_outer { palette::CURVE } else { [40, 90, 220, 255] };
-                p.push(Shape::Polyline { points: pts, closed: true }, Style::line(color, 1.2));
+                let color = if poly.is_outer {
+                    palette::CURVE
+                } else {
+                    [40, 90, 220, 255]
+                };
+                p.push(
+                    Shape::Polyline {
+                        points: pts,
+                        closed: true,
+                    },
+                    Style::line(color, 1.2),
+                );
             }
         }
         panels.push(p);
 
-        let mut p = Panel::new(format!("Voronoi skeleton: {} vertices", skel.vertex_count()));
+        let mut p = Panel::new(format!(
+            "Voronoi skeleton: {} vertices",
+            skel.vertex_count()
+        ));
         for sk in &skel.segments {
-            p.push(Shape::Segments(graph_segments(&sk.graph, &t)), Style::line(palette::SKELETON, 1.0));
+            p.push(
+                Shape::Segments(graph_segments(&sk.graph, &t)),
+                Style::line(palette::SKELETON, 1.0),
+            );
         }
         panels.push(p);
 
         let mut p = Panel::new(format!("pruned: {} vertices; paths", pruned.vertex_count()));
         for sk in &skel.segments {
-            p.push(Shape::Segments(graph_segments(&sk.graph, &t)), Style::line([200, 200, 200, 255], 1.0));
+            p.push(
+                Shape::Segments(graph_segments(&sk.graph, &t)),
+                Style::line([200, 200, 200, 255], 1.0),
+            );
         }
         curve_layers(&mut p, &set_polylines(&initial.skeleton, &t), 1.6);
         panels.push(p);
@@ -129,15 +208,27 @@ pub fn figure(
         curve_layers(&mut p, &set_polylines(&initial.curves, &t), 1.4);
         panels.push(p);
 
-        let mut p = Panel::new(format!("feature-preserving smoothing: {} curves", fin.curves.len())).layer(s, st);
+        let mut p = Panel::new(format!(
+            "feature-preserving smoothing: {} curves",
+            fin.curves.len()
+        ))
+        .layer(s, st);
         truth_layers(&mut p, truth);
         curve_layers(&mut p, curves, 1.6);
         panels.push(p);
-        return Ok(Figure { panels, columns: 4, panel_px: width.min(600) });
+        return Ok(Figure {
+            panels,
+            columns: 4,
+            panel_px: width.min(600),
+        });
     }
     let mut p = Panel::new(format!("{} points, {} curves", pts.len(), curves.len())).layer(s, st);
     truth_layers(&mut p, truth);
     curve_layers(&mut p, curves, 1.8);
     panels.push(p);
-    Ok(Figure { panels, columns: 1, panel_px: width })
+    Ok(Figure {
+        panels,
+        columns: 1,
+        panel_px: width,
+    })
 }

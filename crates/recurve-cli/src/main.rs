@@ -1,8 +1,10 @@
 //! `recurve`: reconstruct curves from scattered 2D points, and look at the result.
 
+mod draw;
+// A small drawing toolkit; the current figures do not use every style and shape it offers.
+#[allow(dead_code)]
 mod render;
 mod stages_io;
-mod draw;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
@@ -11,7 +13,11 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
-#[command(name = "recurve", version, about = "Robust reconstruction of 2D curves from scattered noisy points")]
+#[command(
+    name = "recurve",
+    version,
+    about = "Robust reconstruction of 2D curves from scattered noisy points"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -23,6 +29,26 @@ enum Command {
     Reconstruct(ReconstructArgs),
     /// Draw the input points and the curves (and optionally every stage) to SVG or PNG.
     Render(RenderArgs),
+    /// Score a reconstruction: Hausdorff and friends against a truth, fidelity to the points.
+    Eval(EvalArgs),
+}
+
+#[derive(clap::Args)]
+struct EvalArgs {
+    /// The reconstruction (JSON of `reconstruct`, or plain-text polylines).
+    recon: PathBuf,
+    /// Ground-truth curves (`truth.json`: `{"curves": [...], "corners": [...]}`).
+    #[arg(long)]
+    truth: Option<PathBuf>,
+    /// The input points, for fidelity and coverage figures.
+    #[arg(long)]
+    points: Option<PathBuf>,
+    /// The case's `meta.json` (noise level and outlier count, used to estimate inliers).
+    #[arg(long)]
+    meta: Option<PathBuf>,
+    /// Print every metric as JSON instead of a table.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(clap::Args)]
@@ -81,6 +107,7 @@ fn main() {
     let r = match cli.command {
         Command::Reconstruct(a) => reconstruct(a),
         Command::Render(a) => render_cmd(a),
+        Command::Eval(a) => eval_cmd(a),
     };
     if let Err(e) = r {
         eprintln!("recurve: error: {e:#}");
@@ -92,7 +119,9 @@ fn main() {
 pub(crate) fn read_points(path: &Path) -> Result<Vec<Point>> {
     let bytes = if path.as_os_str() == "-" {
         let mut b = Vec::new();
-        std::io::stdin().read_to_end(&mut b).context("reading standard input")?;
+        std::io::stdin()
+            .read_to_end(&mut b)
+            .context("reading standard input")?;
         b
     } else {
         std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?
@@ -103,9 +132,14 @@ pub(crate) fn read_points(path: &Path) -> Result<Vec<Point>> {
 fn reconstruct(a: ReconstructArgs) -> Result<()> {
     let pts = read_points(&a.input)?;
     if pts.is_empty() {
-        bail!("{}: no points (the file is empty or has only comments)", a.input.display());
+        bail!(
+            "{}: no points (the file is empty or has only comments)",
+            a.input.display()
+        );
     }
-    let mut params = Params::default().with_xi(a.xi).with_iterations(a.iterations);
+    let mut params = Params::default()
+        .with_xi(a.xi)
+        .with_iterations(a.iterations);
     if let Some(d) = a.depth {
         params = params.with_depth(d);
     }
@@ -122,7 +156,11 @@ fn reconstruct(a: ReconstructArgs) -> Result<()> {
     }
     let json = recurve::io::json::to_json(&rec);
     match &a.output {
-        Some(p) => std::fs::write(p, json + "\n").with_context(|| format!("cannot write {}", p.display()))?,
+        Some(p) => {
+            create_parent(p)?;
+            std::fs::write(p, json + "\n")
+                .with_context(|| format!("cannot write {}", p.display()))?
+        }
         None => {
             let mut out = std::io::stdout().lock();
             writeln!(out, "{json}").context("writing standard output")?;
@@ -133,16 +171,77 @@ fn reconstruct(a: ReconstructArgs) -> Result<()> {
 
 fn render_cmd(a: RenderArgs) -> Result<()> {
     let pts = read_points(&a.input)?;
-    let text = std::fs::read_to_string(&a.recon).with_context(|| format!("cannot read {}", a.recon.display()))?;
+    let text = std::fs::read_to_string(&a.recon)
+        .with_context(|| format!("cannot read {}", a.recon.display()))?;
     let curves = stages_io::read_curves(&text).with_context(|| format!("{}", a.recon.display()))?;
     let truth = match &a.truth {
         Some(p) => {
-            let t = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+            let t = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read {}", p.display()))?;
             stages_io::read_curves(&t).with_context(|| format!("{}", p.display()))?
         }
         None => Vec::new(),
     };
     let fig = draw::figure(&pts, &curves, &truth, a.stages.as_deref(), a.width)?;
-    render::write(&fig, &a.output).with_context(|| format!("cannot write {}", a.output.display()))?;
+    create_parent(&a.output)?;
+    render::write(&fig, &a.output)
+        .with_context(|| format!("cannot write {}", a.output.display()))?;
+    Ok(())
+}
+
+/// Creates the directory an output file goes into, if needed.
+fn create_parent(path: &Path) -> Result<()> {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => std::fs::create_dir_all(d)
+            .with_context(|| format!("cannot create directory {}", d.display())),
+        _ => Ok(()),
+    }
+}
+
+fn read_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
+}
+
+fn eval_cmd(a: EvalArgs) -> Result<()> {
+    use recurve::metrics;
+    let recon = metrics::parse_recon(&read_text(&a.recon)?)
+        .with_context(|| format!("{}", a.recon.display()))?;
+    let truth = match &a.truth {
+        Some(p) => Some(
+            metrics::load_truth_json(&read_text(p)?).with_context(|| format!("{}", p.display()))?,
+        ),
+        None => None,
+    };
+    let points = match &a.points {
+        Some(p) => read_points(p)?,
+        None => Vec::new(),
+    };
+    let info = match &a.meta {
+        Some(p) => metrics::CaseInfo::from_meta_json(&read_text(p)?),
+        None => metrics::CaseInfo::default(),
+    };
+    let report = metrics::evaluate(&recon, truth.as_ref(), &points, &info)
+        .with_context(|| format!("scoring {}", a.recon.display()))?;
+    let value = serde_json::to_value(&report).context("serializing the report")?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&value).context("serializing the report")?
+        );
+        return Ok(());
+    }
+    if let serde_json::Value::Object(map) = &value {
+        for (k, v) in map {
+            if k == "details" {
+                continue;
+            }
+            match v {
+                serde_json::Value::Number(n) if n.is_f64() => {
+                    println!("{k:>20}: {:.6}", n.as_f64().unwrap_or(f64::NAN))
+                }
+                other => println!("{k:>20}: {other}"),
+            }
+        }
+    }
     Ok(())
 }

@@ -31,11 +31,15 @@ fn put<T: serde::Serialize>(dir: &Path, name: &str, value: &T) -> Result<()> {
 /// coordinates except `11-curves.json`; `01-normalize.json` holds the transform back.
 pub fn write_stages(rec: &Reconstruction, dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    put(dir, FILES[0], &serde_json::json!({
-        "transform": rec.normalized.transform,
-        "extent": rec.normalized.extent,
-        "depth_choice": rec.depth_choice,
-    }))?;
+    put(
+        dir,
+        FILES[0],
+        &serde_json::json!({
+            "transform": rec.normalized.transform,
+            "extent": rec.normalized.extent,
+            "depth_choice": rec.depth_choice,
+        }),
+    )?;
     put(dir, FILES[1], &rec.grid)?;
     put(dir, FILES[2], &rec.components)?;
     put(dir, FILES[3], &rec.boundaries)?;

@@ -10,11 +10,11 @@ use crate::stages::density::{self, DepthChoice};
 use crate::stages::grid::{self, OccupancyGrid};
 use crate::stages::medial_axis::{self, Skeleton};
 use crate::stages::normalize::{self, Normalized};
-use crate::stages::{corners, normals};
 use crate::stages::partition::{self, Paths};
 use crate::stages::projection::{self, CurveSet, InitialCurves};
 use crate::stages::prune::{self, PrunedSkeleton};
 use crate::stages::smooth::{self, SmoothedBoundaries};
+use crate::stages::{corners, normals};
 use std::time::Instant;
 
 /// The values actually used for the paper's parameters (derived ones included).
@@ -167,7 +167,10 @@ impl Reconstruction {
         self.refined_curves.validate("corners")?;
         for c in &self.curves {
             if c.points.iter().any(|p| !p.is_finite()) {
-                return Err(crate::InvariantError::new("output", "non-finite output point"));
+                return Err(crate::InvariantError::new(
+                    "output",
+                    "non-finite output point",
+                ));
             }
         }
         Ok(())
@@ -216,12 +219,20 @@ impl Pipeline {
         };
         lap(&mut t.density);
 
-        let grid = grid::build(&normalized.points, normalized.extent, depth, p.grid.max_cells)?;
+        let grid = grid::build(
+            &normalized.points,
+            normalized.extent,
+            depth,
+            p.grid.max_cells,
+        )?;
         lap(&mut t.grid);
 
         let background = components::background_density(&normalized.points, normalized.extent);
         let components = components::segment_with(&grid, p, background);
-        let (tau, fill) = (components.tau, p.segment.fill_holes_below.unwrap_or(components.tau));
+        let (tau, fill) = (
+            components.tau,
+            p.segment.fill_holes_below.unwrap_or(components.tau),
+        );
         lap(&mut t.components);
 
         let boundaries = boundary::trace(&components);
@@ -259,8 +270,13 @@ impl Pipeline {
             grid: &grid,
             comps: &components,
         };
-        let (refined_curves, corner_report) =
-            corners::refine(&smoothed_curves, &initial.radius, &index, grid.h, &p.corners);
+        let (refined_curves, corner_report) = corners::refine(
+            &smoothed_curves,
+            &initial.radius,
+            &index,
+            grid.h,
+            &p.corners,
+        );
         lap(&mut t.corners);
 
         let curves = to_output(&refined_curves, &normalized);

@@ -142,7 +142,7 @@ fn check_case(dir: &Path, worst: &mut Worst) -> Vec<String> {
     let (gd, wd) = (got["diag"].as_f64(), expected["diag"].as_f64());
     if gd
         .zip(wd)
-        .map_or(true, |(g, w)| (g - w).abs() > 1e-12 * w.abs())
+        .is_none_or(|(g, w)| (g - w).abs() > 1e-12 * w.abs())
     {
         bad.push(format!("diag: got {gd:?}, expected {wd:?}"));
     }

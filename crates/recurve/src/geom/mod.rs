@@ -2,11 +2,11 @@
 //!
 //! This module depends on nothing else in the crate. All coordinates are `f64`.
 
-mod point;
 mod graph;
 pub(crate) mod kdtree;
+mod point;
 mod polyline;
 
-pub use point::{BBox, Point};
 pub use graph::Graph;
+pub use point::{BBox, Point};
 pub use polyline::Polyline;

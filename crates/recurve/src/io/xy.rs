@@ -49,7 +49,11 @@ pub fn parse_points_bytes(bytes: &[u8]) -> Result<Vec<Point>> {
     match std::str::from_utf8(bytes) {
         Ok(s) => parse_points(s),
         Err(e) => {
-            let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
+            let line = bytes[..e.valid_up_to()]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count()
+                + 1;
             Err(Error::Parse {
                 line,
                 message: "not UTF-8 text (is this a binary file?)".into(),

@@ -104,7 +104,7 @@ impl CurveSet {
                 n.saturating_sub(1)
             };
             nseg.push(count);
-            seg_curve.extend(std::iter::repeat(ci).take(count));
+            seg_curve.extend(std::iter::repeat_n(ci, count));
         }
         let m = a.len();
         let ab: Vec<Point> = a.iter().zip(&b).map(|(&p, &q)| q - p).collect();

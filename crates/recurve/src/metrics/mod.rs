@@ -538,7 +538,7 @@ pub fn evaluate(
             let (tci, ts) = truth.arc_position(thc[k].seg, thc[k].t);
             let a_true = truth.turning_angle(tci, ts, w);
             let err = hc[k].dist / d;
-            let hit = err <= CORNER_DIST_FRAC && a_true.map_or(true, |at| a_rec >= 0.5 * at);
+            let hit = err <= CORNER_DIST_FRAC && a_true.is_none_or(|at| a_rec >= 0.5 * at);
             per.push(CornerDetail {
                 corner: c,
                 err,

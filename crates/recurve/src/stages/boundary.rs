@@ -60,7 +60,10 @@ impl Boundaries {
             if !s.outer.is_outer() {
                 return Err(InvariantError::new(
                     "boundary",
-                    format!("segment {}: outer contour is not counter-clockwise", s.segment),
+                    format!(
+                        "segment {}: outer contour is not counter-clockwise",
+                        s.segment
+                    ),
                 ));
             }
             for c in std::iter::once(&s.outer).chain(&s.holes) {
@@ -263,8 +266,14 @@ mod tests {
                 .map(|_| {
                     (0..8)
                         .map(|_| {
-                            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                            if (seed >> 33) % 100 < 55 { '#' } else { '.' }
+                            seed = seed
+                                .wrapping_mul(6364136223846793005)
+                                .wrapping_add(1442695040888963407);
+                            if (seed >> 33) % 100 < 55 {
+                                '#'
+                            } else {
+                                '.'
+                            }
                         })
                         .collect()
                 })

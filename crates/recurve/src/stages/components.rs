@@ -88,7 +88,10 @@ impl Components {
             }
             for &c in &s.cells {
                 if self.labels.get(c as usize) != Some(&s.id) {
-                    return e(format!("cell {c} of segment {} is labelled otherwise", s.id));
+                    return e(format!(
+                        "cell {c} of segment {} is labelled otherwise",
+                        s.id
+                    ));
                 }
             }
             n += s.cells.len();
@@ -251,7 +254,12 @@ pub fn min_points_for(lambda: f64, tail: f64) -> u32 {
 
 /// Segments the cells of `grid` holding at least `min_points` points, removes segments with
 /// fewer than `tau` cells and fills enclosed holes smaller than `fill_holes_below` cells.
-pub fn segment(grid: &OccupancyGrid, tau: f64, fill_holes_below: f64, min_points: u32) -> Components {
+pub fn segment(
+    grid: &OccupancyGrid,
+    tau: f64,
+    fill_holes_below: f64,
+    min_points: u32,
+) -> Components {
     let (nx, ny) = (grid.nx, grid.ny);
     let min_points = min_points.max(1);
     let mut valid: Vec<bool> = grid.counts.iter().map(|&c| c >= min_points).collect();
@@ -284,7 +292,10 @@ pub fn segment(grid: &OccupancyGrid, tau: f64, fill_holes_below: f64, min_points
     let mut removed_segments = 0;
     let mut removed_points = 0;
     for (k, cells) in comps.into_iter().enumerate() {
-        let points: usize = cells.iter().map(|&c| grid.counts[c as usize] as usize).sum();
+        let points: usize = cells
+            .iter()
+            .map(|&c| grid.counts[c as usize] as usize)
+            .sum();
         if (cells.len() as f64) < tau {
             removed_segments += 1;
             removed_points += points;
@@ -375,9 +386,7 @@ mod tests {
 
     #[test]
     fn fills_small_holes_only() {
-        let g = grid_from(&[
-            "#######", "#.#####", "####..#", "####..#", "#######",
-        ]);
+        let g = grid_from(&["#######", "#.#####", "####..#", "####..#", "#######"]);
         let c = segment(&g, 1.0, 2.0, 1);
         c.validate().unwrap();
         assert_eq!(c.filled_cells, 1);

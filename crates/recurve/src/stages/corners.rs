@@ -120,6 +120,9 @@ const SCALE_GROWTH: f64 = 1.25;
 /// Slack of the scale test, degrees (noise in the fitted directions).
 const SCALE_SLACK_DEG: f64 = 5.0;
 
+/// A corner candidate: apex, `ε`, `L`, and the centroids of the two arms.
+type Candidate = (Point, f64, f64, Point, Point);
+
 /// Total-least-squares line through `pts`: (centroid, unit direction), or `None`.
 fn fit_line(pts: &[Point]) -> Option<(Point, Point)> {
     if pts.len() < 2 {
@@ -172,7 +175,17 @@ pub fn refine(
     for c in &set.curves {
         let mut verts = c.verts.clone();
         if p.restore_corners {
-            verts = restore(&mut out.vertices, &verts, c.closed, radius, &inc, index, h, p, &mut report);
+            verts = restore(
+                &mut out.vertices,
+                &verts,
+                c.closed,
+                radius,
+                &inc,
+                index,
+                h,
+                p,
+                &mut report,
+            );
         }
         out.curves.push(crate::stages::projection::CurveRef {
             segment: c.segment,
@@ -191,7 +204,11 @@ pub fn refine(
                 if inc[v] != 1 {
                     continue;
                 }
-                let inner = if end == 0 { &c.verts[1..] } else { &c.verts[..end] };
+                let inner = if end == 0 {
+                    &c.verts[1..]
+                } else {
+                    &c.verts[..end]
+                };
                 let e = out.vertices[v];
                 // Tangent from the end over about two radii of arc.
                 let r = radius.get(v).copied().unwrap_or(h).max(h);
@@ -211,7 +228,9 @@ pub fn refine(
                         break;
                     }
                 }
-                let Some(t) = (e - prev).normalized() else { continue };
+                let Some(t) = (e - prev).normalized() else {
+                    continue;
+                };
                 let mut proj: Vec<f64> = Vec::new();
                 index.for_each_near(e, reach, |q| {
                     let s = (q - e).dot(t);
@@ -260,7 +279,13 @@ fn restore(
     // Cumulative arc length (closed: of the unrolled sequence).
     let mut s = vec![0.0; n + 1];
     for k in 0..n {
-        let next = if k + 1 < n { verts[k + 1] } else if closed { verts[0] } else { verts[k] };
+        let next = if k + 1 < n {
+            verts[k + 1]
+        } else if closed {
+            verts[0]
+        } else {
+            verts[k]
+        };
         s[k + 1] = s[k] + pos[verts[k] as usize].dist(pos[next as usize]);
     }
     let total = s[n];
@@ -269,7 +294,14 @@ fn restore(
         let j = k as isize + o;
         if closed {
             let jj = j.rem_euclid(n as isize) as usize;
-            let d = s[jj] - s[k] + if j >= n as isize { total } else if j < 0 { -total } else { 0.0 };
+            let d = s[jj] - s[k]
+                + if j >= n as isize {
+                    total
+                } else if j < 0 {
+                    -total
+                } else {
+                    0.0
+                };
             d.abs()
         } else {
             let jj = j.clamp(0, n as isize - 1) as usize;
@@ -278,7 +310,7 @@ fn restore(
     };
     let min_cos = p.min_angle_deg.to_radians().cos();
     let mut angle = vec![0.0f64; n];
-    let mut cand: Vec<Option<(Point, f64, f64, Point, Point)>> = vec![None; n];
+    let mut cand: Vec<Option<Candidate>> = vec![None; n];
     for k in 0..n {
         let v = verts[k] as usize;
         if inc[v] >= 3 {
@@ -320,11 +352,21 @@ fn restore(
             }
             let (la, lb) = (fit_line(&before)?, fit_line(&after)?);
             // Orient both directions along the curve.
-            let da = if (before[0] - before[before.len() - 1]).dot(la.1) > 0.0 { la.1 } else { -la.1 };
-            let db = if (after[after.len() - 1] - after[0]).dot(lb.1) > 0.0 { lb.1 } else { -lb.1 };
+            let da = if (before[0] - before[before.len() - 1]).dot(la.1) > 0.0 {
+                la.1
+            } else {
+                -la.1
+            };
+            let db = if (after[after.len() - 1] - after[0]).dot(lb.1) > 0.0 {
+                lb.1
+            } else {
+                -lb.1
+            };
             Some(((la.0, da), (lb.0, db)))
         };
-        let Some((la, lb)) = arms(eps, len) else { continue };
+        let Some((la, lb)) = arms(eps, len) else {
+            continue;
+        };
         let cos = la.1.dot(lb.1);
         if cos > min_cos {
             continue;
@@ -350,7 +392,9 @@ fn restore(
     let mut remove = vec![false; n];
     let mut replace: Vec<(usize, Point)> = Vec::new();
     for k in 0..n {
-        let Some((x, eps, len, arm_a, arm_b)) = cand[k] else { continue };
+        let Some((x, eps, len, arm_a, arm_b)) = cand[k] else {
+            continue;
+        };
         let mut is_max = true;
         let mut o = 1isize;
         while (o as usize) < n && arc(k, o) <= eps {
@@ -388,7 +432,10 @@ fn restore(
         let cap = eps * eps;
         let (mut e_curve, mut e_corner, mut m) = (0.0, 0.0, 0usize);
         index.for_each_near(x, len, |q| {
-            let (a, b) = (dist2_polyline(q, &ordered), dist2_polyline(q, &corner_model));
+            let (a, b) = (
+                dist2_polyline(q, &ordered),
+                dist2_polyline(q, &corner_model),
+            );
             if a < cap || b < cap {
                 e_curve += a.min(cap);
                 e_corner += b.min(cap);

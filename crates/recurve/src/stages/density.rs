@@ -22,10 +22,10 @@
 //!
 //! Cost: the k-NN pass plus one O(N + G) binning per scale.
 
+use crate::geom::kdtree::KdTree;
 use crate::geom::Point;
 use crate::params::Params;
 use crate::stages::{components, grid};
-use crate::geom::kdtree::KdTree;
 
 /// What the density scan measured and chose.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
@@ -99,7 +99,11 @@ pub fn knn_median(points: &[Point], k: usize) -> f64 {
 pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthChoice {
     let med = knn_median(points, 6);
     let clamp = |d: f64| (d.round() as usize).clamp(DEPTH_RANGE.0, DEPTH_RANGE.1);
-    let d0 = if med > 0.0 { clamp(1.0 / med) } else { DEPTH_RANGE.1 / 4 };
+    let d0 = if med > 0.0 {
+        clamp(1.0 / med)
+    } else {
+        DEPTH_RANGE.1 / 4
+    };
     let background = components::background_density(points, extent);
     let mut scan = Vec::new();
     let mut last = 0;
@@ -162,7 +166,9 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
             e.segments > 0
                 && e.hole_fraction < MAX_HOLE_FRACTION
                 && e.signal_points >= MIN_SIGNAL_RETAINED * best_signal
-                && scan.get(k + 1).is_some_and(|n| n.large_segments == e.large_segments)
+                && scan
+                    .get(k + 1)
+                    .is_some_and(|n| n.large_segments == e.large_segments)
         })
         .map(|k| scan[k].depth)
         .or_else(|| {

@@ -85,14 +85,22 @@ impl OccupancyGrid {
     pub fn validate(&self) -> Result<(), InvariantError> {
         let e = |m: String| Err(InvariantError::new("grid", m));
         if self.counts.len() != self.nx * self.ny {
-            return e(format!("{} counts for {}x{}", self.counts.len(), self.nx, self.ny));
+            return e(format!(
+                "{} counts for {}x{}",
+                self.counts.len(),
+                self.nx,
+                self.ny
+            ));
         }
         if self.start.len() != self.counts.len() + 1 {
             return e("start has the wrong length".into());
         }
         let total: u64 = self.counts.iter().map(|&c| c as u64).sum();
         if total != self.order.len() as u64 {
-            return e(format!("counts sum to {total}, {} points", self.order.len()));
+            return e(format!(
+                "counts sum to {total}, {} points",
+                self.order.len()
+            ));
         }
         for i in 0..self.nx {
             for j in [0, self.ny - 1] {
@@ -128,7 +136,12 @@ pub fn dimensions(depth: usize, extent: Point, max_cells: usize) -> Result<(usiz
 }
 
 /// Bins unit-box `points` into a grid of `depth` cells per side.
-pub fn build(points: &[Point], extent: Point, depth: usize, max_cells: usize) -> Result<OccupancyGrid> {
+pub fn build(
+    points: &[Point],
+    extent: Point,
+    depth: usize,
+    max_cells: usize,
+) -> Result<OccupancyGrid> {
     if depth == 0 {
         return Err(Error::InvalidParam {
             name: "depth",
@@ -180,7 +193,11 @@ mod tests {
 
     #[test]
     fn bins_with_padding_and_clamping() {
-        let pts = vec![Point::new(0.0, 0.0), Point::new(1.0, 0.5), Point::new(0.55, 0.25)];
+        let pts = vec![
+            Point::new(0.0, 0.0),
+            Point::new(1.0, 0.5),
+            Point::new(0.55, 0.25),
+        ];
         let g = build(&pts, Point::new(1.0, 0.5), 10, 1 << 20).unwrap();
         assert_eq!((g.nx, g.ny), (12, 7));
         g.validate().unwrap();

@@ -48,9 +48,9 @@ impl Skeleton {
     /// Checks every graph.
     pub fn validate(&self) -> Result<(), InvariantError> {
         for s in &self.segments {
-            s.graph
-                .validate()
-                .map_err(|m| InvariantError::new("skeleton", format!("segment {}: {m}", s.segment)))?;
+            s.graph.validate().map_err(|m| {
+                InvariantError::new("skeleton", format!("segment {}: {m}", s.segment))
+            })?;
         }
         Ok(())
     }
@@ -94,7 +94,11 @@ impl RowIndex {
                 }
             }
         }
-        RowIndex { y0: lo, inv_h, rows }
+        RowIndex {
+            y0: lo,
+            inv_h,
+            rows,
+        }
     }
 
     /// `true` when `q` is inside an odd number of polygons.
@@ -203,7 +207,11 @@ pub fn segment_skeleton(sp: &SegmentPolygons, h: f64, p: &SkeletonParams) -> Gra
 }
 
 /// Computes the skeleton of every segment.
-pub fn extract(smoothed: &SmoothedBoundaries, grid: &OccupancyGrid, p: &SkeletonParams) -> Skeleton {
+pub fn extract(
+    smoothed: &SmoothedBoundaries,
+    grid: &OccupancyGrid,
+    p: &SkeletonParams,
+) -> Skeleton {
     Skeleton {
         segments: smoothed
             .segments
@@ -235,8 +243,14 @@ mod tests {
         let sp = SegmentPolygons {
             segment: 1,
             polygons: vec![
-                Polygon { verts: circle(0.4, 200, true), is_outer: true },
-                Polygon { verts: circle(0.3, 150, false), is_outer: false },
+                Polygon {
+                    verts: circle(0.4, 200, true),
+                    is_outer: true,
+                },
+                Polygon {
+                    verts: circle(0.3, 150, false),
+                    is_outer: false,
+                },
             ],
         };
         let g = segment_skeleton(&sp, 0.01, &SkeletonParams::default());

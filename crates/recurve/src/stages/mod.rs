@@ -3,15 +3,15 @@
 //! Each stage is a pure function from typed inputs to a typed output; [`crate::Pipeline`]
 //! chains them and keeps every output in a [`crate::Reconstruction`].
 
-pub mod normalize;
+pub mod boundary;
+pub mod components;
+pub mod corners;
 pub mod density;
 pub mod grid;
-pub mod components;
-pub mod boundary;
-pub mod smooth;
 pub mod medial_axis;
-pub mod prune;
+pub mod normalize;
+pub mod normals;
 pub mod partition;
 pub mod projection;
-pub mod normals;
-pub mod corners;
+pub mod prune;
+pub mod smooth;

@@ -123,6 +123,9 @@ mod tests {
         let same = vec![Point::new(1.0, 1.0); 10];
         assert!(matches!(normalize(&same), Err(Error::TooFewPoints { .. })));
         let nan = vec![Point::new(0.0, 0.0), Point::new(f64::NAN, 1.0), Point::ZERO];
-        assert!(matches!(normalize(&nan), Err(Error::NonFinite { index: 1 })));
+        assert!(matches!(
+            normalize(&nan),
+            Err(Error::NonFinite { index: 1 })
+        ));
     }
 }

@@ -111,7 +111,10 @@ pub fn smooth_features(set: &CurveSet, h: f64, p: &FeatureParams) -> CurveSet {
             filtered.push(raw);
             continue;
         }
-        let normals: Vec<Point> = defined.iter().map(|&i| raw[i].unwrap_or(Point::ZERO)).collect();
+        let normals: Vec<Point> = defined
+            .iter()
+            .map(|&i| raw[i].unwrap_or(Point::ZERO))
+            .collect();
         let mids: Vec<Point> = defined
             .iter()
             .map(|&i| pos[c.verts[i] as usize].mid(pos[c.verts[(i + 1) % n] as usize]))
@@ -174,7 +177,10 @@ mod tests {
 
     /// Deterministic pseudo-random noise in [-1, 1].
     fn noise(k: usize) -> f64 {
-        let x = (k as u64).wrapping_mul(0x9E3779B97F4A7C15).rotate_left(17).wrapping_mul(0xBF58476D1CE4E5B9);
+        let x = (k as u64)
+            .wrapping_mul(0x9E3779B97F4A7C15)
+            .rotate_left(17)
+            .wrapping_mul(0xBF58476D1CE4E5B9);
         (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
     }
 
@@ -189,7 +195,12 @@ mod tests {
         // of the vertex spacing (a blunted corner).
         let mut v = Vec::new();
         let per = 25;
-        let corners = [Point::new(0., 0.), Point::new(1., 0.), Point::new(1., 1.), Point::new(0., 1.)];
+        let corners = [
+            Point::new(0., 0.),
+            Point::new(1., 0.),
+            Point::new(1., 1.),
+            Point::new(0., 1.),
+        ];
         for s in 0..4 {
             let (a, b) = (corners[s], corners[(s + 1) % 4]);
             for k in 0..per {
@@ -206,18 +217,22 @@ mod tests {
         }
         let set = CurveSet {
             vertices: v.clone(),
-            curves: vec![CurveRef { segment: 1, verts: (0..v.len() as u32).collect(), closed: true }],
+            curves: vec![CurveRef {
+                segment: 1,
+                verts: (0..v.len() as u32).collect(),
+                closed: true,
+            }],
         };
         let p = FeatureParams::default();
         let out = smooth_features(&set, 0.04, &p);
         let pos = &out.vertices;
         let n = pos.len();
-        for s in 0..4 {
+        for (s, corner) in corners.iter().enumerate() {
             let k = s * per;
             // Turning angle over a +-3 vertex chord at each corner.
             let ang = turning_angle_deg(pos[(k + n - 3) % n], pos[k], pos[(k + 3) % n]);
             assert!((ang - 90.0).abs() < 10.0, "corner {s}: turning angle {ang}");
-            assert!(pos[k].dist(corners[s]) < 0.03, "corner {s} at {:?}", pos[k]);
+            assert!(pos[k].dist(*corner) < 0.03, "corner {s} at {:?}", pos[k]);
         }
     }
 }

@@ -57,7 +57,8 @@ impl Paths {
     /// Checks: indices in range, consecutive vertices adjacent, every edge used exactly once.
     pub fn validate(&self, pruned: &PrunedSkeleton) -> Result<(), InvariantError> {
         for (s, p) in self.segments.iter().zip(&pruned.segments) {
-            let e = |m: String| InvariantError::new("partition", format!("segment {}: {m}", s.segment));
+            let e =
+                |m: String| InvariantError::new("partition", format!("segment {}: {m}", s.segment));
             let g = &p.graph;
             let mut edge_id = std::collections::HashMap::new();
             for (k, ed) in g.edges.iter().enumerate() {
@@ -86,6 +87,10 @@ impl Paths {
     }
 }
 
+/// A chain of degree-2 vertices between two nodes of the chain graph: (first node, last node,
+/// length, vertices, edges).
+type Chain = (u32, u32, f64, Vec<u32>, Vec<u32>);
+
 struct Work<'a> {
     g: &'a Graph,
     adj: Vec<Vec<(u32, u32)>>,
@@ -96,7 +101,10 @@ struct Work<'a> {
 
 impl Work<'_> {
     fn degree(&self, v: u32) -> usize {
-        self.adj[v as usize].iter().filter(|&&(_, e)| self.alive[e as usize]).count()
+        self.adj[v as usize]
+            .iter()
+            .filter(|&&(_, e)| self.alive[e as usize])
+            .count()
     }
 
     /// Vertices and alive edges of the component of `start`.
@@ -121,7 +129,11 @@ impl Work<'_> {
 
     /// Farthest vertex from `src` over alive edges restricted to `allowed` edges (a tree), with
     /// parent pointers.
-    fn sweep(&self, src: u32, allowed: &[bool]) -> (u32, std::collections::HashMap<u32, (u32, u32)>) {
+    fn sweep(
+        &self,
+        src: u32,
+        allowed: &[bool],
+    ) -> (u32, std::collections::HashMap<u32, (u32, u32)>) {
         let mut dist = std::collections::HashMap::new();
         let mut parent = std::collections::HashMap::new();
         dist.insert(src, 0.0f64);
@@ -166,9 +178,13 @@ impl Work<'_> {
     /// Longest terminal-to-terminal path in a component with cycles (chain-graph search).
     fn longest_terminal_path(&self, verts: &[u32], edges: &[u32]) -> (Vec<u32>, Vec<u32>) {
         // Chain graph: nodes = vertices of degree != 2.
-        let nodes: Vec<u32> = verts.iter().copied().filter(|&v| self.degree(v) != 2).collect();
+        let nodes: Vec<u32> = verts
+            .iter()
+            .copied()
+            .filter(|&v| self.degree(v) != 2)
+            .collect();
         let junctions = nodes.iter().filter(|&&v| self.degree(v) > 2).count();
-        let mut chains: Vec<(u32, u32, f64, Vec<u32>, Vec<u32>)> = Vec::new(); // (a, b, len, verts, edges)
+        let mut chains: Vec<Chain> = Vec::new();
         let mut edge_done = std::collections::HashSet::new();
         for &a in &nodes {
             for &(w, e) in &self.adj[a as usize] {
@@ -212,8 +228,9 @@ impl Work<'_> {
             cadj[ia].push((ib, k));
             cadj[ib].push((ia, k));
         }
-        let terminals: Vec<usize> =
-            (0..nodes.len()).filter(|&k| self.degree(nodes[k]) == 1).collect();
+        let terminals: Vec<usize> = (0..nodes.len())
+            .filter(|&k| self.degree(nodes[k]) == 1)
+            .collect();
 
         let mut best: Option<(f64, usize, Vec<usize>)> = None;
         if junctions <= self.params.exhaustive_junctions {
@@ -222,7 +239,18 @@ impl Work<'_> {
             let mut route = Vec::new();
             for &t in &terminals {
                 on[t] = true;
-                dfs(t, 0.0, &cadj, &chains, &terminals, &mut on, &mut route, &mut best, &mut budget, t);
+                dfs(
+                    t,
+                    0.0,
+                    &cadj,
+                    &chains,
+                    &terminals,
+                    &mut on,
+                    &mut route,
+                    &mut best,
+                    &mut budget,
+                    t,
+                );
                 on[t] = false;
                 if budget == 0 {
                     best = None;
@@ -252,8 +280,13 @@ impl Work<'_> {
         }
         // Fallback: maximum-length spanning tree (Kruskal), then its diameter.
         let mut order: Vec<u32> = edges.to_vec();
-        order.sort_by(|&a, &b| self.len[b as usize].total_cmp(&self.len[a as usize]).then(a.cmp(&b)));
-        let mut parent: std::collections::HashMap<u32, u32> = verts.iter().map(|&v| (v, v)).collect();
+        order.sort_by(|&a, &b| {
+            self.len[b as usize]
+                .total_cmp(&self.len[a as usize])
+                .then(a.cmp(&b))
+        });
+        let mut parent: std::collections::HashMap<u32, u32> =
+            verts.iter().map(|&v| (v, v)).collect();
         fn root(p: &mut std::collections::HashMap<u32, u32>, mut x: u32) -> u32 {
             while p[&x] != x {
                 let up = p[&p[&x]];
@@ -280,7 +313,7 @@ fn dfs(
     node: usize,
     len: f64,
     cadj: &[Vec<(usize, usize)>],
-    chains: &[(u32, u32, f64, Vec<u32>, Vec<u32>)],
+    chains: &[Chain],
     terminals: &[usize],
     on: &mut [bool],
     route: &mut Vec<usize>,
@@ -304,7 +337,18 @@ fn dfs(
         }
         on[w] = true;
         route.push(k);
-        dfs(w, len + chains[k].2, cadj, chains, terminals, on, route, best, budget, start);
+        dfs(
+            w,
+            len + chains[k].2,
+            cadj,
+            chains,
+            terminals,
+            on,
+            route,
+            best,
+            budget,
+            start,
+        );
         route.pop();
         on[w] = false;
     }
@@ -334,13 +378,10 @@ pub fn partition_graph(g: &Graph, params: &PartitionParams) -> Vec<Path> {
             let start = verts[0];
             let mut path = vec![start];
             let (mut prev_e, mut cur) = (u32::MAX, start);
-            loop {
-                let Some(&(nx, e)) = w.adj[cur as usize]
-                    .iter()
-                    .find(|&&(_, e)| w.alive[e as usize] && e != prev_e)
-                else {
-                    break;
-                };
+            while let Some(&(nx, e)) = w.adj[cur as usize]
+                .iter()
+                .find(|&&(_, e)| w.alive[e as usize] && e != prev_e)
+            {
                 w.alive[e as usize] = false;
                 if nx == start {
                     break;
@@ -432,7 +473,11 @@ pub fn partition_graph(g: &Graph, params: &PartitionParams) -> Vec<Path> {
 }
 
 fn cursor_of(verts: &[u32], w: &Work) -> u32 {
-    verts.iter().copied().find(|&v| w.degree(v) > 0).unwrap_or(verts[0])
+    verts
+        .iter()
+        .copied()
+        .find(|&v| w.degree(v) > 0)
+        .unwrap_or(verts[0])
 }
 
 /// An alive edge incident to a junction whose removal keeps the component connected.
@@ -520,7 +565,10 @@ mod tests {
 
     #[test]
     fn square_cycle_is_one_closed_path() {
-        let g = graph(&[(0., 0.), (1., 0.), (1., 1.), (0., 1.)], &[(0, 1), (1, 2), (2, 3), (3, 0)]);
+        let g = graph(
+            &[(0., 0.), (1., 0.), (1., 1.), (0., 1.)],
+            &[(0, 1), (1, 2), (2, 3), (3, 0)],
+        );
         let p = partition_graph(&g, &PartitionParams::default());
         check(&g, &p);
         assert_eq!(p.len(), 1);
@@ -562,7 +610,14 @@ mod tests {
     fn loop_with_two_tails_and_theta() {
         // Loop with two tails: terminals 0 and 5.
         let g = graph(
-            &[(-3., 0.), (-1., 0.), (0., 1.), (1., 0.), (0., -1.), (3., 0.)],
+            &[
+                (-3., 0.),
+                (-1., 0.),
+                (0., 1.),
+                (1., 0.),
+                (0., -1.),
+                (3., 0.),
+            ],
             &[(0, 1), (1, 2), (2, 3), (3, 4), (4, 1), (3, 5)],
         );
         let p = partition_graph(&g, &PartitionParams::default());

@@ -80,7 +80,10 @@ impl CurveSet {
                 return Err(InvariantError::new(stage, "vertex index out of range"));
             }
             if c.verts.len() < 2 || (c.closed && c.verts.len() < 3) {
-                return Err(InvariantError::new(stage, format!("curve with {} vertices", c.verts.len())));
+                return Err(InvariantError::new(
+                    stage,
+                    format!("curve with {} vertices", c.verts.len()),
+                ));
             }
         }
         Ok(())
@@ -100,6 +103,9 @@ pub struct InitialCurves {
     pub empty_neighbourhoods: usize,
 }
 
+/// A circle: centre and radius.
+type Circle = (Point, f64);
+
 /// A path sample before projection: position, radius and attached circles.
 struct Sample {
     pos: Point,
@@ -113,11 +119,16 @@ fn build_samples(
     pruned: &PrunedSkeleton,
     paths: &Paths,
     spacing: f64,
-) -> (CurveSet, Vec<f64>, Vec<Vec<(Point, f64)>>) {
+) -> (CurveSet, Vec<f64>, Vec<Vec<Circle>>) {
     let mut set = CurveSet::default();
     let mut radius = Vec::new();
     let mut attached_out = Vec::new();
-    for ((sp, ps), sk) in paths.segments.iter().zip(&pruned.segments).zip(&skel.segments) {
+    for ((sp, ps), sk) in paths
+        .segments
+        .iter()
+        .zip(&pruned.segments)
+        .zip(&skel.segments)
+    {
         let g = &ps.graph;
         let circles = |v: u32| -> Vec<(Point, f64)> {
             ps.attached[v as usize]
@@ -240,7 +251,8 @@ pub(crate) fn vertex_normal(pos: &[Point], verts: &[u32], closed: bool, k: usize
     }
 }
 
-/// Runs Stage 9.
+/// Runs Stage 9. `resample` is the path resampling spacing (unit-box units, 0 = none).
+#[allow(clippy::too_many_arguments)] // one argument per upstream stage output
 pub fn project(
     points: &[Point],
     grid: &OccupancyGrid,
@@ -277,7 +289,9 @@ pub fn project(
                 circles.extend_from_slice(&attached[v]);
             }
             for (q, r) in circles {
-                gather(points, grid, comps, q, r, &mut stamp, tick, &mut sum, &mut count);
+                gather(
+                    points, grid, comps, q, r, &mut stamp, tick, &mut sum, &mut count,
+                );
             }
             if count == 0 {
                 empty += 1;

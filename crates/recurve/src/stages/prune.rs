@@ -61,7 +61,12 @@ impl PrunedSkeleton {
                 return Err(e("attached/original sizes differ from the graph".into()));
             }
             let n = b.graph.len() as u32;
-            if s.attached.iter().flatten().chain(&s.original).any(|&v| v >= n) {
+            if s.attached
+                .iter()
+                .flatten()
+                .chain(&s.original)
+                .any(|&v| v >= n)
+            {
                 return Err(e("index out of range of the unpruned graph".into()));
             }
         }
@@ -76,6 +81,7 @@ struct Reach {
 }
 
 /// Measures the branch from `j` through edge `e0` to `u`, stopping at length `cap`.
+#[allow(clippy::too_many_arguments)] // scratch buffers are passed in to avoid reallocating
 fn measure(
     g: &Graph,
     adj: &[Vec<(u32, u32)>],
@@ -89,7 +95,10 @@ fn measure(
 ) -> Reach {
     let l0 = g.edge_length(e0 as usize);
     if l0 >= cap {
-        return Reach { length: l0, long: true };
+        return Reach {
+            length: l0,
+            long: true,
+        };
     }
     stack.clear();
     stack.push((u, e0, l0));
@@ -103,17 +112,26 @@ fn measure(
             }
             if w == j || mark[w as usize] == stamp {
                 // Back to J by another edge, or a second path to a vertex: a cycle.
-                return Reach { length: best, long: true };
+                return Reach {
+                    length: best,
+                    long: true,
+                };
             }
             let d = dist + g.edge_length(e as usize);
             if d >= cap {
-                return Reach { length: d, long: true };
+                return Reach {
+                    length: d,
+                    long: true,
+                };
             }
             mark[w as usize] = stamp;
             stack.push((w, e, d));
         }
     }
-    Reach { length: best, long: false }
+    Reach {
+        length: best,
+        long: false,
+    }
 }
 
 /// Marks every edge of the (tree) branch from `j` through `e0` to `u` for deletion.
@@ -146,7 +164,11 @@ pub fn prune_graph(g: &Graph, xi: f64) -> (Graph, Vec<Vec<u32>>, Vec<u32>, usize
             .iter()
             .map(|&(u, e)| {
                 stamp += 1;
-                (u, e, measure(g, &adj, j, e, u, xi, &mut mark, stamp, &mut stack))
+                (
+                    u,
+                    e,
+                    measure(g, &adj, j, e, u, xi, &mut mark, stamp, &mut stack),
+                )
             })
             .collect();
         let n_long = branches.iter().filter(|b| b.2.long).count();
@@ -174,7 +196,8 @@ pub fn prune_graph(g: &Graph, xi: f64) -> (Graph, Vec<Vec<u32>>, Vec<u32>, usize
         let mut st = vec![root];
         while let Some(v) = st.pop() {
             for &(w, e) in &adj[v as usize] {
-                if !del[e as usize] || map[w as usize] != u32::MAX || owner[w as usize] != u32::MAX {
+                if !del[e as usize] || map[w as usize] != u32::MAX || owner[w as usize] != u32::MAX
+                {
                     continue;
                 }
                 owner[w as usize] = root;
@@ -221,7 +244,7 @@ mod tests {
     /// A graph from polylines of points; shared points (exactly equal) are merged.
     pub(crate) fn graph_of(chains: &[Vec<(f64, f64)>]) -> Graph {
         let mut g = Graph::default();
-        let mut id = |g: &mut Graph, p: (f64, f64)| -> u32 {
+        let id = |g: &mut Graph, p: (f64, f64)| -> u32 {
             let q = Point::new(p.0, p.1);
             if let Some(k) = g.pos.iter().position(|&r| r == q) {
                 return k as u32;
@@ -271,7 +294,10 @@ mod tests {
         assert_eq!(n, 2);
         assert_eq!(p.edges.len(), 20);
         // The spur's two vertices hang from the junction.
-        let j = original.iter().position(|&o| g.pos[o as usize] == Point::ZERO).unwrap();
+        let j = original
+            .iter()
+            .position(|&o| g.pos[o as usize] == Point::ZERO)
+            .unwrap();
         assert_eq!(attached[j].len(), 2);
     }
 

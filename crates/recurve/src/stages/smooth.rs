@@ -52,7 +52,10 @@ impl SmoothedBoundaries {
             }
             for p in &s.polygons {
                 if p.verts.len() < 3 || p.verts.iter().any(|v| !v.is_finite()) {
-                    return Err(InvariantError::new("smooth", "degenerate or non-finite polygon"));
+                    return Err(InvariantError::new(
+                        "smooth",
+                        "degenerate or non-finite polygon",
+                    ));
                 }
             }
         }
@@ -139,6 +142,9 @@ mod tests {
         laplacian(&mut v, 1.0, 1);
         assert!(v[3].dist(orig[3]) < 1e-12, "mid-edge vertex moved");
         let corner = v[0];
-        assert!(corner.x > 0.2 && corner.y > 0.2 && corner.x < 1.0, "{corner:?}");
+        assert!(
+            corner.x > 0.2 && corner.y > 0.2 && corner.x < 1.0,
+            "{corner:?}"
+        );
     }
 }

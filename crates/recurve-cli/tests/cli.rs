@@ -1,0 +1,167 @@
+//! The `recurve` binary end to end: output format, errors naming file and line, stage dumps,
+//! rendering, scoring.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_recurve"))
+}
+
+fn case(name: &str, file: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../recurve/tests/data/cases")
+        .join(name)
+        .join(file)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("recurve-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+#[test]
+fn reconstruct_writes_the_documented_json() {
+    let out = tmp("ellipse.json");
+    let st = bin()
+        .args(["reconstruct"])
+        .arg(case("ellipse_n1_o0", "points.xy"))
+        .arg("-o")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let curves = v["curves"].as_array().unwrap();
+    assert_eq!(curves.len(), 1);
+    assert_eq!(curves[0]["closed"], true);
+    let pts = curves[0]["points"].as_array().unwrap();
+    assert!(pts.len() > 50);
+    assert_ne!(
+        pts[0],
+        pts[pts.len() - 1],
+        "a closed curve must not repeat its first point"
+    );
+    assert!(v["params"]["depth"].as_u64().unwrap() > 0);
+    assert_eq!(v["stats"]["input_points"], 3000);
+    assert!(v["stats"]["seconds"]["total"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn stdin_and_stdout_work() {
+    use std::io::Write;
+    let text = std::fs::read(case("ellipse-sparse-114", "points.xy")).unwrap();
+    let mut child = bin()
+        .args(["reconstruct", "-"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(&text).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["curves"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn malformed_line_names_file_and_line() {
+    let p = tmp("bad.xy");
+    std::fs::write(&p, "0 0\n1 1\n# comment\n2 two\n").unwrap();
+    let out = bin().arg("reconstruct").arg(&p).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.xy") && err.contains("line 4"), "{err}");
+}
+
+#[test]
+fn empty_and_degenerate_inputs_fail_cleanly() {
+    for (name, text) in [
+        ("empty.xy", ""),
+        ("one.xy", "1 2\n"),
+        ("same.xy", "1 1\n1 1\n1 1\n1 1\n"),
+    ] {
+        let p = tmp(name);
+        std::fs::write(&p, text).unwrap();
+        let out = bin().arg("reconstruct").arg(&p).output().unwrap();
+        assert_eq!(out.status.code(), Some(1), "{name}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(name) && !err.contains("panicked"),
+            "{name}: {err}"
+        );
+    }
+    let out = bin()
+        .args(["reconstruct", "/nonexistent/points.xy"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/points.xy"));
+}
+
+#[test]
+fn stages_render_and_eval() {
+    let dir = tmp("stages");
+    let json = tmp("R.json");
+    let pts = case("glyph-dejavusans-R_n1_o0", "points.xy");
+    let truth = case("glyph-dejavusans-R_n1_o0", "truth.json");
+    let st = bin()
+        .arg("reconstruct")
+        .arg(&pts)
+        .arg("-o")
+        .arg(&json)
+        .arg("--stages")
+        .arg(&dir)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    for f in [
+        "02-grid.json",
+        "05-smoothed-contours.json",
+        "07-pruned-skeleton.json",
+        "10-final-curves.json",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let png = tmp("R.png");
+    let st = bin()
+        .arg("render")
+        .arg(&pts)
+        .arg(&json)
+        .arg("-o")
+        .arg(&png)
+        .arg("--stages")
+        .arg(&dir)
+        .arg("--truth")
+        .arg(&truth)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    let svg = tmp("R.svg");
+    let st = bin()
+        .arg("render")
+        .arg(&pts)
+        .arg(&json)
+        .arg("-o")
+        .arg(&svg)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+    let out = bin()
+        .arg("eval")
+        .arg(&json)
+        .arg("--truth")
+        .arg(&truth)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let h = v["hausdorff"].as_f64().unwrap();
+    assert!(h > 0.0 && h < 0.05, "{h}");
+}

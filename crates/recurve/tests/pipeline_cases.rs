@@ -1,0 +1,82 @@
+//! The whole pipeline on benchmark cases copied from `shared/data`, scored by the project's own
+//! metrics (which reproduce the reference scorer), and every stage output validated.
+//!
+//! Bounds are regression bounds: the Hausdorff distance measured when the test was written
+//! (default parameters, noted per case) with head-room of 1.5× plus 0.002 of the diagonal, so
+//! a change that makes a case clearly worse fails here.
+
+mod common;
+
+use recurve::{metrics, Params, Pipeline};
+
+/// (case, measured two-sided Hausdorff / diagonal, topology_ok measured)
+const CASES: &[(&str, f64, bool)] = &[
+    ("ellipse_n1_o0", 0.0043, true),
+    ("rectangle_n0_o0", 0.0009, true),
+    ("hershey-futural-T_n1_o0", 0.0165, true),
+    ("glyph-dejavusans-R_n1_o0", 0.0220, true),
+    ("sine_n0.5_o50", 0.0036, true),
+    ("ellipse-sparse-114", 0.0020, true),
+    ("star5_n0.5_o0", 0.0220, true),
+    ("glyph-notosanscjk-zhong_n0_o0", 0.0013, true),
+];
+
+#[test]
+fn bundled_cases_reach_their_measured_quality() {
+    let dir = common::bundled_dir();
+    for &(name, measured, topo) in CASES {
+        let case = common::load(&dir.join(name));
+        let rec = Pipeline::new(Params::default()).run(&case.points).unwrap();
+        rec.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+        let report =
+            metrics::evaluate(&rec.curves, case.truth.as_ref(), &case.points, &case.info).unwrap();
+        let h = report.hausdorff.unwrap();
+        let bound = 1.5 * measured + 0.002;
+        assert!(h <= bound, "{name}: Hausdorff {h:.4} > bound {bound:.4}");
+        if topo {
+            assert_eq!(report.topology_ok, Some(true), "{name}: topology");
+        }
+    }
+}
+
+#[test]
+fn rectangle_corners_are_recalled() {
+    let case = common::load(&common::bundled_dir().join("rectangle_n0_o0"));
+    let rec = Pipeline::new(Params::default()).run(&case.points).unwrap();
+    let report =
+        metrics::evaluate(&rec.curves, case.truth.as_ref(), &case.points, &case.info).unwrap();
+    assert_eq!(report.corner_recall, Some(1.0));
+}
+
+#[test]
+fn every_shared_case_runs_and_validates() {
+    let Some(dir) = common::shared_dir() else {
+        eprintln!("shared/data not found next to the repository: skipped");
+        return;
+    };
+    for d in common::case_dirs(&dir) {
+        let case = common::load(&d);
+        let rec = Pipeline::new(Params::default())
+            .run(&case.points)
+            .unwrap_or_else(|e| panic!("{}: {e}", case.name));
+        rec.validate()
+            .unwrap_or_else(|e| panic!("{}: {e}", case.name));
+        assert!(!rec.curves.is_empty(), "{}: no curves", case.name);
+    }
+}
+
+#[test]
+fn explicit_paper_parameters_are_used() {
+    let case = common::load(&common::bundled_dir().join("ellipse_n1_o0"));
+    let p = Params::default()
+        .with_depth(75)
+        .with_tau(6.0)
+        .with_xi(5.0)
+        .with_iterations(5);
+    let rec = Pipeline::new(p).run(&case.points).unwrap();
+    assert_eq!(rec.params.depth, 75);
+    assert_eq!(rec.params.tau, 6.0);
+    assert_eq!(rec.grid.depth, 75);
+    assert!(!rec.params.depth_auto);
+    rec.validate().unwrap();
+}
