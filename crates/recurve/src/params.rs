@@ -146,17 +146,26 @@ pub struct PruneParams {
     /// `ξ`: a branch whose reach (Euclidean length, in cells) is below `ξ` is short. Default 5,
     /// the value of every row but one of the paper's Table 1.
     pub branch_length: f64,
+    /// Multiple of the inscribed radius at the junction added to `ξ` (spurs towards the corners
+    /// of a band of half-width `r` are about `r·√2` long). Default 0, the paper's rule:
+    /// 1.5 fixed closed-flag mismatches on glyph cases but pruned real branches of thick noisy
+    /// bands (outlier-case median Hausdorff 0.042 → 0.071), so loops with tails are handled in
+    /// the partition instead.
+    pub radius_factor: f64,
 }
 
 impl PruneParams {
     /// Default of [`PruneParams::branch_length`].
     pub const DEFAULT_BRANCH_LENGTH: f64 = 5.0;
+    /// Default of [`PruneParams::radius_factor`].
+    pub const DEFAULT_RADIUS_FACTOR: f64 = 0.0;
 }
 
 impl Default for PruneParams {
     fn default() -> Self {
         PruneParams {
             branch_length: Self::DEFAULT_BRANCH_LENGTH,
+            radius_factor: Self::DEFAULT_RADIUS_FACTOR,
         }
     }
 }

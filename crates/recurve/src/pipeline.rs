@@ -109,6 +109,8 @@ pub struct Stats {
     pub corners_restored: usize,
     /// Open ends extended (Stage 10b).
     pub ends_extended: usize,
+    /// Pairs of open ends joined across small gaps (Stage 10b).
+    pub ends_linked: usize,
     /// Output curves.
     pub curves: usize,
     /// Wall time per stage.
@@ -244,7 +246,12 @@ impl Pipeline {
         let skeleton = medial_axis::extract(&smoothed, &grid, &p.skeleton);
         lap(&mut t.skeleton);
 
-        let pruned = prune::prune(&skeleton, p.prune.branch_length, grid.h);
+        let pruned = prune::prune(
+            &skeleton,
+            p.prune.branch_length,
+            grid.h,
+            p.prune.radius_factor,
+        );
         lap(&mut t.prune);
 
         let paths = partition::partition(&pruned, &p.partition);
@@ -299,6 +306,7 @@ impl Pipeline {
             empty_neighbourhoods: initial.empty_neighbourhoods,
             corners_restored: corner_report.corners,
             ends_extended: corner_report.ends_extended,
+            ends_linked: corner_report.ends_linked,
             curves: curves.len(),
             seconds: t,
         };

@@ -19,6 +19,11 @@
 //! intersection. `ε = max(2h, 1.5·r)` and `L = ε + max(3h, 2·r)`, with `r` the inscribed
 //! radius at the vertex and `h` the cell side.
 //!
+//! **End linking.** After the ends are extended, open ends that face each other across a gap of
+//! at most `max(4h, 2r)` are joined (closest pairs first, anti-parallel end tangents): a
+//! sampling gap slightly wider than a cell, or a pinch of a one-cell band, breaks the skeleton
+//! and turns a closed curve into an open one.
+//!
 //! **Open ends.** At a terminal end with tangent `t`, the input points within `max(3h, 2r)` of
 //! the end vertex are projected on `t`; the end moves along `t` to the 90th percentile of the
 //! positive projections.
@@ -40,6 +45,9 @@ pub struct CornerParams {
     pub min_angle_deg: f64,
     /// Extend open ends to the end of their points. Default `true`.
     pub extend_ends: bool,
+    /// Join open ends that face each other across a small gap (ALGORITHM.md §5.1c). Default
+    /// `true`.
+    pub link_ends: bool,
 }
 
 impl CornerParams {
@@ -53,6 +61,7 @@ impl Default for CornerParams {
             restore_corners: true,
             min_angle_deg: Self::DEFAULT_MIN_ANGLE_DEG,
             extend_ends: true,
+            link_ends: true,
         }
     }
 }
@@ -66,6 +75,8 @@ pub struct CornerReport {
     pub rejected: usize,
     /// Open ends extended.
     pub ends_extended: usize,
+    /// Pairs of open ends joined.
+    pub ends_linked: usize,
 }
 
 /// The input points (after outlier removal) with their grid index, for local queries.
@@ -158,6 +169,145 @@ fn dist2_polyline(p: Point, poly: &[Point]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// Unit tangent pointing out of the curve at its end `end` (0 = first vertex), from the vertex
+/// about `reach` of arc inside.
+fn end_tangent(pos: &[Point], verts: &[u32], end: usize, reach: f64) -> Option<Point> {
+    let e = pos[verts[end] as usize];
+    let mut prev = e;
+    let mut acc = 0.0;
+    let n = verts.len();
+    for k in 1..n {
+        let w = if end == 0 { verts[k] } else { verts[n - 1 - k] };
+        let q = pos[w as usize];
+        acc += q.dist(prev);
+        prev = q;
+        if acc >= reach {
+            break;
+        }
+    }
+    (e - prev).normalized()
+}
+
+/// Joins open curve ends that face each other across a gap of at most `max(4h, 2r)`: a sampling
+/// gap wider than a cell, or a pinch of the band, breaks the skeleton there. Ends are joined
+/// greedily, closest first; the outward tangents must be anti-parallel within 60° and the
+/// ends within 1.5 cells of each other's tangent line (ends that passed each other when they
+/// were extended meet half-way). Two ends of one curve close it; ends of two curves concatenate them.
+fn link_ends(set: &CurveSet, radius: &[f64], h: f64, report: &mut CornerReport) -> CurveSet {
+    let inc = set.incidence();
+    let pos = &set.vertices;
+    // Candidate ends: (curve, which end, vertex, outward tangent, reach).
+    let mut ends = Vec::new();
+    for (ci, c) in set.curves.iter().enumerate() {
+        if c.closed || c.verts.len() < 3 {
+            continue;
+        }
+        for end in [0usize, c.verts.len() - 1] {
+            let v = c.verts[end];
+            if inc[v as usize] != 1 {
+                continue;
+            }
+            let r = radius.get(v as usize).copied().unwrap_or(h).max(h);
+            if let Some(t) = end_tangent(pos, &c.verts, end, (2.0 * r).max(3.0 * h)) {
+                ends.push((ci, end, v, t, (2.0 * r).max(LINK_REACH_CELLS * h)));
+            }
+        }
+    }
+    let cos_max = LINK_MAX_ANGLE_DEG.to_radians().cos();
+    let mut pairs = Vec::new();
+    for a in 0..ends.len() {
+        for b in a + 1..ends.len() {
+            let (ea, eb) = (&ends[a], &ends[b]);
+            let (pa, pb) = (pos[ea.2 as usize], pos[eb.2 as usize]);
+            let d = pa.dist(pb);
+            if d > ea.4.max(eb.4) {
+                continue;
+            }
+            // The ends must point at each other (anti-parallel tangents) and lie on nearly one
+            // line; after the extension they may have passed each other.
+            if -ea.3.dot(eb.3) < cos_max {
+                continue;
+            }
+            let lateral = (pb - pa).cross(ea.3).abs();
+            if lateral > LINK_LATERAL_CELLS * h {
+                continue;
+            }
+            let overlap = (pb - pa).dot(ea.3) < 0.0;
+            pairs.push((d, a, b, overlap));
+        }
+    }
+    pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+    let mut used = vec![false; ends.len()];
+    // Curves as vertex lists; a linked curve's list moves to the survivor, `alias` follows it.
+    let mut curves: Vec<Option<crate::stages::projection::CurveRef>> =
+        set.curves.iter().cloned().map(Some).collect();
+    let mut alias: Vec<usize> = (0..curves.len()).collect();
+    let find = |alias: &Vec<usize>, mut c: usize| {
+        while alias[c] != c {
+            c = alias[c];
+        }
+        c
+    };
+    let mut vertices = set.vertices.clone();
+    for (_, a, b, overlap) in pairs {
+        if used[a] || used[b] {
+            continue;
+        }
+        let (va, vb) = (ends[a].2, ends[b].2);
+        if overlap {
+            // Ends that passed each other meet half-way.
+            let m = vertices[va as usize].mid(vertices[vb as usize]);
+            vertices[va as usize] = m;
+            vertices[vb as usize] = m;
+        }
+        let (ca, cb) = (find(&alias, ends[a].0), find(&alias, ends[b].0));
+        if ca == cb {
+            let Some(c) = curves[ca].as_mut() else {
+                continue;
+            };
+            if c.verts.len() >= 3 && !c.closed {
+                c.closed = true;
+                used[a] = true;
+                used[b] = true;
+                report.ends_linked += 1;
+            }
+            continue;
+        }
+        let (Some(mut x), Some(mut y)) = (curves[ca].take(), curves[cb].take()) else {
+            continue;
+        };
+        // Orient x to end at va and y to start at vb.
+        if x.verts.first() == Some(&va) {
+            x.verts.reverse();
+        }
+        if y.verts.last() == Some(&vb) {
+            y.verts.reverse();
+        }
+        if x.verts.last() != Some(&va) || y.verts.first() != Some(&vb) {
+            curves[ca] = Some(x);
+            curves[cb] = Some(y);
+            continue;
+        }
+        x.verts.extend(y.verts);
+        curves[ca] = Some(x);
+        alias[cb] = ca;
+        used[a] = true;
+        used[b] = true;
+        report.ends_linked += 1;
+    }
+    CurveSet {
+        vertices,
+        curves: curves.into_iter().flatten().collect(),
+    }
+}
+
+/// Ends at most this many cells apart (or two inscribed radii, if more) may be joined.
+const LINK_REACH_CELLS: f64 = 4.0;
+/// Joined ends lie within this many cells of each other's tangent line.
+const LINK_LATERAL_CELLS: f64 = 1.5;
+/// Largest angle between the reversed tangent of one joined end and the tangent of the other.
+const LINK_MAX_ANGLE_DEG: f64 = 60.0;
+
 /// Restores corners and extends open ends of every curve of `set` (unit-box coordinates).
 pub fn refine(
     set: &CurveSet,
@@ -167,90 +317,88 @@ pub fn refine(
     p: &CornerParams,
 ) -> (CurveSet, CornerReport) {
     let mut report = CornerReport::default();
-    let inc = set.incidence();
+    let mut work = set.clone();
+    // Order: extend ends to their points, then join ends facing each other (the gap is then the
+    // real sampling gap), then restore corners on the final topology.
+    if p.extend_ends {
+        extend_ends(&mut work, radius, index, h, &mut report);
+    }
+    if p.link_ends {
+        work = link_ends(&work, radius, h, &mut report);
+    }
+    if !p.restore_corners {
+        return (work, report);
+    }
+    let inc = work.incidence();
     let mut out = CurveSet {
-        vertices: set.vertices.clone(),
-        curves: Vec::with_capacity(set.curves.len()),
+        vertices: work.vertices.clone(),
+        curves: Vec::with_capacity(work.curves.len()),
     };
-    for c in &set.curves {
-        let mut verts = c.verts.clone();
-        if p.restore_corners {
-            verts = restore(
-                &mut out.vertices,
-                &verts,
-                c.closed,
-                radius,
-                &inc,
-                index,
-                h,
-                p,
-                &mut report,
-            );
-        }
+    for c in &work.curves {
+        let verts = restore(
+            &mut out.vertices,
+            &c.verts,
+            c.closed,
+            radius,
+            &inc,
+            index,
+            h,
+            p,
+            &mut report,
+        );
         out.curves.push(crate::stages::projection::CurveRef {
             segment: c.segment,
             verts,
             closed: c.closed,
         });
     }
-    if p.extend_ends {
-        for ci in 0..out.curves.len() {
-            let c = out.curves[ci].clone();
-            if c.closed || c.verts.len() < 3 {
+    (out, report)
+}
+
+/// Moves every terminal end of an open curve along its outward tangent to the 90th percentile
+/// of the positive projections of the input points within `max(3h, 2r)` of it.
+fn extend_ends(
+    set: &mut CurveSet,
+    radius: &[f64],
+    index: &PointIndex,
+    h: f64,
+    report: &mut CornerReport,
+) {
+    let inc = set.incidence();
+    for ci in 0..set.curves.len() {
+        let c = &set.curves[ci];
+        if c.closed || c.verts.len() < 3 {
+            continue;
+        }
+        for end in [0usize, c.verts.len() - 1] {
+            let v = c.verts[end] as usize;
+            if inc[v] != 1 {
                 continue;
             }
-            for end in [0usize, c.verts.len() - 1] {
-                let v = c.verts[end] as usize;
-                if inc[v] != 1 {
-                    continue;
+            let r = radius.get(v).copied().unwrap_or(h).max(h);
+            let reach = (2.0 * r).max(3.0 * h);
+            let Some(t) = end_tangent(&set.vertices, &c.verts, end, reach) else {
+                continue;
+            };
+            let e = set.vertices[v];
+            let mut proj: Vec<f64> = Vec::new();
+            index.for_each_near(e, reach, |q| {
+                let s = (q - e).dot(t);
+                if s > 0.0 {
+                    proj.push(s);
                 }
-                let inner = if end == 0 {
-                    &c.verts[1..]
-                } else {
-                    &c.verts[..end]
-                };
-                let e = out.vertices[v];
-                // Tangent from the end over about two radii of arc.
-                let r = radius.get(v).copied().unwrap_or(h).max(h);
-                let reach = (2.0 * r).max(3.0 * h);
-                let mut prev = e;
-                let mut acc = 0.0;
-                let order: Vec<u32> = if end == 0 {
-                    inner.to_vec()
-                } else {
-                    inner.iter().rev().copied().collect()
-                };
-                for &w in &order {
-                    let q = out.vertices[w as usize];
-                    acc += q.dist(prev);
-                    prev = q;
-                    if acc >= reach {
-                        break;
-                    }
-                }
-                let Some(t) = (e - prev).normalized() else {
-                    continue;
-                };
-                let mut proj: Vec<f64> = Vec::new();
-                index.for_each_near(e, reach, |q| {
-                    let s = (q - e).dot(t);
-                    if s > 0.0 {
-                        proj.push(s);
-                    }
-                });
-                if proj.len() < 3 {
-                    continue;
-                }
-                proj.sort_by(f64::total_cmp);
-                let s = proj[(0.9 * (proj.len() - 1) as f64) as usize];
-                if s > 0.25 * h {
-                    out.vertices[v] = e + t * s;
-                    report.ends_extended += 1;
-                }
+            });
+            if proj.len() < 3 {
+                continue;
+            }
+            proj.sort_by(f64::total_cmp);
+            let s = proj[(0.9 * (proj.len() - 1) as f64) as usize];
+            if s > 0.25 * h {
+                set.vertices[v] = e + t * s;
+                report.ends_extended += 1;
             }
         }
     }
-    (out, report)
 }
 
 #[allow(clippy::too_many_arguments)]

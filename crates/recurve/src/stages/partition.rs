@@ -13,7 +13,9 @@
 //!   (with a step budget), otherwise sweep a maximum-length spanning tree;
 //! - **cycles and < 2 terminals**: remove cycle edges at junctions until there are two
 //!   terminals (or a pure cycle), extract, then append each removed edge to the path when it
-//!   joins one of its ends — a "6" becomes one polyline that ends on its own interior vertex.
+//!   joins one of its ends. A path that ends on its own interior vertex (a "6") is split into
+//!   the closed loop and the open tail, sharing the junction [our choice: ALGORITHM.md keeps
+//!   it as one open polyline, but then a closed curve with a surviving spur comes out open].
 //!
 //! Paths are open unless they come from a pure cycle. Cost O(V) per extracted path on trees.
 
@@ -464,10 +466,53 @@ pub fn partition_graph(g: &Graph, params: &PartitionParams) -> Vec<Path> {
             }
             continue;
         }
-        paths.push(Path {
-            verts: pv,
-            closed: false,
-        });
+        // A path that returns to its first vertex is a cycle (a loop opened at a junction);
+        // one that ends on its own interior vertex (a "6") is a loop with a tail: output the
+        // loop closed and the tail open.
+        let last = pv[pv.len() - 1];
+        match pv[..pv.len() - 1].iter().position(|&v| v == last) {
+            Some(0) if pv.len() >= 4 => {
+                pv.pop();
+                paths.push(Path {
+                    verts: pv,
+                    closed: true,
+                });
+            }
+            Some(i) if pv.len() - i >= 4 => {
+                let mut lp = pv.split_off(i);
+                lp.pop();
+                pv.push(lp[0]);
+                paths.push(Path {
+                    verts: lp,
+                    closed: true,
+                });
+                paths.push(Path {
+                    verts: pv,
+                    closed: false,
+                });
+            }
+            _ => paths.push(Path {
+                verts: pv,
+                closed: false,
+            }),
+        }
+        // The mirrored case: the path starts on its own interior vertex.
+        if let Some(p) = paths.last_mut() {
+            if !p.closed {
+                let first = p.verts[0];
+                if let Some(i) = p.verts[1..].iter().position(|&v| v == first).map(|i| i + 1) {
+                    if i >= 3 && i + 1 < p.verts.len() {
+                        let tail = p.verts.split_off(i);
+                        let lp = std::mem::replace(&mut p.verts, tail);
+                        p.closed = false;
+                        paths.push(Path {
+                            verts: lp,
+                            closed: true,
+                        });
+                    }
+                }
+            }
+        }
     }
     paths
 }
@@ -592,7 +637,7 @@ mod tests {
     }
 
     #[test]
-    fn six_shape_is_one_open_path_ending_on_itself() {
+    fn six_shape_is_a_closed_loop_and_an_open_tail() {
         // Loop 1-2-3-4-1 with tail 0-1.
         let g = graph(
             &[(0., -3.), (0., 0.), (1., 1.), (0., 2.), (-1., 1.)],
@@ -600,10 +645,14 @@ mod tests {
         );
         let p = partition_graph(&g, &PartitionParams::default());
         check(&g, &p);
-        assert_eq!(p.len(), 1, "{p:?}");
-        assert_eq!(p[0].verts.len(), 6);
-        let ends = (p[0].verts[0], p[0].verts[5]);
-        assert!(ends == (0, 1) || ends == (1, 0), "{ends:?}");
+        // The loop comes out closed, the tail open, sharing the junction vertex 1.
+        assert_eq!(p.len(), 2, "{p:?}");
+        let lp = p.iter().find(|q| q.closed).unwrap();
+        let tail = p.iter().find(|q| !q.closed).unwrap();
+        assert_eq!(lp.verts.len(), 4);
+        assert!(lp.verts.contains(&1));
+        assert_eq!(tail.verts.len(), 2);
+        assert!(tail.verts.contains(&0) && tail.verts.contains(&1));
     }
 
     #[test]

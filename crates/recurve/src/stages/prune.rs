@@ -18,6 +18,11 @@
 //! deleted in one pass. Every deleted piece hangs from exactly one kept vertex, its root;
 //! `attached[root]` records the piece's vertices for the projection of Stage 9 (Fig. 10).
 //!
+//! Option ([`PruneParams::radius_factor`](crate::params::PruneParams), default 0 = the
+//! paper): the threshold at a junction `J` becomes `ξ + c·r(J)`, `r(J)` the inscribed radius,
+//! the classical "scale axis" remedy against spurs towards the corners of wide bands. Measured
+//! with c = 1.5 it pruned real branches of thick noisy bands, so it is off by default.
+//!
 //! Cost O(V·ξ/s), s the skeleton edge length.
 
 use crate::error::InvariantError;
@@ -150,7 +155,11 @@ fn mark_branch(adj: &[Vec<(u32, u32)>], j: u32, e0: u32, u: u32, del: &mut [bool
 }
 
 /// Prunes one segment's graph with branch length `xi` (unit-box units).
-pub fn prune_graph(g: &Graph, xi: f64) -> (Graph, Vec<Vec<u32>>, Vec<u32>, usize) {
+pub fn prune_graph(
+    g: &Graph,
+    xi: f64,
+    radius_factor: f64,
+) -> (Graph, Vec<Vec<u32>>, Vec<u32>, usize) {
     let adj = g.adjacency();
     let mut del = vec![false; g.edges.len()];
     let mut mark = vec![0u32; g.len()];
@@ -167,7 +176,17 @@ pub fn prune_graph(g: &Graph, xi: f64) -> (Graph, Vec<Vec<u32>>, Vec<u32>, usize
                 (
                     u,
                     e,
-                    measure(g, &adj, j, e, u, xi, &mut mark, stamp, &mut stack),
+                    measure(
+                        g,
+                        &adj,
+                        j,
+                        e,
+                        u,
+                        xi + radius_factor * g.radius[j as usize],
+                        &mut mark,
+                        stamp,
+                        &mut stack,
+                    ),
                 )
             })
             .collect();
@@ -216,14 +235,16 @@ pub fn prune_graph(g: &Graph, xi: f64) -> (Graph, Vec<Vec<u32>>, Vec<u32>, usize
     (pruned, attached, original, n_del)
 }
 
-/// Prunes every segment's skeleton; `xi_cells` is `ξ` in cells, `h` the cell side.
-pub fn prune(skel: &Skeleton, xi_cells: f64, h: f64) -> PrunedSkeleton {
+/// Prunes every segment's skeleton; `xi_cells` is `ξ` in cells, `h` the cell side,
+/// `radius_factor` the multiple of the junction's inscribed radius added to `ξ`.
+pub fn prune(skel: &Skeleton, xi_cells: f64, h: f64, radius_factor: f64) -> PrunedSkeleton {
     PrunedSkeleton {
         segments: skel
             .segments
             .iter()
             .map(|s| {
-                let (graph, attached, original, pruned_edges) = prune_graph(&s.graph, xi_cells * h);
+                let (graph, attached, original, pruned_edges) =
+                    prune_graph(&s.graph, xi_cells * h, radius_factor);
                 PrunedSegment {
                     segment: s.segment,
                     graph,
@@ -278,7 +299,7 @@ mod tests {
             line((0.0, 0.0), (-10.0, 0.0), 10),
             line((0.0, 0.0), (0.0, 10.0), 10),
         ]);
-        let (p, _, _, n) = prune_graph(&g, 5.0);
+        let (p, _, _, n) = prune_graph(&g, 5.0, 0.0);
         assert_eq!(n, 0);
         assert_eq!(p.edges.len(), 30);
     }
@@ -290,7 +311,7 @@ mod tests {
             line((0.0, 0.0), (-10.0, 0.0), 10),
             line((0.0, 0.0), (0.0, 2.0), 2),
         ]);
-        let (p, attached, original, n) = prune_graph(&g, 5.0);
+        let (p, attached, original, n) = prune_graph(&g, 5.0, 0.0);
         assert_eq!(n, 2);
         assert_eq!(p.edges.len(), 20);
         // The spur's two vertices hang from the junction.
@@ -308,7 +329,7 @@ mod tests {
             line((0.0, 0.0), (-1.0, 1.0), 1),
             line((0.0, 0.0), (-3.0, -0.0001), 3),
         ]);
-        let (p, _, _, n) = prune_graph(&g, 5.0);
+        let (p, _, _, n) = prune_graph(&g, 5.0, 0.0);
         assert_eq!(n, 1, "only the shorter spur goes");
         assert_eq!(p.edges.len(), 13);
         assert!(p.pos.iter().any(|q| q.x <= -2.9));
@@ -321,7 +342,7 @@ mod tests {
             vec![(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0), (0.0, 0.0)],
             line((0.0, 0.0), (-1.0, 0.0), 1),
         ]);
-        let (p, _, _, _) = prune_graph(&g, 5.0);
+        let (p, _, _, _) = prune_graph(&g, 5.0, 0.0);
         assert!(p.edges.len() >= 4);
     }
 }
