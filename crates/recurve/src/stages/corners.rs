@@ -19,14 +19,15 @@
 //! intersection. `ε = max(2h, 1.5·r)` and `L = ε + max(3h, 2·r)`, with `r` the inscribed
 //! radius at the vertex and `h` the cell side.
 //!
-//! **End linking.** After the ends are extended, open ends that face each other across a gap of
-//! at most `max(4h, 2r)` are joined (closest pairs first, anti-parallel end tangents): a
+//! **End linking.** Open ends that face each other across a gap of at most `max(4h, 2r)` are
+//! joined (closest pairs first, anti-parallel end tangents): a
 //! sampling gap slightly wider than a cell, or a pinch of a one-cell band, breaks the skeleton
 //! and turns a closed curve into an open one.
 //!
-//! **Open ends.** At a terminal end with tangent `t`, the input points within `max(3h, 2r)` of
-//! the end vertex are projected on `t`; the end moves along `t` to the 90th percentile of the
-//! positive projections.
+//! **Open ends.** The last `max(3h, 2r)` of an open curve is where the medial axis forks
+//! towards the corners of the band's end (pruning case (c) keeps one fork, which bends the
+//! end). It is cut off and the curve continued from the cut along the tangent of the next piece
+//! of arc, to the 90th percentile of the projections of the input points near that line.
 //!
 //! Cost O(V·w + points near candidates), `w` the window size in vertices.
 
@@ -301,6 +302,9 @@ fn link_ends(set: &CurveSet, radius: &[f64], h: f64, report: &mut CornerReport) 
     }
 }
 
+/// Tracing an end stops when fewer input points than this lie ahead of the step in its disc.
+const MARCH_MIN_AHEAD: usize = 2;
+
 /// Ends at most this many cells apart (or two inscribed radii, if more) may be joined.
 const LINK_REACH_CELLS: f64 = 4.0;
 /// Joined ends lie within this many cells of each other's tangent line.
@@ -318,13 +322,13 @@ pub fn refine(
 ) -> (CurveSet, CornerReport) {
     let mut report = CornerReport::default();
     let mut work = set.clone();
-    // Order: extend ends to their points, then join ends facing each other (the gap is then the
-    // real sampling gap), then restore corners on the final topology.
-    if p.extend_ends {
-        extend_ends(&mut work, radius, index, h, &mut report);
-    }
+    // Order: join ends facing each other across small gaps, trace the remaining open ends on
+    // through their points, then restore corners on the final topology.
     if p.link_ends {
         work = link_ends(&work, radius, h, &mut report);
+    }
+    if p.extend_ends {
+        extend_ends(&mut work, radius, index, h, &mut report);
     }
     if !p.restore_corners {
         return (work, report);
@@ -355,8 +359,12 @@ pub fn refine(
     (out, report)
 }
 
-/// Moves every terminal end of an open curve along its outward tangent to the 90th percentile
-/// of the positive projections of the input points within `max(3h, 2r)` of it.
+/// Re-shapes every terminal end of an open curve: the last `reach = max(3h, 2r)` of arc (where
+/// the medial axis forks towards the corners of the band's end, and pruning case (c) keeps one
+/// of the forks) is cut off, and the curve is traced on from the cut: steps of ½ cell along the
+/// tangent, each re-centred on the input points of a disc of radius `max(r, 1.5h)` across the
+/// curve, the tangent turned towards each step, until fewer than
+/// [`MARCH_MIN_AHEAD`] points lie ahead (at most `4·reach`).
 fn extend_ends(
     set: &mut CurveSet,
     radius: &[f64],
@@ -366,37 +374,88 @@ fn extend_ends(
 ) {
     let inc = set.incidence();
     for ci in 0..set.curves.len() {
-        let c = &set.curves[ci];
-        if c.closed || c.verts.len() < 3 {
-            continue;
-        }
-        for end in [0usize, c.verts.len() - 1] {
+        for which in 0..2 {
+            let c = &set.curves[ci];
+            if c.closed || c.verts.len() < 3 {
+                break;
+            }
+            let n = c.verts.len();
+            let end = if which == 0 { 0 } else { n - 1 };
             let v = c.verts[end] as usize;
             if inc[v] != 1 {
                 continue;
             }
             let r = radius.get(v).copied().unwrap_or(h).max(h);
             let reach = (2.0 * r).max(3.0 * h);
-            let Some(t) = end_tangent(&set.vertices, &c.verts, end, reach) else {
+            // Vertices from the end inwards, with arc length.
+            let order: Vec<u32> = if which == 0 {
+                c.verts.clone()
+            } else {
+                c.verts.iter().rev().copied().collect()
+            };
+            let mut arc = vec![0.0; n];
+            for k in 1..n {
+                arc[k] = arc[k - 1]
+                    + set.vertices[order[k] as usize].dist(set.vertices[order[k - 1] as usize]);
+            }
+            let Some(cut) = (1..n).find(|&k| arc[k] >= reach) else {
                 continue;
             };
-            let e = set.vertices[v];
-            let mut proj: Vec<f64> = Vec::new();
-            index.for_each_near(e, reach, |q| {
-                let s = (q - e).dot(t);
-                if s > 0.0 {
-                    proj.push(s);
-                }
-            });
-            if proj.len() < 3 {
+            let Some(inner) = (cut..n).find(|&k| arc[k] >= arc[cut] + reach) else {
                 continue;
+            };
+            let pc = set.vertices[order[cut] as usize];
+            let Some(t) = (pc - set.vertices[order[inner] as usize]).normalized() else {
+                continue;
+            };
+            // March from the cut: step along the tangent, re-centre the step on the points of
+            // a disc across the curve, turn the tangent towards the step; stop when no points
+            // lie ahead.
+            let step = 0.5 * h;
+            let rho = r.max(1.5 * h);
+            let mut path = Vec::new();
+            let (mut p, mut t) = (pc, t);
+            let max_steps = (4.0 * reach / step).ceil() as usize;
+            for _ in 0..max_steps {
+                let q0 = p + t * step;
+                let nrm = t.perp();
+                let (mut sum, mut cnt, mut ahead) = (0.0, 0usize, 0usize);
+                index.for_each_near(q0, rho, |x| {
+                    let d = x - q0;
+                    sum += d.dot(nrm);
+                    cnt += 1;
+                    if d.dot(t) > 0.0 {
+                        ahead += 1;
+                    }
+                });
+                if cnt < 3 || ahead < MARCH_MIN_AHEAD {
+                    break;
+                }
+                let q = q0 + nrm * (sum / cnt as f64);
+                let Some(t_new) = (q - p).normalized() else {
+                    break;
+                };
+                t = (t + t_new).normalized().unwrap_or(t_new);
+                path.push(q);
+                p = q;
             }
-            proj.sort_by(f64::total_cmp);
-            let s = proj[(0.9 * (proj.len() - 1) as f64) as usize];
-            if s > 0.25 * h {
-                set.vertices[v] = e + t * s;
-                report.ends_extended += 1;
+            let Some(&tip) = path.last() else { continue };
+            // Keep the end vertex (its id may be referenced), drop the vertices between it and
+            // the cut, and place it on the tangent line.
+            // The marched points become new vertices; the end vertex takes the tip.
+            let keep: Vec<u32> = order[cut..].to_vec();
+            set.vertices[v] = tip;
+            let mut verts = vec![v as u32];
+            for &q in path[..path.len() - 1].iter().rev() {
+                set.vertices.push(q);
+                verts.push(set.vertices.len() as u32 - 1);
             }
+            verts.extend(keep);
+            if which == 1 {
+                verts.reverse();
+            }
+            set.curves[ci].verts = verts;
+            report.ends_extended += 1;
         }
     }
 }
