@@ -363,8 +363,9 @@ pub fn refine(
 /// the medial axis forks towards the corners of the band's end, and pruning case (c) keeps one
 /// of the forks) is cut off, and the curve is traced on from the cut: steps of ½ cell along the
 /// tangent, each re-centred on the input points of a disc of radius `max(r, 1.5h)` across the
-/// curve, the tangent turned towards each step, until fewer than
-/// [`MARCH_MIN_AHEAD`] points lie ahead (at most `4·reach`).
+/// curve, the tangent turned towards each step, until fewer than [`MARCH_MIN_AHEAD`] points
+/// lie ahead (at most `4·reach`), and, where the points lie close to the line, a last step
+/// along the tangent of twice the mean projection of the points still ahead in the disc.
 fn extend_ends(
     set: &mut CurveSet,
     radius: &[f64],
@@ -439,7 +440,33 @@ fn extend_ends(
                 path.push(q);
                 p = q;
             }
-            let Some(&tip) = path.last() else { continue };
+            let Some(&last) = path.last() else { continue };
+            // The march stops up to a disc radius before the end of the points: finish along
+            // the tangent. Samples ending at distance `a` ahead are spread evenly over [0, a], so
+            // twice the mean projection of the points ahead estimates `a` (noise along the curve
+            // blurs both sides of the end alike).
+            // With noise across the curve the march itself already runs into the blurred end,
+            // so the step is taken only where at least 5 points lie close to the line (lateral
+            // RMS under a fifth of the disc radius; fewer could be stray outliers).
+            let (mut sum, mut lat2, mut k) = (0.0, 0.0, 0usize);
+            index.for_each_near(last, rho, |x| {
+                let d = x - last;
+                let s = d.dot(t);
+                if s > 0.0 {
+                    sum += s;
+                    lat2 += d.cross(t).powi(2);
+                    k += 1;
+                }
+            });
+            let clean = k >= 5 && (lat2 / k as f64).sqrt() < rho / 5.0;
+            let tip = if clean {
+                last + t * (2.0 * sum / k as f64).min(rho)
+            } else {
+                last
+            };
+            if tip != last {
+                path.push(tip);
+            }
             // Keep the end vertex (its id may be referenced), drop the vertices between it and
             // the cut, and place it on the tangent line.
             // The marched points become new vertices; the end vertex takes the tip.
