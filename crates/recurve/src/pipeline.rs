@@ -111,6 +111,8 @@ pub struct Stats {
     pub ends_extended: usize,
     /// Pairs of open ends joined across small gaps (Stage 10b).
     pub ends_linked: usize,
+    /// Short spurs removed (Stage 10b).
+    pub spurs_dropped: usize,
     /// Output curves.
     pub curves: usize,
     /// Wall time per stage.
@@ -282,6 +284,7 @@ impl Pipeline {
             &initial.radius,
             &index,
             grid.h,
+            p.prune.branch_length * grid.h,
             &p.corners,
         );
         lap(&mut t.corners);
@@ -307,6 +310,7 @@ impl Pipeline {
             corners_restored: corner_report.corners,
             ends_extended: corner_report.ends_extended,
             ends_linked: corner_report.ends_linked,
+            spurs_dropped: corner_report.spurs_dropped,
             curves: curves.len(),
             seconds: t,
         };

@@ -19,6 +19,11 @@
 //! intersection. `ε = max(2h, 1.5·r)` and `L = ε + max(3h, 2·r)`, with `r` the inscribed
 //! radius at the vertex and `h` the cell side.
 //!
+//! **Spurs (off by default).** Open curves from a junction to a free end shorter than
+//! `ξ + 2r(J)` can be removed first: medial-axis branches towards the corners of a wide band
+//! that pruning kept. Curves left meeting end to end are joined. Measured worse overall (see
+//! [`CornerParams::drop_spurs`]).
+//!
 //! **End linking.** Open ends that face each other across a gap of at most `max(4h, 2r)` are
 //! joined (closest pairs first, anti-parallel end tangents): a
 //! sampling gap slightly wider than a cell, or a pinch of a one-cell band, breaks the skeleton
@@ -49,6 +54,11 @@ pub struct CornerParams {
     /// Join open ends that face each other across a small gap (ALGORITHM.md §5.1c). Default
     /// `true`.
     pub link_ends: bool,
+    /// Remove open curves from a junction to a free end shorter than `ξ + 2r`. Default `false`:
+    /// measured on the shared cases it fixed one topology (a glyph's extra piece) but such a
+    /// "spur" is often the tip of a real sharp notch, and removing it raised the Hausdorff
+    /// distance there and on two outlier cases (outlier-case median 0.042 → 0.055).
+    pub drop_spurs: bool,
 }
 
 impl CornerParams {
@@ -63,6 +73,7 @@ impl Default for CornerParams {
             min_angle_deg: Self::DEFAULT_MIN_ANGLE_DEG,
             extend_ends: true,
             link_ends: true,
+            drop_spurs: false,
         }
     }
 }
@@ -78,6 +89,8 @@ pub struct CornerReport {
     pub ends_extended: usize,
     /// Pairs of open ends joined.
     pub ends_linked: usize,
+    /// Short spurs removed.
+    pub spurs_dropped: usize,
 }
 
 /// The input points (after outlier removal) with their grid index, for local queries.
@@ -168,6 +181,106 @@ fn dist2_polyline(p: Point, poly: &[Point]) -> f64 {
     poly.windows(2)
         .map(|w| p.dist_to_segment(w[0], w[1]).powi(2))
         .fold(f64::INFINITY, f64::min)
+}
+
+/// Removes open curves that run from a junction to a free end and are shorter than
+/// `ξ + 2·r(J)`: medial-axis spurs towards the corners of a wide band that pruning kept (their
+/// reach on the raw skeleton was at least `ξ`, but the band there is `r` wide). Curves left
+/// meeting end to end at the former junction are then joined (a loop whose spur is removed is
+/// already a closed curve, see the partition).
+pub fn drop_spurs(set: &CurveSet, radius: &[f64], xi: f64, report: &mut CornerReport) -> CurveSet {
+    let inc = set.incidence();
+    let length = |c: &crate::stages::projection::CurveRef| -> f64 {
+        c.verts
+            .windows(2)
+            .map(|w| set.vertices[w[0] as usize].dist(set.vertices[w[1] as usize]))
+            .sum()
+    };
+    let mut curves = Vec::with_capacity(set.curves.len());
+    for c in &set.curves {
+        if !c.closed && c.verts.len() >= 2 {
+            let (a, b) = (c.verts[0] as usize, c.verts[c.verts.len() - 1] as usize);
+            let junction = match (inc[a], inc[b]) {
+                (1, j) if j >= 3 => Some(b),
+                (j, 1) if j >= 3 => Some(a),
+                _ => None,
+            };
+            if let Some(j) = junction {
+                let r = radius.get(j).copied().unwrap_or(0.0);
+                if length(c) < xi + 2.0 * r {
+                    report.spurs_dropped += 1;
+                    continue;
+                }
+            }
+        }
+        curves.push(c.clone());
+    }
+    // Join open curves that now meet end to end at a vertex of incidence 2.
+    let mut out = CurveSet {
+        vertices: set.vertices.clone(),
+        curves,
+    };
+    loop {
+        let inc = out.incidence();
+        let mut joined = false;
+        'search: for i in 0..out.curves.len() {
+            if out.curves[i].closed {
+                continue;
+            }
+            let ci = out.curves[i].verts.clone();
+            for (end_i, &v) in [(0usize, &ci[0]), (1, &ci[ci.len() - 1])] {
+                if inc[v as usize] != 2 {
+                    continue;
+                }
+                if ci.len() >= 3 && ci[0] == ci[ci.len() - 1] {
+                    continue;
+                }
+                for j in 0..out.curves.len() {
+                    if out.curves[j].closed {
+                        continue;
+                    }
+                    let cj = &out.curves[j].verts;
+                    if j == i {
+                        // Both ends of one curve at the same vertex: close it.
+                        if ci.len() >= 4 && ci[0] == ci[ci.len() - 1] {
+                            let c = &mut out.curves[i];
+                            c.verts.pop();
+                            c.closed = true;
+                            joined = true;
+                            break 'search;
+                        }
+                        continue;
+                    }
+                    let (first, last) = (cj[0], cj[cj.len() - 1]);
+                    if first != v && last != v {
+                        continue;
+                    }
+                    let mut a = ci.clone();
+                    let mut b = cj.clone();
+                    if end_i == 0 {
+                        a.reverse();
+                    }
+                    if b[0] != v {
+                        b.reverse();
+                    }
+                    a.extend_from_slice(&b[1..]);
+                    let closed = a.len() >= 4 && a[0] == a[a.len() - 1];
+                    if closed {
+                        a.pop();
+                    }
+                    out.curves[i].verts = a;
+                    out.curves[i].closed = closed;
+                    out.curves.remove(j);
+                    joined = true;
+                    break 'search;
+                }
+            }
+        }
+        if !joined {
+            break;
+        }
+    }
+    out
 }
 
 /// Unit tangent pointing out of the curve at its end `end` (0 = first vertex), from the vertex
@@ -313,15 +426,22 @@ const LINK_LATERAL_CELLS: f64 = 1.5;
 const LINK_MAX_ANGLE_DEG: f64 = 60.0;
 
 /// Restores corners and extends open ends of every curve of `set` (unit-box coordinates).
+///
+/// `spur_length` is the pruning threshold `ξ` in unit-box units (see [`drop_spurs`]).
 pub fn refine(
     set: &CurveSet,
     radius: &[f64],
     index: &PointIndex,
     h: f64,
+    spur_length: f64,
     p: &CornerParams,
 ) -> (CurveSet, CornerReport) {
     let mut report = CornerReport::default();
-    let mut work = set.clone();
+    let mut work = if p.drop_spurs {
+        drop_spurs(set, radius, spur_length, &mut report)
+    } else {
+        set.clone()
+    };
     // Order: join ends facing each other across small gaps, trace the remaining open ends on
     // through their points, then restore corners on the final topology.
     if p.link_ends {
