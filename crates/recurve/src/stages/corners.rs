@@ -145,6 +145,11 @@ const SCALE_GROWTH: f64 = 1.25;
 /// Slack of the scale test, degrees (noise in the fitted directions).
 const SCALE_SLACK_DEG: f64 = 5.0;
 
+/// Half-width of the skipped rounded part of a corner, in inscribed radii (at least 2 cells).
+/// 2.5 was measured worse on the shared cases (corner recall 0.48 → 0.40): longer skips need
+/// longer straight arms, which glyph strokes often lack.
+const EPS_RADII: f64 = 1.5;
+
 /// A corner candidate: apex, `ε`, `L`, and the centroids of the two arms.
 type Candidate = (Point, f64, f64, Point, Point);
 
@@ -671,7 +676,7 @@ fn restore(
             continue;
         }
         let r = radius.get(v).copied().unwrap_or(h);
-        let eps = (2.0 * h).max(1.5 * r);
+        let eps = (2.0 * h).max(EPS_RADII * r);
         let len = eps + (3.0 * h).max(2.0 * r);
         if !closed && (s[k] < len || total - s[k] < len) {
             continue;
@@ -744,7 +749,7 @@ fn restore(
     }
     // Local maxima of the angle within ±eps.
     let mut remove = vec![false; n];
-    let mut replace: Vec<(usize, Point)> = Vec::new();
+    let mut replace: Vec<(usize, Point, Point, Point, f64, f64)> = Vec::new();
     for k in 0..n {
         let Some((x, eps, len, arm_a, arm_b)) = cand[k] else {
             continue;
@@ -783,9 +788,13 @@ fn restore(
         // Squared distances are capped at eps²: points of other parts of the shape that fall
         // in the disc (the far side of a narrow bar) are far from both models and must not
         // decide between them.
+        // The points compared are those near the corner region, within eps of the midpoint of
+        // the apex and the vertex: there the two models differ; along the arms they agree and
+        // only add noise to both sums.
         let cap = eps * eps;
+        let centre = x.mid(pos[verts[k] as usize]);
         let (mut e_curve, mut e_corner, mut m) = (0.0, 0.0, 0usize);
-        index.for_each_near(x, len, |q| {
+        index.for_each_near(centre, eps, |q| {
             let (a, b) = (
                 dist2_polyline(q, &ordered),
                 dist2_polyline(q, &corner_model),
@@ -835,11 +844,32 @@ fn restore(
             remove[at(k as isize - o)] = true;
             o += 1;
         }
-        replace.push((k, x));
+        replace.push((k, x, arm_a, arm_b, eps, len));
     }
-    for &(k, x) in &replace {
+    for &(k, x, arm_a, arm_b, eps, len) in &replace {
         remove[k] = false;
         pos[verts[k] as usize] = x;
+        // Straighten the arms: the vertices kept within `len` of the corner move onto the
+        // fitted arm lines, so the curve runs straight into the apex instead of leaving it
+        // from the rounded part (which would make a small spike).
+        for (sign, arm) in [(-1isize, arm_a), (1, arm_b)] {
+            let Some(dir) = (arm - x).normalized() else {
+                continue;
+            };
+            let mut o = 1isize;
+            while (o as usize) < n && arc(k, sign * o) <= len {
+                let j = k as isize + sign * o;
+                if !closed && (j < 0 || j >= n as isize) {
+                    break;
+                }
+                let v = verts[at(j)] as usize;
+                if arc(k, sign * o) >= eps && inc[v] == 2 {
+                    let q = pos[v];
+                    pos[v] = x + dir * (q - x).dot(dir);
+                }
+                o += 1;
+            }
+        }
     }
     // Never remove a shared vertex or an end.
     let mut kept = Vec::with_capacity(n);
