@@ -207,11 +207,22 @@ pub struct ProjectionParams {
     /// Include the circles of the pruned vertices attached to a vertex (paper Fig. 10).
     /// Default `true`.
     pub use_attached: bool,
+    /// Passes of the local refit after the projection (Stage 9b, not in the paper; see
+    /// [`crate::stages::projection::refit`]). Default 3; 0 disables it.
+    pub refit_iterations: usize,
+}
+
+impl ProjectionParams {
+    /// Default of [`ProjectionParams::refit_iterations`].
+    pub const DEFAULT_REFIT_ITERATIONS: usize = 3;
 }
 
 impl Default for ProjectionParams {
     fn default() -> Self {
-        ProjectionParams { use_attached: true }
+        ProjectionParams {
+            use_attached: true,
+            refit_iterations: Self::DEFAULT_REFIT_ITERATIONS,
+        }
     }
 }
 

@@ -65,6 +65,8 @@ pub struct StageTimes {
     pub partition: f64,
     /// Stage 9.
     pub projection: f64,
+    /// Stage 9b.
+    pub refit: f64,
     /// Stage 10.
     pub feature: f64,
     /// Stage 10b.
@@ -145,6 +147,8 @@ pub struct Reconstruction {
     pub paths: Paths,
     /// Stage 9.
     pub initial: InitialCurves,
+    /// Stage 9b: the initial curves refitted to the points (unit-box coordinates).
+    pub refit_curves: CurveSet,
     /// Stage 10 (unit-box coordinates).
     pub smoothed_curves: CurveSet,
     /// Stage 10b: corners restored, open ends extended (unit-box coordinates).
@@ -167,6 +171,7 @@ impl Reconstruction {
         self.paths.validate(&self.pruned)?;
         self.initial.skeleton.validate("projection")?;
         self.initial.curves.validate("projection")?;
+        self.refit_curves.validate("refit")?;
         self.smoothed_curves.validate("feature")?;
         self.refined_curves.validate("corners")?;
         for c in &self.curves {
@@ -271,14 +276,23 @@ impl Pipeline {
         );
         lap(&mut t.projection);
 
-        let smoothed_curves = normals::smooth_features(&initial.curves, grid.h, &p.feature);
-        lap(&mut t.feature);
-
         let index = corners::PointIndex {
             points: &normalized.points,
             grid: &grid,
             comps: &components,
         };
+        let refit_curves = projection::refit(
+            &initial.curves,
+            &initial.radius,
+            &index,
+            grid.h,
+            p.projection.refit_iterations,
+        );
+        lap(&mut t.refit);
+
+        let smoothed_curves = normals::smooth_features(&refit_curves, grid.h, &p.feature);
+        lap(&mut t.feature);
+
         let (refined_curves, corner_report) = corners::refine(
             &smoothed_curves,
             &initial.radius,
@@ -338,6 +352,7 @@ impl Pipeline {
             pruned,
             paths,
             initial,
+            refit_curves,
             smoothed_curves,
             refined_curves,
             curves,

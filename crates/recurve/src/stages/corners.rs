@@ -37,9 +37,8 @@
 //! Cost O(V·w + points near candidates), `w` the window size in vertices.
 
 use crate::geom::Point;
-use crate::stages::components::Components;
-use crate::stages::grid::OccupancyGrid;
 use crate::stages::projection::CurveSet;
+pub use crate::stages::projection::PointIndex;
 
 /// Parameters of corner restoration and end extension.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -91,44 +90,6 @@ pub struct CornerReport {
     pub ends_linked: usize,
     /// Short spurs removed.
     pub spurs_dropped: usize,
-}
-
-/// The input points (after outlier removal) with their grid index, for local queries.
-pub struct PointIndex<'a> {
-    /// Unit-box points.
-    pub points: &'a [Point],
-    /// The grid bucketing them.
-    pub grid: &'a OccupancyGrid,
-    /// Valid cells (points in void cells are outliers).
-    pub comps: &'a Components,
-}
-
-impl PointIndex<'_> {
-    /// Calls `f` for every kept point within `r` of `q`.
-    pub fn for_each_near(&self, q: Point, r: f64, mut f: impl FnMut(Point)) {
-        let g = self.grid;
-        let lo = g.to_grid(Point::new(q.x - r, q.y - r));
-        let hi = g.to_grid(Point::new(q.x + r, q.y + r));
-        let i0 = lo.x.floor().max(0.0) as usize;
-        let j0 = lo.y.floor().max(0.0) as usize;
-        let i1 = (hi.x.floor().max(0.0) as usize).min(g.nx - 1);
-        let j1 = (hi.y.floor().max(0.0) as usize).min(g.ny - 1);
-        let r2 = r * r;
-        for j in j0..=j1 {
-            for i in i0..=i1 {
-                let c = g.index(i, j);
-                if self.comps.labels[c] == 0 {
-                    continue;
-                }
-                for &pi in g.points_in(c) {
-                    let p = self.points[pi as usize];
-                    if p.dist2(q) < r2 {
-                        f(p);
-                    }
-                }
-            }
-        }
-    }
 }
 
 /// Radius, in cells, of the discs of the apex density test (or twice the better model's RMS

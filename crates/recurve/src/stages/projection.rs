@@ -251,6 +251,49 @@ pub(crate) fn vertex_normal(pos: &[Point], verts: &[u32], closed: bool, k: usize
     }
 }
 
+/// The input points (after outlier removal) with their grid index, for local queries.
+pub struct PointIndex<'a> {
+    /// Unit-box points.
+    pub points: &'a [Point],
+    /// The grid bucketing them.
+    pub grid: &'a OccupancyGrid,
+    /// Valid cells (points in void cells are outliers).
+    pub comps: &'a Components,
+}
+
+impl PointIndex<'_> {
+    /// Calls `f(index, point)` for every kept point strictly within `r` of `q`.
+    pub fn for_each_near_indexed(&self, q: Point, r: f64, mut f: impl FnMut(usize, Point)) {
+        let g = self.grid;
+        let lo = g.to_grid(Point::new(q.x - r, q.y - r));
+        let hi = g.to_grid(Point::new(q.x + r, q.y + r));
+        let i0 = lo.x.floor().max(0.0) as usize;
+        let j0 = lo.y.floor().max(0.0) as usize;
+        let i1 = (hi.x.floor().max(0.0) as usize).min(g.nx - 1);
+        let j1 = (hi.y.floor().max(0.0) as usize).min(g.ny - 1);
+        let r2 = r * r;
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let c = g.index(i, j);
+                if self.comps.labels[c] == 0 {
+                    continue;
+                }
+                for &pi in g.points_in(c) {
+                    let p = self.points[pi as usize];
+                    if p.dist2(q) < r2 {
+                        f(pi as usize, p);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Calls `f` for every kept point strictly within `r` of `q`.
+    pub fn for_each_near(&self, q: Point, r: f64, mut f: impl FnMut(Point)) {
+        self.for_each_near_indexed(q, r, |_, p| f(p));
+    }
+}
+
 /// Runs Stage 9. `resample` is the path resampling spacing (unit-box units, 0 = none).
 #[allow(clippy::too_many_arguments)] // one argument per upstream stage output
 pub fn project(
@@ -264,6 +307,11 @@ pub fn project(
     use_attached: bool,
 ) -> InitialCurves {
     let (skeleton, radius, attached) = build_samples(skel, pruned, paths, resample);
+    let index = PointIndex {
+        points,
+        grid,
+        comps,
+    };
     let inc = skeleton.incidence();
     let mut out = skeleton.vertices.clone();
     let mut done = vec![false; out.len()];
@@ -289,9 +337,13 @@ pub fn project(
                 circles.extend_from_slice(&attached[v]);
             }
             for (q, r) in circles {
-                gather(
-                    points, grid, comps, q, r, &mut stamp, tick, &mut sum, &mut count,
-                );
+                index.for_each_near_indexed(q, r, |pi, p| {
+                    if stamp[pi] != tick {
+                        stamp[pi] = tick;
+                        sum += p;
+                        count += 1;
+                    }
+                });
             }
             if count == 0 {
                 empty += 1;
@@ -313,40 +365,88 @@ pub fn project(
     }
 }
 
-/// Adds the points strictly inside circle `(q, r)` not yet stamped with `tick`.
-#[allow(clippy::too_many_arguments)]
-fn gather(
-    points: &[Point],
-    grid: &OccupancyGrid,
-    comps: &Components,
-    q: Point,
-    r: f64,
-    stamp: &mut [u32],
-    tick: u32,
-    sum: &mut Point,
-    count: &mut usize,
-) {
-    let lo = grid.to_grid(Point::new(q.x - r, q.y - r));
-    let hi = grid.to_grid(Point::new(q.x + r, q.y + r));
-    let i0 = (lo.x.floor().max(0.0)) as usize;
-    let j0 = (lo.y.floor().max(0.0)) as usize;
-    let i1 = (hi.x.floor() as usize).min(grid.nx - 1);
-    let j1 = (hi.y.floor() as usize).min(grid.ny - 1);
-    let r2 = r * r;
-    for j in j0..=j1 {
-        for i in i0..=i1 {
-            let c = grid.index(i, j);
-            if comps.labels[c] == 0 {
+/// Stage 9b — local refit (not in the paper; on by default, see
+/// [`ProjectionParams::refit_iterations`](crate::params::ProjectionParams)).
+///
+/// The circular projection averages the points of the whole inscribed circle, so wherever the
+/// band is wide — noise, or details (gear teeth, serifs) smaller than the band — the initial
+/// curve follows the band's middle rather than the points. The refit estimates the noise width
+/// `σ̂` as the median, over vertices, of the RMS normal offset of the points in the vertex's
+/// inscribed circle, and then, `iterations` times, moves every vertex along its normal to the
+/// mean normal offset of the points within `ρ = clamp(2.5·σ̂, 1.5h, r_i)` of it (a window that
+/// resolves features larger than the noise, never wider than the inscribed circle).
+/// Junction vertices are left to Stage 10. Updates are simultaneous.
+///
+/// Measured on the shared cases: median Hausdorff of the low-noise group 0.0095 → 0.0079,
+/// corner recall 0.479 → 0.496; it costs up to 0.002 of the diagonal on some noise-free cases
+/// (the window's chord bias) and was kept on for all data: skipping it below half a cell of
+/// noise lost more on the other clean cases than it saved.
+pub fn refit(
+    set: &CurveSet,
+    radius: &[f64],
+    index: &PointIndex,
+    h: f64,
+    iterations: usize,
+) -> CurveSet {
+    let mut pos = set.vertices.clone();
+    if iterations == 0 || set.curves.is_empty() {
+        return set.clone();
+    }
+    let inc = set.incidence();
+    // Noise width: RMS normal offset per vertex, median over vertices.
+    let mut rms = Vec::new();
+    for c in &set.curves {
+        for k in (0..c.verts.len()).step_by(4) {
+            let v = c.verts[k] as usize;
+            let Some(n) = vertex_normal(&pos, &c.verts, c.closed, k) else {
                 continue;
-            }
-            for &pi in grid.points_in(c) {
-                let p = points[pi as usize];
-                if p.dist2(q) < r2 && stamp[pi as usize] != tick {
-                    stamp[pi as usize] = tick;
-                    *sum += p;
-                    *count += 1;
-                }
+            };
+            let (mut s2, mut m) = (0.0, 0usize);
+            index.for_each_near(pos[v], radius[v].max(h), |p| {
+                s2 += (p - pos[v]).dot(n).powi(2);
+                m += 1;
+            });
+            if m >= 3 {
+                rms.push((s2 / m as f64).sqrt());
             }
         }
     }
+    if rms.is_empty() {
+        return set.clone();
+    }
+    rms.sort_by(f64::total_cmp);
+    let sigma = rms[rms.len() / 2];
+    for _ in 0..iterations {
+        let mut next = pos.clone();
+        for c in &set.curves {
+            for k in 0..c.verts.len() {
+                let v = c.verts[k] as usize;
+                if inc[v] >= 3 {
+                    continue;
+                }
+                let Some(n) = vertex_normal(&pos, &c.verts, c.closed, k) else {
+                    continue;
+                };
+                let rho = (REFIT_SIGMAS * sigma)
+                    .max(1.5 * h)
+                    .min(radius[v].max(1.5 * h));
+                let (mut sum, mut m) = (0.0, 0usize);
+                index.for_each_near(pos[v], rho, |p| {
+                    sum += (p - pos[v]).dot(n);
+                    m += 1;
+                });
+                if m >= 3 {
+                    next[v] = pos[v] + n * (sum / m as f64);
+                }
+            }
+        }
+        pos = next;
+    }
+    CurveSet {
+        vertices: pos,
+        curves: set.curves.clone(),
+    }
 }
+
+/// Window radius of the refit, in estimated noise widths.
+const REFIT_SIGMAS: f64 = 2.5;
