@@ -103,6 +103,7 @@ pub fn figure(
         let pruned: PrunedSkeleton = get(dir, FILES[6])?;
         let initial: InitialCurves = get(dir, FILES[8])?;
         let fin: CurveSet = get(dir, FILES[9])?;
+        let refit: CurveSet = get(dir, FILES[11])?;
         let cell = t.inverse_len(grid.h);
         let origin = xy(t.inverse(grid.vertex_pos(0.0, 0.0)));
 
@@ -208,8 +209,12 @@ pub fn figure(
         curve_layers(&mut p, &set_polylines(&initial.curves, &t), 1.4);
         panels.push(p);
 
+        let mut p = Panel::new("local refit (9b)").layer(s.clone(), st);
+        curve_layers(&mut p, &set_polylines(&refit, &t), 1.4);
+        panels.push(p);
+
         let mut p = Panel::new(format!(
-            "feature-preserving smoothing: {} curves",
+            "bilateral + corners: {} curves (truth green)",
             fin.curves.len()
         ))
         .layer(s, st);

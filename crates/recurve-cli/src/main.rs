@@ -1,6 +1,8 @@
 //! `recurve`: reconstruct curves from scattered 2D points, and look at the result.
 
+mod bench;
 mod draw;
+mod synth_cmd;
 // A small drawing toolkit; the current figures do not use every style and shape it offers.
 #[allow(dead_code)]
 mod render;
@@ -31,6 +33,10 @@ enum Command {
     Render(RenderArgs),
     /// Score a reconstruction: Hausdorff and friends against a truth, fidelity to the points.
     Eval(EvalArgs),
+    /// Generate a synthetic benchmark case (points.xy, truth.json, meta.json).
+    Synth(synth_cmd::SynthArgs),
+    /// Print the quality or speed benchmark table.
+    Bench(bench::BenchArgs),
 }
 
 #[derive(clap::Args)]
@@ -108,6 +114,8 @@ fn main() {
         Command::Reconstruct(a) => reconstruct(a),
         Command::Render(a) => render_cmd(a),
         Command::Eval(a) => eval_cmd(a),
+        Command::Synth(a) => synth_cmd::run(a),
+        Command::Bench(a) => bench::run(a),
     };
     if let Err(e) = r {
         eprintln!("recurve: error: {e:#}");

@@ -39,6 +39,7 @@ pub mod metrics;
 pub mod params;
 pub mod pipeline;
 pub mod stages;
+pub mod synth;
 
 pub use error::{Error, InvariantError, Result};
 pub use geom::{BBox, Graph, Point, Polyline};

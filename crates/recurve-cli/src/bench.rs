@@ -1,0 +1,433 @@
+//! `recurve bench`: the benchmark tables of `BENCHMARKS.md`.
+//!
+//! - `recurve bench quality [--cases DIR] [--anchors FILE]` runs the default pipeline on every
+//!   case folder of DIR (default: the shared benchmark next to the repository), scores it with
+//!   `recurve::metrics` (the reference scorer's definitions) and prints a markdown table per case
+//!   plus the aggregate lines of the reference suite runner (`shared/eval/suite.py`).
+//! - `recurve bench speed [--sizes N,N,...]` generates a glyph-like shape (the bundled glyph
+//!   "R" truth) with 2 % noise and 10 % outliers at each size, writes it as a text file, and
+//!   times the whole command in a child process (read + parse + every stage + JSON write),
+//!   printing time per stage, points per second, peak memory (the child's `VmHWM`) and the
+//!   growth exponent fitted over the series.
+
+use anyhow::{bail, Context, Result};
+use recurve::metrics::{self, CaseInfo};
+use recurve::{Params, Pipeline};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `recurve bench`.
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    what: What,
+}
+
+#[derive(clap::Subcommand)]
+enum What {
+    /// Quality table over benchmark case folders.
+    Quality {
+        /// Folder of case folders (each with points.xy, optional truth.json and meta.json).
+        #[arg(long)]
+        cases: Option<PathBuf>,
+        /// `anchors.md` with other tools' Hausdorff per case, for a "best other" column.
+        #[arg(long)]
+        anchors: Option<PathBuf>,
+    },
+    /// Speed table over synthetic inputs of growing size.
+    Speed {
+        /// Point counts (curve samples plus 10 % outliers).
+        #[arg(long, value_delimiter = ',', default_values_t = [1_000usize, 10_000, 100_000, 1_000_000, 4_000_000])]
+        sizes: Vec<usize>,
+        /// Shape truth (JSON); default: the bundled glyph "R".
+        #[arg(long)]
+        shape: Option<PathBuf>,
+    },
+    /// (internal) one timed run, printed as JSON: used by `speed` in a child process.
+    #[command(hide = true)]
+    SpeedOne {
+        /// Input text file.
+        input: PathBuf,
+    },
+}
+
+/// Runs `recurve bench`.
+pub fn run(a: BenchArgs) -> Result<()> {
+    match a.what {
+        What::Quality { cases, anchors } => quality(cases, anchors),
+        What::Speed { sizes, shape } => speed(&sizes, shape),
+        What::SpeedOne { input } => speed_one(&input),
+    }
+}
+
+fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn default_cases() -> PathBuf {
+    repo_root().join("../shared/data")
+}
+
+struct Row {
+    case: String,
+    points: usize,
+    has_truth: bool,
+    failed: bool,
+    hausdorff: Option<f64>,
+    topology_ok: Option<bool>,
+    n_corners: usize,
+    corner_recall: Option<f64>,
+    coverage: Option<f64>,
+    fid_median: Option<f64>,
+    seconds: f64,
+}
+
+fn median(v: &mut [f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+fn mean(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+fn fmt(v: Option<f64>) -> String {
+    v.map_or("-".into(), |x| format!("{x:.4}"))
+}
+
+fn read_anchors(path: &Path) -> Result<std::collections::HashMap<String, f64>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut out = std::collections::HashMap::new();
+    for line in text.lines() {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        // | case | ... | best |  → first and last non-empty cells.
+        if cells.len() > 3 {
+            let (name, best) = (cells[1], cells[cells.len() - 2]);
+            if let Ok(b) = best.parse::<f64>() {
+                out.insert(name.to_string(), b);
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn quality(cases: Option<PathBuf>, anchors: Option<PathBuf>) -> Result<()> {
+    let dir = cases.unwrap_or_else(default_cases);
+    if !dir.is_dir() {
+        bail!("{}: no such folder of cases", dir.display());
+    }
+    let anchors = match anchors {
+        Some(p) => read_anchors(&p)?,
+        None => {
+            let p = dir.join("../anchors.md");
+            if p.is_file() {
+                read_anchors(&p)?
+            } else {
+                Default::default()
+            }
+        }
+    };
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .with_context(|| format!("cannot list {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("points.xy").is_file())
+        .collect();
+    dirs.sort();
+    let mut rows = Vec::new();
+    for d in &dirs {
+        let name = d
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let pts = crate::read_points(&d.join("points.xy"))?;
+        let meta = std::fs::read_to_string(d.join("meta.json")).unwrap_or_default();
+        let info = CaseInfo::from_meta_json(&meta);
+        let truth = if metrics::meta_has_truth(&meta) {
+            match std::fs::read_to_string(d.join("truth.json")) {
+                Ok(t) => Some(
+                    metrics::load_truth_json(&t)
+                        .with_context(|| format!("{}/truth.json", d.display()))?,
+                ),
+                Err(_) => None,
+            }
+        } else {
+            None
+        };
+        let t0 = Instant::now();
+        let rec = Pipeline::new(Params::default()).run(&pts);
+        let seconds = t0.elapsed().as_secs_f64();
+        let mut row = Row {
+            case: name,
+            points: pts.len(),
+            has_truth: truth.is_some(),
+            failed: true,
+            hausdorff: None,
+            topology_ok: None,
+            n_corners: truth.as_ref().map_or(0, |t| t.corners.len()),
+            corner_recall: None,
+            coverage: None,
+            fid_median: None,
+            seconds,
+        };
+        if let Ok(rec) = rec {
+            if let Ok(r) = metrics::evaluate(&rec.curves, truth.as_ref(), &pts, &info) {
+                row.failed = false;
+                row.hausdorff = r.hausdorff;
+                row.topology_ok = r.topology_ok;
+                row.corner_recall = r.corner_recall;
+                row.coverage = r.coverage;
+                row.fid_median = r.fid_median;
+            }
+        }
+        rows.push(row);
+    }
+    println!("| case | points | Hausdorff | topology | corner recall | time (s) | best other tool | beats it |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        let best = anchors.get(&r.case).copied();
+        let beats = match (r.hausdorff, best) {
+            (Some(h), Some(b)) => {
+                if h <= b {
+                    "yes"
+                } else {
+                    "no"
+                }
+            }
+            _ => "-",
+        };
+        println!(
+            "| {} | {} | {} | {} | {} | {:.3} | {} | {} |",
+            r.case,
+            r.points,
+            if r.failed {
+                "FAIL".into()
+            } else {
+                fmt(r.hausdorff)
+            },
+            match r.topology_ok {
+                Some(true) => "yes",
+                Some(false) => "no",
+                None => "-",
+            },
+            fmt(r.corner_recall),
+            r.seconds,
+            fmt(best),
+            beats
+        );
+    }
+    // The aggregate lines of suite.py.
+    let truth_rows: Vec<&Row> = rows.iter().filter(|r| r.has_truth).collect();
+    let mut hs: Vec<f64> = truth_rows.iter().filter_map(|r| r.hausdorff).collect();
+    let h1: Vec<f64> = truth_rows
+        .iter()
+        .map(|r| {
+            if r.failed {
+                1.0
+            } else {
+                r.hausdorff.unwrap_or(1.0)
+            }
+        })
+        .collect();
+    let topo: Vec<f64> = truth_rows
+        .iter()
+        .map(|r| {
+            if r.topology_ok == Some(true) {
+                1.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let corner_rows: Vec<&&Row> = truth_rows
+        .iter()
+        .filter(|r| r.failed || r.n_corners > 0)
+        .collect();
+    let cr: Vec<f64> = corner_rows
+        .iter()
+        .map(|r| r.corner_recall.unwrap_or(0.0))
+        .collect();
+    let cov: Vec<f64> = rows.iter().filter_map(|r| r.coverage).collect();
+    let mut fm: Vec<f64> = rows.iter().filter_map(|r| r.fid_median).collect();
+    let mut times: Vec<f64> = rows.iter().map(|r| r.seconds).collect();
+    let nb = rows
+        .iter()
+        .filter(|r| matches!((r.hausdorff, anchors.get(&r.case)), (Some(h), Some(b)) if h <= *b))
+        .count();
+    let na = rows
+        .iter()
+        .filter(|r| r.hausdorff.is_some() && anchors.contains_key(&r.case))
+        .count();
+    println!();
+    println!("| metric | value |");
+    println!("|---|---|");
+    println!("| n_cases | {} |", rows.len());
+    println!("| n_with_truth | {} |", truth_rows.len());
+    println!(
+        "| failures | {} |",
+        rows.iter().filter(|r| r.failed).count()
+    );
+    println!("| median_hausdorff | {} |", fmt(median(&mut hs)));
+    println!("| mean_hausdorff | {} |", fmt(mean(&hs)));
+    println!("| mean_hausdorff_fail1 | {} |", fmt(mean(&h1)));
+    println!("| topology_ok_rate | {} |", fmt(mean(&topo)));
+    println!("| n_with_corners | {} |", corner_rows.len());
+    println!("| corner_recall_mean | {} |", fmt(mean(&cr)));
+    println!("| coverage_mean | {} |", fmt(mean(&cov)));
+    println!("| fid_median_median | {} |", fmt(median(&mut fm)));
+    println!("| total_time_s | {:.4} |", times.iter().sum::<f64>());
+    println!("| median_time_s | {} |", fmt(median(&mut times)));
+    println!("| beats the best other tool | {nb} of {na} |");
+    Ok(())
+}
+
+/// Peak resident memory of this process in bytes (`VmHWM`), when the OS reports it.
+fn peak_rss_bytes() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+fn speed_one(input: &Path) -> Result<()> {
+    let t0 = Instant::now();
+    let pts = crate::read_points(input)?;
+    let parse = t0.elapsed().as_secs_f64();
+    let rec = Pipeline::new(Params::default())
+        .run(&pts)
+        .with_context(|| format!("reconstructing {}", input.display()))?;
+    let t1 = Instant::now();
+    let json = recurve::io::json::to_json(&rec);
+    let out = std::env::temp_dir().join(format!("recurve-bench-{}.json", std::process::id()));
+    std::fs::write(&out, json).with_context(|| format!("cannot write {}", out.display()))?;
+    let write = t1.elapsed().as_secs_f64();
+    let _ = std::fs::remove_file(&out);
+    let total = t0.elapsed().as_secs_f64();
+    let v = serde_json::json!({
+        "points": pts.len(),
+        "parse": parse,
+        "write": write,
+        "total": total,
+        "stages": rec.stats.seconds,
+        "depth": rec.params.depth,
+        "curves": rec.curves.len(),
+        "peak_rss": peak_rss_bytes(),
+    });
+    println!("{v}");
+    Ok(())
+}
+
+fn speed(sizes: &[usize], shape: Option<PathBuf>) -> Result<()> {
+    use recurve::synth::{self, Outliers, Sampling, Shape, SynthParams};
+    let shape_path = shape.unwrap_or_else(|| repo_root().join("examples/glyph-R/truth.json"));
+    let text = std::fs::read_to_string(&shape_path)
+        .with_context(|| format!("cannot read {}", shape_path.display()))?;
+    let (curves, corners) =
+        synth::truth_from_json(&text).with_context(|| format!("{}", shape_path.display()))?;
+    let exe = std::env::current_exe().context("locating the recurve binary")?;
+    let dir = std::env::temp_dir().join(format!("recurve-speed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let stage_names = [
+        "normalize",
+        "density",
+        "grid",
+        "components",
+        "boundary",
+        "smooth",
+        "skeleton",
+        "prune",
+        "partition",
+        "projection",
+        "refit",
+        "feature",
+        "corners",
+        "output",
+    ];
+    println!(
+        "| points | total (s) | parse | {} | write | Mpoints/s | peak MiB | bytes/point | d |",
+        stage_names.join(" | ")
+    );
+    println!("|{}", "---|".repeat(8 + stage_names.len()));
+    let mut series = Vec::new();
+    for &n in sizes {
+        let curve_n = ((n as f64) / 1.1).round() as usize;
+        let case = synth::generate(&SynthParams {
+            shape: Shape::Curves {
+                curves: curves.clone(),
+                corners: corners.clone(),
+            },
+            n: curve_n,
+            noise: 0.02,
+            outliers: Outliers::Count(n.saturating_sub(curve_n)),
+            sampling: Sampling::Uniform,
+            seed: 7,
+        })
+        .context("generating the benchmark input")?;
+        let input = dir.join(format!("points-{n}.xy"));
+        let mut text = String::with_capacity(case.points.len() * 40);
+        for p in &case.points {
+            text.push_str(&format!("{} {}\n", p.x, p.y));
+        }
+        std::fs::write(&input, text)
+            .with_context(|| format!("cannot write {}", input.display()))?;
+        let out = std::process::Command::new(&exe)
+            .args(["bench", "speed-one"])
+            .arg(&input)
+            .output()
+            .context("running the timed child")?;
+        if !out.status.success() {
+            bail!("{}", String::from_utf8_lossy(&out.stderr));
+        }
+        let v: serde_json::Value =
+            serde_json::from_slice(&out.stdout).context("reading the child's report")?;
+        let total = v["total"].as_f64().unwrap_or(f64::NAN);
+        let peak = v["peak_rss"].as_f64().unwrap_or(f64::NAN);
+        let stages: Vec<String> = stage_names
+            .iter()
+            .map(|s| format!("{:.3}", v["stages"][s].as_f64().unwrap_or(f64::NAN)))
+            .collect();
+        let pts = v["points"].as_f64().unwrap_or(n as f64);
+        println!(
+            "| {} | {:.3} | {:.3} | {} | {:.3} | {:.2} | {:.0} | {:.0} | {} |",
+            v["points"],
+            total,
+            v["parse"].as_f64().unwrap_or(f64::NAN),
+            stages.join(" | "),
+            v["write"].as_f64().unwrap_or(f64::NAN),
+            pts / total / 1e6,
+            peak / (1024.0 * 1024.0),
+            peak / pts,
+            v["depth"],
+        );
+        series.push((pts, total));
+        let _ = std::fs::remove_file(&input);
+    }
+    let _ = std::fs::remove_dir(&dir);
+    // Least-squares slope of log(time) against log(points), from 10k points on.
+    let fit: Vec<(f64, f64)> = series
+        .iter()
+        .filter(|(n, _)| *n >= 9_000.0)
+        .map(|&(n, t)| (n.ln(), t.ln()))
+        .collect();
+    if fit.len() >= 2 {
+        let k = fit.len() as f64;
+        let mx = fit.iter().map(|p| p.0).sum::<f64>() / k;
+        let my = fit.iter().map(|p| p.1).sum::<f64>() / k;
+        let sxy: f64 = fit.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+        let sxx: f64 = fit.iter().map(|p| (p.0 - mx).powi(2)).sum();
+        println!();
+        println!(
+            "growth exponent (time ∝ points^k, fitted from 10k points up): k = {:.2}",
+            sxy / sxx
+        );
+    }
+    Ok(())
+}
