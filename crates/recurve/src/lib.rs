@@ -28,7 +28,7 @@
 //!
 //! Layout: [`geom`] (points, polylines, graphs), [`stages`] (one module per pipeline stage),
 //! [`Pipeline`] and [`Reconstruction`], [`metrics`] (the reference scorer's metrics), [`io`]
-//! (file formats).
+//! (file formats), [`synth`] (synthetic benchmark cases).
 
 #![deny(rustdoc::broken_intra_doc_links)]
 
