@@ -1,0 +1,84 @@
+//! Property-style tests on synthetic cases from `recurve::synth`: several seeds per shape, a
+//! regression bound on the Hausdorff distance (measured values when written: ellipse
+//! 0.005–0.006, rectangle 0.009–0.013, sine 0.009–0.010, spiral 0.006–0.018 at 1 % noise and
+//! 2 000 points), the topology, and determinism.
+
+use recurve::metrics::{self, CaseInfo, Truth};
+use recurve::synth::{self, Outliers, Sampling, Shape, SynthParams};
+use recurve::{Params, Pipeline};
+
+fn case(shape: Shape, seed: u64) -> synth::SynthCase {
+    synth::generate(&SynthParams {
+        shape,
+        n: 2000,
+        noise: 0.01,
+        outliers: Outliers::Count(0),
+        sampling: Sampling::Uniform,
+        seed,
+    })
+    .unwrap()
+}
+
+fn score(c: &synth::SynthCase) -> metrics::Report {
+    let rec = Pipeline::new(Params::default()).run(&c.points).unwrap();
+    rec.validate().unwrap();
+    let truth = Truth {
+        curves: c.truth.clone(),
+        corners: c.corners.clone(),
+    };
+    metrics::evaluate(&rec.curves, Some(&truth), &c.points, &CaseInfo::default()).unwrap()
+}
+
+#[test]
+fn shapes_over_seeds_stay_within_their_bounds() {
+    for (shape, bound) in [
+        (Shape::Ellipse, 0.012),
+        (Shape::Rectangle, 0.025),
+        (Shape::Sine, 0.02),
+        (Shape::Spiral, 0.03),
+    ] {
+        for seed in 1..=4 {
+            let name = format!("{shape:?} seed {seed}");
+            let r = score(&case(shape.clone(), seed));
+            let h = r.hausdorff.unwrap();
+            assert!(h <= bound, "{name}: Hausdorff {h:.4} > {bound}");
+            assert_eq!(r.topology_ok, Some(true), "{name}: topology");
+        }
+    }
+}
+
+#[test]
+fn same_input_gives_identical_curves() {
+    let c = case(Shape::Star, 5);
+    let a = Pipeline::new(Params::default()).run(&c.points).unwrap();
+    let b = Pipeline::new(Params::default()).run(&c.points).unwrap();
+    assert_eq!(
+        serde_json::to_string(&a.curves).unwrap(),
+        serde_json::to_string(&b.curves).unwrap()
+    );
+}
+
+#[test]
+fn outliers_are_discarded_and_counted() {
+    let c = synth::generate(&SynthParams {
+        shape: Shape::Ellipse,
+        n: 3000,
+        noise: 0.005,
+        outliers: Outliers::Fraction(0.5),
+        sampling: Sampling::Uniform,
+        seed: 3,
+    })
+    .unwrap();
+    let rec = Pipeline::new(Params::default()).run(&c.points).unwrap();
+    assert!(
+        rec.stats.outlier_points > 500,
+        "{}",
+        rec.stats.outlier_points
+    );
+    let truth = Truth {
+        curves: c.truth.clone(),
+        corners: Vec::new(),
+    };
+    let r = metrics::evaluate(&rec.curves, Some(&truth), &c.points, &CaseInfo::default()).unwrap();
+    assert!(r.hausdorff.unwrap() < 0.03, "{:?}", r.hausdorff);
+}
