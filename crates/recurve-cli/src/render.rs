@@ -749,24 +749,8 @@ fn draw_layer(pm: &mut Pixmap, lay: &Layout, o: Origin, clip: PxRect, layer: &La
                 pb.close();
             }
             if let Some(path) = pb.finish() {
-                if let (true, Some(fill)) = (closed, style.fill) {
-                    pm.fill_path(
-                        &path,
-                        &paint_of(fill),
-                        FillRule::EvenOdd,
-                        Transform::identity(),
-                        None,
-                    );
-                }
-                if style.width_px > 0.0 {
-                    pm.stroke_path(
-                        &path,
-                        &paint_of(style.stroke),
-                        &stroke_of(style),
-                        Transform::identity(),
-                        None,
-                    );
-                }
+                let fill = if closed { style.fill } else { None };
+                fill_and_stroke(pm, &path, fill, FillRule::EvenOdd, style);
             }
             if style.point_radius_px > 0.0 {
                 splat_all(
@@ -852,26 +836,31 @@ fn draw_layer(pm: &mut Pixmap, lay: &Layout, o: Origin, clip: PxRect, layer: &La
                 }
             }
             if let Some(path) = pb.finish() {
-                if let Some(fill) = style.fill {
-                    pm.fill_path(
-                        &path,
-                        &paint_of(fill),
-                        FillRule::Winding,
-                        Transform::identity(),
-                        None,
-                    );
-                }
-                if style.width_px > 0.0 {
-                    pm.stroke_path(
-                        &path,
-                        &paint_of(style.stroke),
-                        &stroke_of(style),
-                        Transform::identity(),
-                        None,
-                    );
-                }
+                fill_and_stroke(pm, &path, style.fill, FillRule::Winding, style);
             }
         }
+    }
+}
+
+/// Fills `path` with `fill` (if any) and strokes it with the style's pen (if it has width).
+fn fill_and_stroke(
+    pm: &mut Pixmap,
+    path: &tiny_skia::Path,
+    fill: Option<Rgba>,
+    rule: FillRule,
+    style: &Style,
+) {
+    if let Some(fill) = fill {
+        pm.fill_path(path, &paint_of(fill), rule, Transform::identity(), None);
+    }
+    if style.width_px > 0.0 {
+        pm.stroke_path(
+            path,
+            &paint_of(style.stroke),
+            &stroke_of(style),
+            Transform::identity(),
+            None,
+        );
     }
 }
 

@@ -40,6 +40,8 @@ pub mod params;
 pub mod pipeline;
 pub mod stages;
 pub mod synth;
+#[cfg(test)]
+mod test_util;
 
 pub use error::{Error, InvariantError, Result};
 pub use geom::{BBox, Graph, Point, Polyline};

@@ -201,24 +201,10 @@ fn trace_one(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geom::Point;
-    use crate::stages::{components, grid};
+    use crate::stages::components;
 
-    pub(crate) fn comps_from(rows: &[&str]) -> Components {
-        let d = rows[0].len().max(rows.len());
-        let h = 1.0 / d as f64;
-        let mut pts = Vec::new();
-        for (r, row) in rows.iter().enumerate() {
-            let j = rows.len() - 1 - r;
-            for (i, ch) in row.chars().enumerate() {
-                if ch == '#' {
-                    pts.push(Point::new((i as f64 + 0.5) * h, (j as f64 + 0.5) * h));
-                }
-            }
-        }
-        let ext = Point::new(rows[0].len() as f64 * h, rows.len() as f64 * h);
-        let g = grid::build(&pts, ext, d, 1 << 20).unwrap();
-        components::segment(&g, 1.0, 0.0, 1)
+    fn comps_from(rows: &[&str]) -> Components {
+        components::segment(&crate::test_util::grid_from(rows), 1.0, 0.0, 1)
     }
 
     #[test]

@@ -324,25 +324,7 @@ pub fn segment(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geom::Point;
-    use crate::stages::grid;
-
-    fn grid_from(rows: &[&str]) -> OccupancyGrid {
-        // rows[0] is the top row; '#' = one point in the cell.
-        let d = rows[0].len().max(rows.len());
-        let h = 1.0 / d as f64;
-        let mut pts = Vec::new();
-        for (r, row) in rows.iter().enumerate() {
-            let j = rows.len() - 1 - r;
-            for (i, ch) in row.chars().enumerate() {
-                if ch == '#' {
-                    pts.push(Point::new((i as f64 + 0.5) * h, (j as f64 + 0.5) * h));
-                }
-            }
-        }
-        let ext = Point::new(rows[0].len() as f64 * h, rows.len() as f64 * h);
-        grid::build(&pts, ext, d, 1 << 20).unwrap()
-    }
+    use crate::test_util::grid_from;
 
     #[test]
     fn diagonal_contact_connects_and_small_segments_go() {
