@@ -172,9 +172,52 @@ pub fn segment_with(
         .segment
         .min_points
         .unwrap_or_else(|| min_points_for(lambda, params.segment.background_tail));
+    // With background present, raise τ until background alone is unlikely to make a segment
+    // that large anywhere in the grid (unless τ was given explicitly).
+    let tau = if params.segment.min_cells.is_none() {
+        tau.max(background_cluster_size(lambda, m, grid.nx * grid.ny))
+    } else {
+        tau
+    };
     let mut c = segment(grid, tau, fill, m);
     c.background_rate = lambda;
     c
+}
+
+/// The smallest segment size that pure background (Poisson(λ) counts, cells valid with
+/// probability `q = P(X ≥ m)`) reaches with an expected count below 0.1 over `cells` cells.
+///
+/// The number of 8-connected cell clusters of size `s` per cell grows like `c^s` (lattice
+/// animals, `c ≈ 7` for the 8-neighbourhood) and each needs its `s` cells valid, so
+/// `E[#clusters ≥ s] ≈ cells·(c·q)^s`. Returns 0 without background (then `τ` alone decides).
+pub fn background_cluster_size(lambda: f64, m: u32, cells: usize) -> f64 {
+    if !(lambda > 0.0) {
+        return 0.0;
+    }
+    let q = poisson_tail(lambda, m);
+    let cq = ANIMAL_GROWTH * q;
+    if !(cq > 0.0) {
+        return 0.0;
+    }
+    if cq >= 0.9 {
+        // Background percolates: no size is safe; leave it to τ and the threshold.
+        return 0.0;
+    }
+    ((cells as f64 / 0.1).ln() / (1.0 / cq).ln()).ceil()
+}
+
+/// Growth constant of 8-connected lattice animals used by [`background_cluster_size`].
+const ANIMAL_GROWTH: f64 = 7.0;
+
+/// `P(Poisson(λ) ≥ m)`.
+fn poisson_tail(lambda: f64, m: u32) -> f64 {
+    let mut cdf = 0.0;
+    let mut log_pk = -lambda;
+    for k in 0..m {
+        cdf += log_pk.exp();
+        log_pk += lambda.ln() - ((k + 1) as f64).ln();
+    }
+    (1.0 - cdf).max(0.0)
 }
 
 /// Estimated density of background (outlier) points, in points per unit area of the unit box.
