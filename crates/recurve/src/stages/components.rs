@@ -401,6 +401,17 @@ mod tests {
     }
 
     #[test]
+    fn background_clusters_raise_tau() {
+        assert_eq!(background_cluster_size(0.0, 1, 1000), 0.0);
+        // λ = 5, m = 10: q = P(X ≥ 10) ≈ 0.032, c·q ≈ 0.22; over 800 cells
+        // ln(8000)/ln(1/0.22) ≈ 5.9 → 6 cells.
+        let s = background_cluster_size(5.0, 10, 800);
+        assert_eq!(s, 6.0, "{s}");
+        // More cells need larger clusters to be safe.
+        assert!(background_cluster_size(5.0, 10, 80_000) > s);
+    }
+
+    #[test]
     fn poisson_threshold() {
         assert_eq!(min_points_for(0.0, 0.05), 1);
         assert_eq!(min_points_for(0.01, 0.05), 1);
