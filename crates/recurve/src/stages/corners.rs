@@ -96,6 +96,10 @@ pub struct CornerReport {
 /// residual, if larger).
 const APEX_REACH_CELLS: f64 = 1.5;
 
+/// The corner model must fit the points near the corner at least this much better (ratio of
+/// the capped squared-distance sums) than the current curve: a marginal gain is noise.
+const MODEL_GAIN: f64 = 0.9;
+
 /// The disc at an accepted apex holds at least this fraction of the points of discs on its
 /// arms.
 const APEX_DENSITY: f64 = 0.3;
@@ -794,7 +798,7 @@ fn restore(
         if std::env::var_os("RECURVE_DEBUG_CORNERS").is_some() {
             eprintln!("  apex density {cx} arms {ca} {cb} rho {:.2}h", rho / h);
         }
-        if m < 5 || e_corner >= e_curve || !near_apex {
+        if m < 5 || e_corner >= MODEL_GAIN * e_curve || !near_apex {
             report.rejected += 1;
             continue;
         }
