@@ -264,6 +264,30 @@ mod tests {
         }
         // Mostly a loop: every vertex has degree >= 1, and the graph has a cycle.
         assert!(g.edges.len() >= g.len());
+        // After pruning (ξ = 5 cells of 0.01) and partition: exactly one closed loop, all of it
+        // near the mid-radius 0.35.
+        let skel = Skeleton {
+            segments: vec![SegmentSkeleton {
+                segment: 1,
+                graph: g,
+            }],
+        };
+        let pruned = crate::stages::prune::prune(&skel, 5.0, 0.01, 0.0);
+        let paths = crate::stages::partition::partition(
+            &pruned,
+            &crate::params::PartitionParams::default(),
+        );
+        let closed: Vec<_> = paths.segments[0]
+            .paths
+            .iter()
+            .filter(|p| p.closed)
+            .collect();
+        assert_eq!(closed.len(), 1, "{:?}", paths.segments[0].paths.len());
+        let pg = &pruned.segments[0].graph;
+        for &v in &closed[0].verts {
+            let d = pg.pos[v as usize].dist(c);
+            assert!((d - 0.35).abs() < 0.03, "loop vertex at radius {d}");
+        }
     }
 
     #[test]

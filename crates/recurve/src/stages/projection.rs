@@ -450,3 +450,58 @@ pub fn refit(
 
 /// Window radius of the refit, in estimated noise widths.
 const REFIT_SIGMAS: f64 = 2.5;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+    use crate::stages::{components, grid, medial_axis, partition, prune};
+
+    #[test]
+    fn points_symmetric_about_a_skeleton_edge_leave_its_vertices_in_place() {
+        // Two parallel rows of points at y = 0.5 ± 0.03 around a horizontal band: every skeleton
+        // vertex's disc holds points symmetric about the line y = 0.5 (away from the ends), so
+        // the projection leaves the interior vertices on it.
+        let mut pts = Vec::new();
+        for k in 0..400 {
+            let x = 0.05 + 0.9 * k as f64 / 399.0;
+            for dy in [-0.03, -0.01, 0.01, 0.03] {
+                pts.push(Point::new(x, 0.5 + dy));
+            }
+        }
+        let ext = Point::new(1.0, 1.0);
+        let g = grid::build(&pts, ext, 50, 1 << 20).unwrap();
+        let c = components::segment_with(&g, &Params::default(), 0.0);
+        let b = crate::stages::boundary::trace(&c);
+        let sm = crate::stages::smooth::smooth(&b, &g, &Default::default());
+        let sk = medial_axis::extract(&sm, &g, &Default::default());
+        let pr = prune::prune(&sk, 5.0, g.h, 0.0);
+        let pa = partition::partition(&pr, &Default::default());
+        let init = project(&pts, &g, &c, &sk, &pr, &pa, 0.5 * g.h, true);
+        init.curves.validate("projection").unwrap();
+        let mut checked = 0;
+        for (v, (&before, &after)) in init
+            .skeleton
+            .vertices
+            .iter()
+            .zip(&init.curves.vertices)
+            .enumerate()
+        {
+            // Interior of the band only (the ends see one-sided neighbourhoods).
+            if before.x < 0.2 || before.x > 0.8 {
+                continue;
+            }
+            assert!(
+                (before.y - 0.5).abs() < 0.02,
+                "skeleton vertex {v} at {before:?}"
+            );
+            assert!(
+                (after.y - 0.5).abs() < 1e-9 + (before.y - 0.5).abs(),
+                "vertex {v} moved away from the symmetry line: {before:?} -> {after:?}"
+            );
+            assert!((after.y - 0.5).abs() < 2e-3, "vertex {v} at {after:?}");
+            checked += 1;
+        }
+        assert!(checked > 10, "{checked}");
+    }
+}
