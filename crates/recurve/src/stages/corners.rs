@@ -388,6 +388,58 @@ fn link_ends(set: &CurveSet, radius: &[f64], h: f64, report: &mut CornerReport) 
 /// Tracing an end stops when fewer input points than this lie ahead of the step in its disc.
 const MARCH_MIN_AHEAD: usize = 2;
 
+/// Closes an open curve whose two free ends face each other across a gap of at most
+/// `max(8h, 4r)` when the curve is at least ten times longer than the gap: a closed curve cut
+/// by a sampling gap or a one-cell pinch of its band (a longer reach than between two curves,
+/// since one long curve returning to itself is strong evidence of a loop).
+fn close_gapped_curves(set: &mut CurveSet, radius: &[f64], h: f64, report: &mut CornerReport) {
+    let inc = set.incidence();
+    for ci in 0..set.curves.len() {
+        let c = &set.curves[ci];
+        if c.closed || c.verts.len() < 4 {
+            continue;
+        }
+        let (a, b) = (c.verts[0] as usize, c.verts[c.verts.len() - 1] as usize);
+        if inc[a] != 1 || inc[b] != 1 {
+            continue;
+        }
+        let (pa, pb) = (set.vertices[a], set.vertices[b]);
+        let gap = pa.dist(pb);
+        let r = radius
+            .get(a)
+            .copied()
+            .unwrap_or(h)
+            .max(radius.get(b).copied().unwrap_or(h));
+        let length: f64 = c
+            .verts
+            .windows(2)
+            .map(|w| set.vertices[w[0] as usize].dist(set.vertices[w[1] as usize]))
+            .sum();
+        if gap > (CLOSE_REACH_CELLS * h).max(4.0 * r) || length < 10.0 * gap {
+            continue;
+        }
+        let reach = (2.0 * r).max(3.0 * h);
+        let (Some(ta), Some(tb)) = (
+            end_tangent(&set.vertices, &c.verts, 0, reach),
+            end_tangent(&set.vertices, &c.verts, c.verts.len() - 1, reach),
+        ) else {
+            continue;
+        };
+        // The ends must not point away from each other.
+        let Some(u) = (pb - pa).normalized() else {
+            continue;
+        };
+        if ta.dot(u) < 0.0 || tb.dot(-u) < 0.0 {
+            continue;
+        }
+        set.curves[ci].closed = true;
+        report.ends_linked += 1;
+    }
+}
+
+/// Largest gap, in cells, across which an open curve is closed onto itself.
+const CLOSE_REACH_CELLS: f64 = 8.0;
+
 /// Ends at most this many cells apart (or two inscribed radii, if more) may be joined.
 const LINK_REACH_CELLS: f64 = 4.0;
 /// Joined ends lie within this many cells of each other's tangent line.
@@ -416,6 +468,7 @@ pub fn refine(
     // through their points, then restore corners on the final topology.
     if p.link_ends {
         work = link_ends(&work, radius, h, &mut report);
+        close_gapped_curves(&mut work, radius, h, &mut report);
     }
     if p.extend_ends {
         extend_ends(&mut work, radius, index, h, &mut report);
