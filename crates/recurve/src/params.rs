@@ -146,11 +146,14 @@ pub struct PruneParams {
     /// `ξ`: a branch whose reach (Euclidean length, in cells) is below `ξ` is short. Default 5,
     /// the value of every row but one of the paper's Table 1.
     pub branch_length: f64,
-    /// Multiple of the inscribed radius at the junction added to `ξ` (spurs towards the corners
-    /// of a band of half-width `r` are about `r·√2` long). Default 0, the paper's rule:
-    /// 1.5 fixed closed-flag mismatches on glyph cases but pruned real branches of thick noisy
-    /// bands (outlier-case median Hausdorff 0.042 → 0.071), so loops with tails are handled in
-    /// the partition instead.
+    /// A branch at junction `J` is short when its reach is below `max(ξ, c·r(J))`, `c` this
+    /// factor and `r(J)` the inscribed radius (in cells). Default 1.5 ("scale axis"): where the
+    /// band is wider than a few cells — dense data on a fine grid — its ragged boundary grows
+    /// spurs longer than 5 cells; measured on a 1M-point glyph with 0.5 % noise: 364 curves →
+    /// 3, Hausdorff 0.0186 → 0.0135, while the shared cases (bands of a few cells) barely
+    /// change (one notch tip lost on the 30k R glyph, 0.0070 → 0.0133). 0 is the paper's rule.
+    /// (Adding `c·r` to `ξ` instead of taking the maximum pruned real branches of thick noisy
+    /// bands: outlier-case median 0.042 → 0.071.)
     pub radius_factor: f64,
 }
 
@@ -158,7 +161,7 @@ impl PruneParams {
     /// Default of [`PruneParams::branch_length`].
     pub const DEFAULT_BRANCH_LENGTH: f64 = 5.0;
     /// Default of [`PruneParams::radius_factor`].
-    pub const DEFAULT_RADIUS_FACTOR: f64 = 0.0;
+    pub const DEFAULT_RADIUS_FACTOR: f64 = 1.5;
 }
 
 impl Default for PruneParams {

@@ -18,10 +18,12 @@
 //! deleted in one pass. Every deleted piece hangs from exactly one kept vertex, its root;
 //! `attached[root]` records the piece's vertices for the projection of Stage 9 (Fig. 10).
 //!
-//! Option ([`PruneParams::radius_factor`](crate::params::PruneParams), default 0 = the
-//! paper): the threshold at a junction `J` becomes `ξ + c·r(J)`, `r(J)` the inscribed radius,
-//! the classical "scale axis" remedy against spurs towards the corners of wide bands. Measured
-//! with c = 1.5 it pruned real branches of thick noisy bands, so it is off by default.
+//! **Deviation, default on** ([`PruneParams::radius_factor`](crate::params::PruneParams)):
+//! the threshold at a junction `J` is `max(ξ, c·r(J))`, `r(J)` the inscribed radius there and
+//! `c = 1.5`: the classical "scale axis" remedy. A band many cells wide (dense data on a fine
+//! grid) has a ragged boundary whose every bump sends a spur longer than ξ = 5 cells into the
+//! skeleton; a spur shorter than 1.5 inscribed radii lies within the band's own width. On bands
+//! of a few cells (most shared cases) the paper's `ξ` still decides.
 //!
 //! Cost O(V·ξ/s), s the skeleton edge length.
 
@@ -182,7 +184,7 @@ pub fn prune_graph(
                         j,
                         e,
                         u,
-                        xi + radius_factor * g.radius[j as usize],
+                        xi.max(radius_factor * g.radius[j as usize]),
                         &mut mark,
                         stamp,
                         &mut stack,
@@ -235,8 +237,8 @@ pub fn prune_graph(
     (pruned, attached, original, n_del)
 }
 
-/// Prunes every segment's skeleton; `xi_cells` is `ξ` in cells, `h` the cell side,
-/// `radius_factor` the multiple of the junction's inscribed radius added to `ξ`.
+/// Prunes every segment's skeleton; `xi_cells` is `ξ` in cells, `h` the cell side, and the
+/// threshold at a junction is `max(ξ·h, radius_factor·r(J))`.
 pub fn prune(skel: &Skeleton, xi_cells: f64, h: f64, radius_factor: f64) -> PrunedSkeleton {
     PrunedSkeleton {
         segments: skel
