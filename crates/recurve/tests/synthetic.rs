@@ -82,3 +82,28 @@ fn outliers_are_discarded_and_counted() {
     let r = metrics::evaluate(&rec.curves, Some(&truth), &c.points, &CaseInfo::default()).unwrap();
     assert!(r.hausdorff.unwrap() < 0.03, "{:?}", r.hausdorff);
 }
+
+/// Dense data on a fine automatic grid: the band is many cells wide and its ragged boundary
+/// grows long spurs. Before scale-aware pruning this gave hundreds of curves (364 at 1M points);
+/// measured when written: 3 curves, Hausdorff 0.011 at 200k points.
+#[test]
+fn dense_glyph_does_not_fragment() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/glyph-R/truth.json"
+    );
+    let (curves, corners) =
+        synth::truth_from_json(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let c = synth::generate(&SynthParams {
+        shape: Shape::Curves { curves, corners },
+        n: 200_000,
+        noise: 0.005,
+        outliers: Outliers::Count(0),
+        sampling: Sampling::Uniform,
+        seed: 2,
+    })
+    .unwrap();
+    let r = score(&c);
+    assert!(r.n_curves_rec <= 4, "{} curves", r.n_curves_rec);
+    assert!(r.hausdorff.unwrap() < 0.02, "{:?}", r.hausdorff);
+}
