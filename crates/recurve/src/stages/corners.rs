@@ -823,18 +823,6 @@ fn restore(
                 m += 1;
             }
         });
-        if std::env::var_os("RECURVE_DEBUG_CORNERS").is_some() {
-            eprintln!(
-                "corner at ({:.4},{:.4}) angle {:.0} apex {:.2}h eps {:.2}h pts {m} e_curve {:.3e} e_corner {:.3e}",
-                x.x,
-                x.y,
-                angle[k].to_degrees(),
-                x.dist(pos[verts[k] as usize]) / h,
-                eps / h,
-                e_curve,
-                e_corner
-            );
-        }
         // The apex must lie on the data: a disc around it holds about as many input points as
         // discs on the arms (both cover about two radii of curve), not just a noise tail. Two
         // corners closer than the arm window (the end of a narrow bar) make the fitted arms
@@ -848,9 +836,6 @@ fn restore(
         };
         let (cx, ca, cb) = (count(x), count(arm_a), count(arm_b));
         let near_apex = cx >= APEX_DENSITY * 0.5 * (ca + cb);
-        if std::env::var_os("RECURVE_DEBUG_CORNERS").is_some() {
-            eprintln!("  apex density {cx} arms {ca} {cb} rho {:.2}h", rho / h);
-        }
         if m < 5 || e_corner >= MODEL_GAIN * e_curve || !near_apex {
             report.rejected += 1;
             continue;

@@ -131,16 +131,6 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
             1.0
         };
         let kept: usize = c.segments.iter().map(|s| s.points).sum();
-        if std::env::var_os("RECURVE_DEBUG_SCAN").is_some() {
-            eprintln!(
-                "scan d={d} m={} lambda={:.3} K={} large={large} kept={:.3} holes={:.4} cells={cells}",
-                c.min_points,
-                c.background_rate,
-                c.segments.len(),
-                kept as f64 / points.len() as f64,
-                holes
-            );
-        }
         let signal = kept as f64 - c.background_rate * cells as f64;
         scan.push(ScanEntry {
             depth: d,
