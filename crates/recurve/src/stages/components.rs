@@ -19,6 +19,11 @@
 //! ([`background_density`]). (A test on 3×3 neighbourhood sums was tried and measured worse
 //! on the shared outlier cases: outlier-case median Hausdorff 0.043 → 0.109.) Without outliers the rate is tiny and `m = 1`, the paper's rule.
 //!
+//! With background present, `τ` is also raised to the segment size that background alone is
+//! unlikely to reach anywhere in the grid ([`background_cluster_size`]): surviving outlier
+//! clusters otherwise become extra curves (measured: the shared ellipse with 6.4× outliers went
+//! from 2 curves and Hausdorff 0.186 to 1 curve and 0.015).
+//!
 //! Segment ids are 1, 2, … in the order of each segment's lowest cell index (row-major), so the
 //! result is deterministic. Cost O(G).
 
