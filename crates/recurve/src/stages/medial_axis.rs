@@ -5,7 +5,7 @@
 //! (`spade`) and take its dual: Voronoi vertex = circumcentre of a triangle, Voronoi edge = two
 //! triangles sharing a Delaunay edge; hull (infinite) edges are dropped. An edge is kept iff
 //! **both** endpoints lie inside the outer contour and outside every hole — one even-odd test
-//! against all polygons of the segment ([ambiguity] the paper only speaks of deleting edges
+//! against all polygons of the segment ((ambiguity) the paper only speaks of deleting edges
 //! "whose endpoints locate inside the inner boundaries"). Grid boundaries have many cocircular
 //! quadruples whose circumcentres coincide: Voronoi vertices closer than `ε = 10⁻³·h` are
 //! merged and zero-length or duplicate edges dropped. Each vertex's radius is its circumradius,

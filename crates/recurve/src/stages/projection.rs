@@ -12,7 +12,7 @@
 //! **Branch roots (Fig. 10):** when pruned branches hang from `v_i`, the neighbourhood is the
 //! union of the circles of `v_i` and of every attached vertex (each point counted once).
 //!
-//! [our choice] The points are the input after outlier-segment removal; vertices where three or
+//! (our choice) The points are the input after outlier-segment removal; vertices where three or
 //! more paths meet are left for Stage 10; an empty neighbourhood keeps `v_i`; all vertices are
 //! updated simultaneously from their original positions.
 //!
