@@ -782,23 +782,17 @@ fn draw_layer(pm: &mut Pixmap, lay: &Layout, o: Origin, clip: PxRect, layer: &La
                 }
             }
             if let Some(path) = pb.finish() {
+                // Cells without a fill colour are filled with the stroke colour, unoutlined.
+                let outline = if style.fill.is_some() {
+                    *style
+                } else {
+                    Style {
+                        width_px: 0.0,
+                        ..*style
+                    }
+                };
                 let fill = style.fill.unwrap_or(style.stroke);
-                pm.fill_path(
-                    &path,
-                    &paint_of(fill),
-                    FillRule::Winding,
-                    Transform::identity(),
-                    None,
-                );
-                if style.fill.is_some() && style.width_px > 0.0 {
-                    pm.stroke_path(
-                        &path,
-                        &paint_of(style.stroke),
-                        &stroke_of(style),
-                        Transform::identity(),
-                        None,
-                    );
-                }
+                fill_and_stroke(pm, &path, Some(fill), FillRule::Winding, &outline);
             }
         }
         Shape::Segments(segs) => {
@@ -815,13 +809,7 @@ fn draw_layer(pm: &mut Pixmap, lay: &Layout, o: Origin, clip: PxRect, layer: &La
                 }
             }
             if let Some(path) = pb.finish() {
-                pm.stroke_path(
-                    &path,
-                    &paint_of(style.stroke),
-                    &stroke_of(style),
-                    Transform::identity(),
-                    None,
-                );
+                fill_and_stroke(pm, &path, None, FillRule::Winding, style);
             }
         }
         Shape::Circles(circles) => {

@@ -236,7 +236,11 @@ impl Pipeline {
         )?;
         lap(&mut t.grid);
 
-        let background = components::background_density(&normalized.points, normalized.extent);
+        // The density scan already estimated the background; only an explicit d needs it here.
+        let background = match &depth_choice {
+            Some(c) => c.background_density,
+            None => components::background_density(&normalized.points, normalized.extent),
+        };
         let components = components::segment_with(&grid, p, background);
         let (tau, fill) = (
             components.tau,

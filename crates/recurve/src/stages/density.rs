@@ -38,6 +38,9 @@ pub struct DepthChoice {
     pub scan: Vec<ScanEntry>,
     /// The chosen `d`.
     pub depth: usize,
+    /// Background (outlier) density used by the scan, points per unit area (see
+    /// [`components::background_density`]); the pipeline reuses it.
+    pub background_density: f64,
 }
 
 /// One scale of the density scan.
@@ -172,5 +175,6 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
         d0,
         scan,
         depth,
+        background_density: background,
     }
 }
