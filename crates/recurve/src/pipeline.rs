@@ -268,10 +268,9 @@ impl Pipeline {
         let paths = partition::partition(&pruned, &p.partition);
         lap(&mut t.partition);
 
+        let index = corners::PointIndex::new(&normalized.points, &grid, &components);
         let initial = projection::project(
-            &normalized.points,
-            &grid,
-            &components,
+            &index,
             &skeleton,
             &pruned,
             &paths,
@@ -280,11 +279,6 @@ impl Pipeline {
         );
         lap(&mut t.projection);
 
-        let index = corners::PointIndex {
-            points: &normalized.points,
-            grid: &grid,
-            comps: &components,
-        };
         let refit_curves = projection::refit(
             &initial.curves,
             &initial.radius,

@@ -34,9 +34,17 @@ impl Point {
     }
 
     /// Euclidean norm.
+    ///
+    /// `sqrt(x² + y²)`, falling back to `hypot` (several times slower) only where the squares
+    /// overflow or underflow.
     #[inline]
     pub fn norm(self) -> f64 {
-        self.x.hypot(self.y)
+        let s = self.norm2();
+        if s.is_finite() && s >= f64::MIN_POSITIVE {
+            s.sqrt()
+        } else {
+            self.x.hypot(self.y)
+        }
     }
 
     /// Squared Euclidean norm.
@@ -94,6 +102,18 @@ impl Point {
 
     /// Distance from `self` to the segment `a`–`b` (exact, handles `a == b`).
     pub fn dist_to_segment(self, a: Point, b: Point) -> f64 {
+        self.dist(self.closest_on_segment(a, b))
+    }
+
+    /// Squared distance to the segment `a`–`b`.
+    #[inline]
+    pub fn dist2_to_segment(self, a: Point, b: Point) -> f64 {
+        self.dist2(self.closest_on_segment(a, b))
+    }
+
+    /// The point of the segment `a`–`b` closest to `self`.
+    #[inline]
+    pub fn closest_on_segment(self, a: Point, b: Point) -> Point {
         let ab = b - a;
         let l2 = ab.norm2();
         let t = if l2 > 0.0 {
@@ -101,7 +121,7 @@ impl Point {
         } else {
             0.0
         };
-        self.dist(a + ab * t)
+        a + ab * t
     }
 }
 

@@ -149,7 +149,14 @@ fn intersect(a: (Point, Point), b: (Point, Point)) -> Option<Point> {
 /// Squared distance from `p` to the polyline `poly` (open).
 fn dist2_polyline(p: Point, poly: &[Point]) -> f64 {
     poly.windows(2)
-        .map(|w| p.dist_to_segment(w[0], w[1]).powi(2))
+        .map(|w| p.dist2_to_segment(w[0], w[1]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Squared distance from `p` to the nearest of `segs`.
+fn dist2_segments(p: Point, segs: &[(Point, Point)]) -> f64 {
+    segs.iter()
+        .map(|&(a, b)| p.dist2_to_segment(a, b))
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -811,12 +818,16 @@ fn restore(
         // only add noise to both sums.
         let cap = eps * eps;
         let centre = x.mid(pos[verts[k] as usize]);
+        // Only the curve's edges within 2·eps of the centre can come within the cap of a point
+        // of the disc (radius eps): the others would be capped anyway.
+        let near: Vec<(Point, Point)> = ordered
+            .windows(2)
+            .map(|w| (w[0], w[1]))
+            .filter(|&(a, b)| centre.dist2_to_segment(a, b) <= 4.0 * cap)
+            .collect();
         let (mut e_curve, mut e_corner, mut m) = (0.0, 0.0, 0usize);
         index.for_each_near(centre, eps, |q| {
-            let (a, b) = (
-                dist2_polyline(q, &ordered),
-                dist2_polyline(q, &corner_model),
-            );
+            let (a, b) = (dist2_segments(q, &near), dist2_polyline(q, &corner_model));
             if a < cap || b < cap {
                 e_curve += a.min(cap);
                 e_corner += b.min(cap);
@@ -829,11 +840,7 @@ fn restore(
         // meet far outside the points.
         let rms = (e_curve.min(e_corner) / m.max(1) as f64).sqrt();
         let rho = (APEX_REACH_CELLS * h).max(2.0 * rms);
-        let count = |q: Point| {
-            let mut c = 0usize;
-            index.for_each_near(q, rho, |_| c += 1);
-            c as f64
-        };
+        let count = |q: Point| index.moments_near(q, rho).count as f64;
         let (cx, ca, cb) = (count(x), count(arm_a), count(arm_b));
         let near_apex = cx >= APEX_DENSITY * 0.5 * (ca + cb);
         if m < 5 || e_corner >= MODEL_GAIN * e_curve || !near_apex {

@@ -252,18 +252,115 @@ pub(crate) fn vertex_normal(pos: &[Point], verts: &[u32], closed: bool, k: usize
 }
 
 /// The input points (after outlier removal) with their grid index, for local queries.
+///
+/// Besides visiting the points of a disc one by one, it answers *moment* queries (count, first
+/// and second moments of the points of a disc) from per-cell aggregates: a cell whose points'
+/// bounding box lies inside the disc contributes its aggregate, one whose box lies outside
+/// nothing, and only the cells the circle crosses are visited point by point. The result is
+/// the same sum as the point-by-point one up to rounding, at a cost that grows with the disc's
+/// perimeter rather than its area (written by hand: no spatial-index crate keeps such
+/// aggregates).
 pub struct PointIndex<'a> {
-    /// Unit-box points.
-    pub points: &'a [Point],
-    /// The grid bucketing them.
-    pub grid: &'a OccupancyGrid,
-    /// Valid cells (points in void cells are outliers).
-    pub comps: &'a Components,
+    points: &'a [Point],
+    grid: &'a OccupancyGrid,
+    comps: &'a Components,
+    /// Slot of each cell in `cells` (`u32::MAX`: void or empty).
+    slot: Vec<u32>,
+    /// Aggregates of the valid non-empty cells.
+    cells: Vec<CellAggregate>,
 }
 
-impl PointIndex<'_> {
-    /// Calls `f(index, point)` for every kept point strictly within `r` of `q`.
-    pub fn for_each_near_indexed(&self, q: Point, r: f64, mut f: impl FnMut(usize, Point)) {
+/// Count, bounding box and moments (about the box's lower-left corner) of one cell's points.
+#[derive(Clone, Copy, Debug)]
+struct CellAggregate {
+    lo: Point,
+    hi: Point,
+    moments: Moments,
+}
+
+/// Count and first and second moments of a set of points about a reference point `q`:
+/// `Σ 1`, `Σ (p − q)`, `Σ (p − q)(p − q)ᵀ`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Moments {
+    /// Number of points.
+    pub count: usize,
+    /// `Σ (p − q)`.
+    pub sum: Point,
+    /// `Σ (p_x − q_x)²`.
+    pub sxx: f64,
+    /// `Σ (p_x − q_x)(p_y − q_y)`.
+    pub sxy: f64,
+    /// `Σ (p_y − q_y)²`.
+    pub syy: f64,
+}
+
+impl Moments {
+    /// Adds one point at offset `d = p − q`.
+    #[inline]
+    fn add(&mut self, d: Point) {
+        self.count += 1;
+        self.sum += d;
+        self.sxx += d.x * d.x;
+        self.sxy += d.x * d.y;
+        self.syy += d.y * d.y;
+    }
+
+    /// Adds moments taken about a reference `o`, shifted to this set's reference `q`
+    /// (`shift = o − q`).
+    #[inline]
+    fn add_shifted(&mut self, m: &Moments, shift: Point) {
+        let c = m.count as f64;
+        self.count += m.count;
+        self.sum += m.sum + shift * c;
+        self.sxx += m.sxx + 2.0 * shift.x * m.sum.x + c * shift.x * shift.x;
+        self.sxy += m.sxy + shift.x * m.sum.y + shift.y * m.sum.x + c * shift.x * shift.y;
+        self.syy += m.syy + 2.0 * shift.y * m.sum.y + c * shift.y * shift.y;
+    }
+
+    /// `Σ ((p − q)·n)²` for a direction `n`.
+    #[inline]
+    pub fn along2(&self, n: Point) -> f64 {
+        n.x * n.x * self.sxx + 2.0 * n.x * n.y * self.sxy + n.y * n.y * self.syy
+    }
+}
+
+impl<'a> PointIndex<'a> {
+    /// Indexes the points of the valid cells of `comps` (O(points)).
+    pub fn new(points: &'a [Point], grid: &'a OccupancyGrid, comps: &'a Components) -> Self {
+        let mut slot = vec![u32::MAX; grid.nx * grid.ny];
+        let mut cells = Vec::new();
+        for (c, s) in slot.iter_mut().enumerate() {
+            let members = grid.points_in(c);
+            if comps.labels[c] == 0 || members.is_empty() {
+                continue;
+            }
+            let (mut lo, mut hi) = (
+                Point::new(f64::MAX, f64::MAX),
+                Point::new(f64::MIN, f64::MIN),
+            );
+            for &pi in members {
+                let p = points[pi as usize];
+                lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
+                hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
+            }
+            let mut moments = Moments::default();
+            for &pi in members {
+                moments.add(points[pi as usize] - lo);
+            }
+            *s = cells.len() as u32;
+            cells.push(CellAggregate { lo, hi, moments });
+        }
+        PointIndex {
+            points,
+            grid,
+            comps,
+            slot,
+            cells,
+        }
+    }
+
+    /// The range of cells overlapping the square of half-side `r` around `q`.
+    fn cell_range(&self, q: Point, r: f64) -> (usize, usize, usize, usize) {
         let g = self.grid;
         let lo = g.to_grid(Point::new(q.x - r, q.y - r));
         let hi = g.to_grid(Point::new(q.x + r, q.y + r));
@@ -271,6 +368,13 @@ impl PointIndex<'_> {
         let j0 = lo.y.floor().max(0.0) as usize;
         let i1 = (hi.x.floor().max(0.0) as usize).min(g.nx - 1);
         let j1 = (hi.y.floor().max(0.0) as usize).min(g.ny - 1);
+        (i0, i1, j0, j1)
+    }
+
+    /// Calls `f(index, point)` for every kept point strictly within `r` of `q`.
+    pub fn for_each_near_indexed(&self, q: Point, r: f64, mut f: impl FnMut(usize, Point)) {
+        let g = self.grid;
+        let (i0, i1, j0, j1) = self.cell_range(q, r);
         let r2 = r * r;
         for j in j0..=j1 {
             for i in i0..=i1 {
@@ -292,14 +396,59 @@ impl PointIndex<'_> {
     pub fn for_each_near(&self, q: Point, r: f64, mut f: impl FnMut(Point)) {
         self.for_each_near_indexed(q, r, |_, p| f(p));
     }
+
+    /// Count and moments about `q` of the kept points strictly within `r` of `q` (the same
+    /// points as [`PointIndex::for_each_near`] visits).
+    pub fn moments_near(&self, q: Point, r: f64) -> Moments {
+        let g = self.grid;
+        let (i0, i1, j0, j1) = self.cell_range(q, r);
+        let r2 = r * r;
+        let mut out = Moments::default();
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let c = g.index(i, j);
+                let s = self.slot[c];
+                if s == u32::MAX {
+                    continue;
+                }
+                let a = &self.cells[s as usize];
+                // Nearest and farthest points of the cell's box from q.
+                let near = Point::new(q.x.clamp(a.lo.x, a.hi.x), q.y.clamp(a.lo.y, a.hi.y));
+                if near.dist2(q) >= r2 {
+                    continue;
+                }
+                let far = Point::new(
+                    if q.x - a.lo.x > a.hi.x - q.x {
+                        a.lo.x
+                    } else {
+                        a.hi.x
+                    },
+                    if q.y - a.lo.y > a.hi.y - q.y {
+                        a.lo.y
+                    } else {
+                        a.hi.y
+                    },
+                );
+                if far.dist2(q) < r2 {
+                    out.add_shifted(&a.moments, a.lo - q);
+                    continue;
+                }
+                for &pi in g.points_in(c) {
+                    let p = self.points[pi as usize];
+                    if p.dist2(q) < r2 {
+                        out.add(p - q);
+                    }
+                }
+            }
+        }
+        out
+    }
 }
 
 /// Runs Stage 9. `resample` is the path resampling spacing (unit-box units, 0 = none).
 #[allow(clippy::too_many_arguments)] // one argument per upstream stage output
 pub fn project(
-    points: &[Point],
-    grid: &OccupancyGrid,
-    comps: &Components,
+    index: &PointIndex,
     skel: &Skeleton,
     pruned: &PrunedSkeleton,
     paths: &Paths,
@@ -307,15 +456,10 @@ pub fn project(
     use_attached: bool,
 ) -> InitialCurves {
     let (skeleton, radius, attached) = build_samples(skel, pruned, paths, resample);
-    let index = PointIndex {
-        points,
-        grid,
-        comps,
-    };
     let inc = skeleton.incidence();
     let mut out = skeleton.vertices.clone();
     let mut done = vec![false; out.len()];
-    let mut stamp = vec![0u32; points.len()];
+    let mut stamp = vec![0u32; index.points.len()];
     let mut tick = 0u32;
     let mut empty = 0;
     for c in &skeleton.curves {
@@ -328,29 +472,33 @@ pub fn project(
             let Some(n) = vertex_normal(&skeleton.vertices, &c.verts, c.closed, k) else {
                 continue;
             };
-            tick += 1;
-            let mut sum = Point::ZERO;
-            let mut count = 0usize;
             let centre = skeleton.vertices[v];
-            let mut circles = vec![(centre, radius[v])];
-            if use_attached {
-                circles.extend_from_slice(&attached[v]);
-            }
-            for (q, r) in circles {
-                index.for_each_near_indexed(q, r, |pi, p| {
-                    if stamp[pi] != tick {
-                        stamp[pi] = tick;
-                        sum += p;
-                        count += 1;
-                    }
-                });
-            }
+            // Offset sum Σ(p − centre) and count over the union of the circles.
+            let (sum, count) = if use_attached && !attached[v].is_empty() {
+                // A union: each point once (stamped), visited point by point.
+                tick += 1;
+                let (mut sum, mut count) = (Point::ZERO, 0usize);
+                let circles =
+                    std::iter::once((centre, radius[v])).chain(attached[v].iter().copied());
+                for (q, r) in circles {
+                    index.for_each_near_indexed(q, r, |pi, p| {
+                        if stamp[pi] != tick {
+                            stamp[pi] = tick;
+                            sum += p - centre;
+                            count += 1;
+                        }
+                    });
+                }
+                (sum, count)
+            } else {
+                let m = index.moments_near(centre, radius[v]);
+                (m.sum, m.count)
+            };
             if count == 0 {
                 empty += 1;
                 continue;
             }
-            let mean = sum / count as f64;
-            out[v] = centre + n * (mean - centre).dot(n);
+            out[v] = centre + n * (sum / count as f64).dot(n);
         }
     }
     let curves = CurveSet {
@@ -401,13 +549,9 @@ pub fn refit(
             let Some(n) = vertex_normal(&pos, &c.verts, c.closed, k) else {
                 continue;
             };
-            let (mut s2, mut m) = (0.0, 0usize);
-            index.for_each_near(pos[v], radius[v].max(h), |p| {
-                s2 += (p - pos[v]).dot(n).powi(2);
-                m += 1;
-            });
-            if m >= 3 {
-                rms.push((s2 / m as f64).sqrt());
+            let mo = index.moments_near(pos[v], radius[v].max(h));
+            if mo.count >= 3 {
+                rms.push((mo.along2(n) / mo.count as f64).sqrt());
             }
         }
     }
@@ -430,13 +574,9 @@ pub fn refit(
                 let rho = (REFIT_SIGMAS * sigma)
                     .max(1.5 * h)
                     .min(radius[v].max(1.5 * h));
-                let (mut sum, mut m) = (0.0, 0usize);
-                index.for_each_near(pos[v], rho, |p| {
-                    sum += (p - pos[v]).dot(n);
-                    m += 1;
-                });
-                if m >= 3 {
-                    next[v] = pos[v] + n * (sum / m as f64);
+                let mo = index.moments_near(pos[v], rho);
+                if mo.count >= 3 {
+                    next[v] = pos[v] + n * (mo.sum.dot(n) / mo.count as f64);
                 }
             }
         }
@@ -458,6 +598,45 @@ mod tests {
     use crate::stages::{components, grid, medial_axis, partition, prune};
 
     #[test]
+    fn disc_moments_equal_point_by_point_sums() {
+        // Pseudo-random points in a band; discs of many radii and centres, some covering whole
+        // cells, some crossing cells, some off the data.
+        let mut pts = Vec::new();
+        let mut s = 12345u64;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..20_000 {
+            let x = 0.05 + 0.9 * rnd();
+            pts.push(Point::new(x, 0.4 + 0.2 * rnd() + 0.1 * (6.0 * x).sin()));
+        }
+        let g = grid::build(&pts, Point::new(1.0, 1.0), 40, 1 << 20).unwrap();
+        let c = components::segment_with(&g, &Params::default(), 0.0);
+        let index = PointIndex::new(&pts, &g, &c);
+        for k in 0..300 {
+            let q = Point::new(rnd(), 0.3 + 0.4 * rnd());
+            let r = 0.002 + 0.15 * (k as f64 / 300.0);
+            let mut want = Moments::default();
+            index.for_each_near(q, r, |p| want.add(p - q));
+            let got = index.moments_near(q, r);
+            assert_eq!(got.count, want.count, "disc {k}");
+            let tol = 1e-9 * (1.0 + want.count as f64);
+            for (a, b) in [
+                (got.sum.x, want.sum.x),
+                (got.sum.y, want.sum.y),
+                (got.sxx, want.sxx),
+                (got.sxy, want.sxy),
+                (got.syy, want.syy),
+            ] {
+                assert!((a - b).abs() <= tol, "disc {k}: {a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
     fn points_symmetric_about_a_skeleton_edge_leave_its_vertices_in_place() {
         // Two parallel rows of points at y = 0.5 ± 0.03 around a horizontal band: every skeleton
         // vertex's disc holds points symmetric about the line y = 0.5 (away from the ends), so
@@ -477,7 +656,8 @@ mod tests {
         let sk = medial_axis::extract(&sm, &g, &Default::default());
         let pr = prune::prune(&sk, 5.0, g.h, 0.0);
         let pa = partition::partition(&pr, &Default::default());
-        let init = project(&pts, &g, &c, &sk, &pr, &pa, 0.5 * g.h, true);
+        let index = PointIndex::new(&pts, &g, &c);
+        let init = project(&index, &sk, &pr, &pa, 0.5 * g.h, true);
         init.curves.validate("projection").unwrap();
         let mut checked = 0;
         for (v, (&before, &after)) in init
