@@ -20,3 +20,18 @@ pub(crate) fn grid_from(rows: &[&str]) -> OccupancyGrid {
     let ext = Point::new(rows[0].len() as f64 * h, rows.len() as f64 * h);
     grid::build(&pts, ext, d, 1 << 20).expect("a small test grid")
 }
+
+/// A tiny deterministic generator of uniform numbers in `[0, 1)` for test fixtures (a 64-bit
+/// LCG; statistical quality is irrelevant here, reproducibility is what matters).
+pub(crate) struct Lcg(pub u64);
+
+impl Lcg {
+    /// The next uniform number in `[0, 1)`.
+    pub(crate) fn next_f64(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}

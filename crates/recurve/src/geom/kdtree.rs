@@ -31,15 +31,14 @@ pub(crate) struct KdTree {
     nodes: Vec<Node>,
 }
 
-fn bbox_of(xs: &[f64], ys: &[f64], ids: &[u32]) -> [f64; 4] {
+fn bbox_of(pts: &[(f64, f64, u32)]) -> [f64; 4] {
     let mut b = [
         f64::INFINITY,
         f64::INFINITY,
         f64::NEG_INFINITY,
         f64::NEG_INFINITY,
     ];
-    for &i in ids {
-        let (x, y) = (xs[i as usize], ys[i as usize]);
+    for &(x, y, _) in pts {
         b[0] = b[0].min(x);
         b[1] = b[1].min(y);
         b[2] = b[2].max(x);
@@ -58,11 +57,15 @@ fn box_dist2(b: &[f64; 4], x: f64, y: f64) -> f64 {
 impl KdTree {
     /// Builds the tree over `pts` (at most `u32::MAX` finite points).
     pub fn new(pts: impl Iterator<Item = (f64, f64)>) -> KdTree {
-        let (xs, ys): (Vec<f64>, Vec<f64>) = pts.unzip();
-        let n = xs.len();
-        let mut ids: Vec<u32> = (0..n as u32).collect();
+        // The points are permuted in place (coordinates next to their item), so the median
+        // selections and bounding boxes read contiguous memory.
+        let mut all: Vec<(f64, f64, u32)> = pts
+            .enumerate()
+            .map(|(i, (x, y))| (x, y, i as u32))
+            .collect();
+        let n = all.len();
         let mut nodes = vec![Node {
-            bbox: bbox_of(&xs, &ys, &ids),
+            bbox: bbox_of(&all),
             lo: 0,
             hi: n as u32,
             left: 0,
@@ -75,18 +78,15 @@ impl KdTree {
                 continue;
             }
             let mid = lo + (hi - lo) / 2;
-            let coord: &[f64] = if bbox[2] - bbox[0] >= bbox[3] - bbox[1] {
-                &xs
+            if bbox[2] - bbox[0] >= bbox[3] - bbox[1] {
+                all[lo..hi].select_nth_unstable_by(mid - lo, |a, b| a.0.total_cmp(&b.0));
             } else {
-                &ys
-            };
-            ids[lo..hi].select_nth_unstable_by(mid - lo, |&a, &b| {
-                coord[a as usize].total_cmp(&coord[b as usize])
-            });
+                all[lo..hi].select_nth_unstable_by(mid - lo, |a, b| a.1.total_cmp(&b.1));
+            }
             let left = nodes.len();
             for (a, b) in [(lo, mid), (mid, hi)] {
                 nodes.push(Node {
-                    bbox: bbox_of(&xs, &ys, &ids[a..b]),
+                    bbox: bbox_of(&all[a..b]),
                     lo: a as u32,
                     hi: b as u32,
                     left: 0,
@@ -96,12 +96,10 @@ impl KdTree {
             todo.push(left);
             todo.push(left + 1);
         }
-        let px = ids.iter().map(|&i| xs[i as usize]).collect();
-        let py = ids.iter().map(|&i| ys[i as usize]).collect();
         KdTree {
-            xs: px,
-            ys: py,
-            ids,
+            xs: all.iter().map(|p| p.0).collect(),
+            ys: all.iter().map(|p| p.1).collect(),
+            ids: all.iter().map(|p| p.2).collect(),
             nodes,
         }
     }

@@ -123,11 +123,15 @@ const N4: [(i64, i64); 4] = [(0, -1), (-1, 0), (1, 0), (0, 1)];
 
 /// Labels the connected components of the cells where `member` holds, with the given
 /// neighbourhood; returns the labels (0 = not a member) and the cells of each component.
+///
+/// With `sorted`, each component's cells are in increasing order; otherwise in visiting order
+/// (cheaper for the huge void component of a fine grid).
 fn label_components(
     nx: usize,
     ny: usize,
     member: impl Fn(usize) -> bool,
     nbrs: &[(i64, i64)],
+    sorted: bool,
 ) -> (Vec<u32>, Vec<Vec<u32>>) {
     let mut labels = vec![0u32; nx * ny];
     let mut comps: Vec<Vec<u32>> = Vec::new();
@@ -155,7 +159,9 @@ fn label_components(
                 }
             }
         }
-        cells.sort_unstable();
+        if sorted {
+            cells.sort_unstable();
+        }
         comps.push(cells);
     }
     (labels, comps)
@@ -319,7 +325,7 @@ pub fn segment(
     // Fill small enclosed void components first, so they never become contours.
     let mut filled_cells = 0;
     if fill_holes_below > 0.0 {
-        let (_, voids) = label_components(nx, ny, |c| !valid[c], &N4);
+        let (_, voids) = label_components(nx, ny, |c| !valid[c], &N4, false);
         for cells in voids {
             let touches_border = cells.iter().any(|&c| {
                 let (i, j) = (c as usize % nx, c as usize / nx);
@@ -334,7 +340,7 @@ pub fn segment(
         }
     }
 
-    let (raw_labels, comps) = label_components(nx, ny, |c| valid[c], &N8);
+    let (raw_labels, comps) = label_components(nx, ny, |c| valid[c], &N8, true);
     let mut remap = vec![0u32; comps.len() + 1];
     let mut segments = Vec::new();
     let mut removed_segments = 0;

@@ -16,11 +16,20 @@
 //!    segments of at least 2τ cells is the same at the next finer scale (a curve that starts to fragment gains pieces at
 //!    every refinement, while curves that separate stay separated).
 //!
+//! The scan runs coarse to fine over `k ∈ [−8, 4]` and stops after the first scale whose filled
+//! pin-holes exceed 10 % of the segment cells once a whole band (holes ≤ 10 %) has been seen:
+//! the band has broken up and finer grids, each dearer, only break it more (on the shared
+//! cases this never changed the choice; on a 1M-point glyph it saved the three finest scales,
+//! up to 7M cells). When no scale passes the 1 % hole test but the coarsest one is a whole band,
+//! the scan extends coarser while the holes shrink: dense noisy data (a million points with 2 %
+//! noise) puts `d0` so fine that `d0·1.25⁻⁸` still has pin-holes, and the fixed range made `d`
+//! grow with the point count (d = 532 at 4M points), and the cost with it.
+//!
 //! Deviation from ALGORITHM.md §2: its plateau rule (the longest run of equal segment counts)
 //! picked merged curves whenever the merged run was longest (e.g. a glyph 'R' with 1 % noise
 //! merged at d ≤ 33 and separated at 41–64); the signal rule does not depend on counts.
 //!
-//! Cost: the k-NN pass plus one O(N + G) binning per scale.
+//! Cost: the k-NN pass plus one O(N + G) count per scale (no point buckets).
 
 use crate::geom::kdtree::KdTree;
 use crate::geom::Point;
@@ -72,6 +81,9 @@ const KNN_SAMPLE: usize = 100_000;
 const SCAN_STEPS: (i32, i32) = (-8, 4);
 /// Hole criterion of step 3 (ALGORITHM.md §2).
 const MAX_HOLE_FRACTION: f64 = 0.01;
+/// Above `d0`, the scan stops after the first scale with more than this fraction of filled
+/// pin-hole cells (ten times the acceptance bound).
+const STOP_HOLE_FRACTION: f64 = 0.1;
 
 /// Median distance to the `k`-th nearest neighbour over a deterministic subsample.
 pub fn knn_median(points: &[Point], k: usize) -> f64 {
@@ -108,17 +120,8 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
         DEPTH_RANGE.1 / 4
     };
     let background = components::background_density(points, extent);
-    let mut scan = Vec::new();
-    let mut last = 0;
-    for k in SCAN_STEPS.0..=SCAN_STEPS.1 {
-        let d = clamp(d0 as f64 * 1.25f64.powi(k));
-        if d == last {
-            continue;
-        }
-        last = d;
-        let Ok(g) = grid::build(points, extent, d, params.grid.max_cells) else {
-            break;
-        };
+    let measure = |d: usize| -> Option<ScanEntry> {
+        let g = grid::build_counts(points, extent, d, params.grid.max_cells).ok()?;
         let c = components::segment_with(&g, params, background);
         // Segments of a few τ are typical of background clusters: the stability test of step 3
         // counts only the larger ones.
@@ -135,14 +138,60 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
         };
         let kept: usize = c.segments.iter().map(|s| s.points).sum();
         let signal = kept as f64 - c.background_rate * cells as f64;
-        scan.push(ScanEntry {
+        Some(ScanEntry {
             depth: d,
             min_points: c.min_points,
             segments: c.segments.len(),
             large_segments: large,
             hole_fraction: holes,
             signal_points: signal,
-        });
+        })
+    };
+    let scale = |k: i32| clamp(d0 as f64 * 1.25f64.powi(k));
+    // Coarse to fine, until a band seen whole has broken up (holes over STOP_HOLE_FRACTION:
+    // finer grids only break it more, and each costs more).
+    let mut scan: Vec<ScanEntry> = Vec::new();
+    let mut last = 0;
+    for k in SCAN_STEPS.0..=SCAN_STEPS.1 {
+        let d = scale(k);
+        if d == last {
+            continue;
+        }
+        last = d;
+        let Some(e) = measure(d) else { break };
+        // Stop once a whole band has been seen and has broken up.
+        let stop = e.hole_fraction > STOP_HOLE_FRACTION
+            && scan
+                .iter()
+                .any(|s| s.segments > 0 && s.hole_fraction <= STOP_HOLE_FRACTION);
+        scan.push(e);
+        if stop {
+            break;
+        }
+    }
+    // Dense noisy data puts d0 far above any solid band: the coarsest scale still has a few
+    // pin-holes (but fewer than the stop bound, so the band is whole) and no scale passes the
+    // hole test. Then extend the scan coarser while the holes keep shrinking (cheap: the grids
+    // shrink). Sparse data, whose coarse scales have no solid band at all, is left alone.
+    let mut k = SCAN_STEPS.0;
+    while let Some(first) = scan.first() {
+        let (depth, holes) = (first.depth, first.hole_fraction);
+        if depth <= DEPTH_RANGE.0
+            || holes >= STOP_HOLE_FRACTION
+            || scan.iter().any(|e| e.hole_fraction < MAX_HOLE_FRACTION)
+        {
+            break;
+        }
+        k -= 1;
+        let d = scale(k);
+        if d == depth {
+            continue;
+        }
+        let Some(e) = measure(d) else { break };
+        if e.segments == 0 || e.hole_fraction >= holes {
+            break;
+        }
+        scan.insert(0, e);
     }
     // The finest scale that keeps the band solid and keeps most of the signal.
     // The reference signal comes from the scales no finer than d0: at much finer scales a
@@ -176,5 +225,61 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
         scan,
         depth,
         background_density: background,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A noisy circle: `n` points, Gaussian-like noise (sum of four uniforms) of `sigma`.
+    fn noisy_circle(n: usize, sigma: f64) -> Vec<Point> {
+        let mut lcg = crate::test_util::Lcg(7);
+        let mut rnd = || lcg.next_f64();
+        (0..n)
+            .map(|_| {
+                let t = std::f64::consts::TAU * rnd();
+                let e: f64 = (0..4).map(|_| rnd() - 0.5).sum::<f64>() * sigma * 3f64.sqrt();
+                let r = 0.35 + e;
+                Point::new(0.5 + r * t.cos(), 0.5 + r * t.sin())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn dense_noisy_band_gets_a_solid_grid_and_the_scan_stops_early() {
+        // 1M points with 4 % noise: d0 (from the 6-NN distance) is far finer than any grid on
+        // which the band is solid ...
+        let pts = noisy_circle(1_000_000, 0.04);
+        let c = choose_depth(&pts, Point::new(1.0, 1.0), &Params::default());
+        let chosen = c.scan.iter().find(|e| e.depth == c.depth).unwrap();
+        assert!(chosen.hole_fraction < MAX_HOLE_FRACTION, "{c:?}");
+        assert!(c.depth < c.d0 / 2, "{c:?}");
+        // ... coarser than the fixed scan range reaches: the extension found it.
+        let coarsest_fixed = (c.d0 as f64 * 1.25f64.powi(SCAN_STEPS.0)).round() as usize;
+        assert!(c.depth < coarsest_fixed, "{c:?}");
+        // Nothing is measured beyond the first broken-up scale.
+        let broken = c
+            .scan
+            .iter()
+            .position(|e| e.hole_fraction > STOP_HOLE_FRACTION)
+            .unwrap_or(c.scan.len() - 1);
+        assert_eq!(broken + 1, c.scan.len(), "{c:?}");
+    }
+
+    #[test]
+    fn sparse_samples_keep_the_scan_range() {
+        // 40 clean points on the circle: no scale passes the hole test, and the coarse
+        // extension must not kick in (no solid band at the coarse end).
+        let pts: Vec<Point> = (0..40)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / 40.0;
+                Point::new(0.5 + 0.35 * t.cos(), 0.5 + 0.35 * t.sin())
+            })
+            .collect();
+        let c = choose_depth(&pts, Point::new(1.0, 1.0), &Params::default());
+        let coarsest = c.scan.first().unwrap().depth;
+        assert!(coarsest >= (c.d0 as f64 * 1.25f64.powi(SCAN_STEPS.0)).round() as usize - 1);
+        assert!(c.depth >= DEPTH_RANGE.0 * 2, "{c:?}");
     }
 }

@@ -135,13 +135,8 @@ pub fn dimensions(depth: usize, extent: Point, max_cells: usize) -> Result<(usiz
     }
 }
 
-/// Bins unit-box `points` into a grid of `depth` cells per side.
-pub fn build(
-    points: &[Point],
-    extent: Point,
-    depth: usize,
-    max_cells: usize,
-) -> Result<OccupancyGrid> {
+/// A grid of `depth` cells per side with no points.
+fn empty(extent: Point, depth: usize, max_cells: usize) -> Result<OccupancyGrid> {
     if depth == 0 {
         return Err(Error::InvalidParam {
             name: "depth",
@@ -149,7 +144,7 @@ pub fn build(
         });
     }
     let (nx, ny) = dimensions(depth, extent, max_cells)?;
-    let mut grid = OccupancyGrid {
+    Ok(OccupancyGrid {
         depth,
         nx,
         ny,
@@ -157,17 +152,42 @@ pub fn build(
         counts: vec![0; nx * ny],
         start: Vec::new(),
         order: Vec::new(),
-    };
-    let cell: Vec<u32> = points
-        .iter()
-        .map(|&p| {
-            let (i, j) = grid.cell_of(p);
-            grid.index(i, j) as u32
-        })
-        .collect();
-    for &c in &cell {
-        grid.counts[c as usize] += 1;
+    })
+}
+
+/// Bins unit-box `points` into a grid of `depth` cells per side.
+pub fn build(
+    points: &[Point],
+    extent: Point,
+    depth: usize,
+    max_cells: usize,
+) -> Result<OccupancyGrid> {
+    let mut grid = build_counts(points, extent, depth, max_cells)?;
+    bucket(&mut grid, points);
+    Ok(grid)
+}
+
+/// Like [`build`] but only counts the points per cell: `start` and `order` stay empty, so
+/// [`OccupancyGrid::points_in`] must not be called. For statistics over counts (the density
+/// scan), where the buckets would cost a second pass and `4·N` bytes per scale.
+pub(crate) fn build_counts(
+    points: &[Point],
+    extent: Point,
+    depth: usize,
+    max_cells: usize,
+) -> Result<OccupancyGrid> {
+    let mut grid = empty(extent, depth, max_cells)?;
+    for &p in points {
+        let (i, j) = grid.cell_of(p);
+        let c = grid.index(i, j);
+        grid.counts[c] += 1;
     }
+    Ok(grid)
+}
+
+/// Fills `start` and `order` from the counts and each point's cell (a counting sort).
+fn bucket(grid: &mut OccupancyGrid, points: &[Point]) {
+    let (nx, ny) = (grid.nx, grid.ny);
     let mut start = Vec::with_capacity(nx * ny + 1);
     let mut acc = 0u32;
     start.push(0);
@@ -177,14 +197,14 @@ pub fn build(
     }
     let mut next = start.clone();
     let mut order = vec![0u32; points.len()];
-    for (k, &c) in cell.iter().enumerate() {
-        let slot = &mut next[c as usize];
+    for (k, &p) in points.iter().enumerate() {
+        let (i, j) = grid.cell_of(p);
+        let slot = &mut next[grid.index(i, j)];
         order[*slot as usize] = k as u32;
         *slot += 1;
     }
     grid.start = start;
     grid.order = order;
-    Ok(grid)
 }
 
 #[cfg(test)]

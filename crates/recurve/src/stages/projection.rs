@@ -602,13 +602,8 @@ mod tests {
         // Pseudo-random points in a band; discs of many radii and centres, some covering whole
         // cells, some crossing cells, some off the data.
         let mut pts = Vec::new();
-        let mut s = 12345u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut lcg = crate::test_util::Lcg(12345);
+        let mut rnd = || lcg.next_f64();
         for _ in 0..20_000 {
             let x = 0.05 + 0.9 * rnd();
             pts.push(Point::new(x, 0.4 + 0.2 * rnd() + 0.1 * (6.0 * x).sin()));
