@@ -126,7 +126,9 @@ impl KdTree {
         while top > 0 {
             top -= 1;
             let (ni, bd2) = stack[top];
-            if count == k && bd2 > best[k - 1].0 {
+            // A node no nearer than the current k-th can only offer ties, which never replace
+            // it (`>=`, not `>`: with many equal points, `>` visits every node).
+            if count == k && bd2 >= best[k - 1].0 {
                 continue;
             }
             let node = self.nodes[ni as usize];
@@ -200,5 +202,24 @@ mod tests {
         let one = KdTree::new([(1.0, 2.0)].into_iter());
         assert_eq!(one.nearest(0.0, 0.0, &mut out), 1);
         assert_eq!(out[0], (5.0, 0));
+    }
+
+    #[test]
+    fn many_equal_points_are_queried_without_visiting_every_node() {
+        // Regression (found by hand, 2026-12-15): 200k copies of one point made every query
+        // visit every node (box distance 0 was never "greater" than the k-th distance 0), and
+        // `recurve reconstruct` spent minutes in the density estimate. With the fix this runs
+        // in milliseconds; with the bug, about a minute.
+        let mut pts = vec![(1.5, 2.5); 200_000];
+        pts.push((1.6, 2.6));
+        let tree = KdTree::new(pts.iter().copied());
+        let mut out = [(0.0, 0usize); 7];
+        for _ in 0..20_000 {
+            assert_eq!(tree.nearest(1.5, 2.5, &mut out), 7);
+            assert!(out.iter().all(|&(d2, _)| d2 == 0.0));
+        }
+        assert_eq!(tree.nearest(1.6, 2.6, &mut out[..2]), 2);
+        assert_eq!(out[0].0, 0.0);
+        assert!((out[1].0 - 0.02).abs() < 1e-12);
     }
 }
