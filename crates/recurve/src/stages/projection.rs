@@ -400,43 +400,69 @@ impl<'a> PointIndex<'a> {
     /// Count and moments about `q` of the kept points strictly within `r` of `q` (the same
     /// points as [`PointIndex::for_each_near`] visits).
     pub fn moments_near(&self, q: Point, r: f64) -> Moments {
+        self.moments_in_union(q, &[(q, r)])
+    }
+
+    /// Count and moments about `q` of the kept points strictly inside at least one of the
+    /// `circles` (centre, radius), each point counted once.
+    pub fn moments_in_union(&self, q: Point, circles: &[(Point, f64)]) -> Moments {
         let g = self.grid;
-        let (i0, i1, j0, j1) = self.cell_range(q, r);
-        let r2 = r * r;
         let mut out = Moments::default();
+        let Some(&(c0, r0)) = circles.first() else {
+            return out;
+        };
+        // Cells overlapping the bounding box of the union.
+        let (mut lo, mut hi) = (c0 - Point::new(r0, r0), c0 + Point::new(r0, r0));
+        for &(c, r) in &circles[1..] {
+            lo = Point::new(lo.x.min(c.x - r), lo.y.min(c.y - r));
+            hi = Point::new(hi.x.max(c.x + r), hi.y.max(c.y + r));
+        }
+        let mid = lo.mid(hi);
+        let (i0, i1, j0, j1) = self.cell_range(mid, 0.5 * (hi.x - lo.x).max(hi.y - lo.y));
+        let inside = |p: Point| circles.iter().any(|&(c, r)| p.dist2(c) < r * r);
         for j in j0..=j1 {
             for i in i0..=i1 {
-                let c = g.index(i, j);
-                let s = self.slot[c];
+                let cell = g.index(i, j);
+                let s = self.slot[cell];
                 if s == u32::MAX {
                     continue;
                 }
                 let a = &self.cells[s as usize];
-                // Nearest and farthest points of the cell's box from q.
-                let near = Point::new(q.x.clamp(a.lo.x, a.hi.x), q.y.clamp(a.lo.y, a.hi.y));
-                if near.dist2(q) >= r2 {
-                    continue;
+                // The cell's box is wholly inside one circle, or outside all of them, or the
+                // cell is visited point by point.
+                let (mut meets, mut within) = (false, false);
+                for &(c, r) in circles {
+                    let r2 = r * r;
+                    let near = Point::new(c.x.clamp(a.lo.x, a.hi.x), c.y.clamp(a.lo.y, a.hi.y));
+                    if near.dist2(c) >= r2 {
+                        continue;
+                    }
+                    meets = true;
+                    let far = Point::new(
+                        if c.x - a.lo.x > a.hi.x - c.x {
+                            a.lo.x
+                        } else {
+                            a.hi.x
+                        },
+                        if c.y - a.lo.y > a.hi.y - c.y {
+                            a.lo.y
+                        } else {
+                            a.hi.y
+                        },
+                    );
+                    if far.dist2(c) < r2 {
+                        within = true;
+                        break;
+                    }
                 }
-                let far = Point::new(
-                    if q.x - a.lo.x > a.hi.x - q.x {
-                        a.lo.x
-                    } else {
-                        a.hi.x
-                    },
-                    if q.y - a.lo.y > a.hi.y - q.y {
-                        a.lo.y
-                    } else {
-                        a.hi.y
-                    },
-                );
-                if far.dist2(q) < r2 {
+                if within {
                     out.add_shifted(&a.moments, a.lo - q);
-                    continue;
-                }
-                for &pi in g.points_in(c) {
-                    let p = self.points[pi as usize];
-                    if p.dist2(q) < r2 {
-                        out.add(p - q);
+                } else if meets {
+                    for &pi in g.points_in(cell) {
+                        let p = self.points[pi as usize];
+                        if inside(p) {
+                            out.add(p - q);
+                        }
                     }
                 }
             }
@@ -459,8 +485,7 @@ pub fn project(
     let inc = skeleton.incidence();
     let mut out = skeleton.vertices.clone();
     let mut done = vec![false; out.len()];
-    let mut stamp = vec![0u32; index.points.len()];
-    let mut tick = 0u32;
+    let mut circles = Vec::new();
     let mut empty = 0;
     for c in &skeleton.curves {
         for k in 0..c.verts.len() {
@@ -474,26 +499,15 @@ pub fn project(
             };
             let centre = skeleton.vertices[v];
             // Offset sum Σ(p − centre) and count over the union of the circles.
-            let (sum, count) = if use_attached && !attached[v].is_empty() {
-                // A union: each point once (stamped), visited point by point.
-                tick += 1;
-                let (mut sum, mut count) = (Point::ZERO, 0usize);
-                let circles =
-                    std::iter::once((centre, radius[v])).chain(attached[v].iter().copied());
-                for (q, r) in circles {
-                    index.for_each_near_indexed(q, r, |pi, p| {
-                        if stamp[pi] != tick {
-                            stamp[pi] = tick;
-                            sum += p - centre;
-                            count += 1;
-                        }
-                    });
-                }
-                (sum, count)
+            let m = if use_attached && !attached[v].is_empty() {
+                circles.clear();
+                circles.push((centre, radius[v]));
+                circles.extend_from_slice(&attached[v]);
+                index.moments_in_union(centre, &circles)
             } else {
-                let m = index.moments_near(centre, radius[v]);
-                (m.sum, m.count)
+                index.moments_near(centre, radius[v])
             };
+            let (sum, count) = (m.sum, m.count);
             if count == 0 {
                 empty += 1;
                 continue;
@@ -598,7 +612,7 @@ mod tests {
     use crate::stages::{components, grid, medial_axis, partition, prune};
 
     #[test]
-    fn disc_moments_equal_point_by_point_sums() {
+    fn disc_and_union_moments_equal_point_by_point_sums() {
         // Pseudo-random points in a band; discs of many radii and centres, some covering whole
         // cells, some crossing cells, some off the data.
         let mut pts = Vec::new();
@@ -614,9 +628,32 @@ mod tests {
         for k in 0..300 {
             let q = Point::new(rnd(), 0.3 + 0.4 * rnd());
             let r = 0.002 + 0.15 * (k as f64 / 300.0);
+            // One disc, or a union of up to three overlapping ones (each point once).
+            let mut circles = vec![(q, r)];
+            for _ in 0..k % 3 {
+                let c = q + Point::new(rnd() - 0.5, rnd() - 0.5) * (2.0 * r);
+                circles.push((c, r * (0.3 + rnd())));
+            }
             let mut want = Moments::default();
-            index.for_each_near(q, r, |p| want.add(p - q));
-            let got = index.moments_near(q, r);
+            for &p in &pts {
+                let kept = c.labels[{
+                    let (i, j) = g.cell_of(p);
+                    g.index(i, j)
+                }] != 0;
+                if kept && circles.iter().any(|&(cc, rr)| p.dist2(cc) < rr * rr) {
+                    want.add(p - q);
+                }
+            }
+            let got = if circles.len() == 1 {
+                index.moments_near(q, r)
+            } else {
+                index.moments_in_union(q, &circles)
+            };
+            if circles.len() == 1 {
+                let mut visited = Moments::default();
+                index.for_each_near(q, r, |p| visited.add(p - q));
+                assert_eq!(visited.count, want.count, "disc {k}");
+            }
             assert_eq!(got.count, want.count, "disc {k}");
             let tol = 1e-9 * (1.0 + want.count as f64);
             for (a, b) in [
