@@ -305,7 +305,7 @@ fn speed_one(input: &Path) -> Result<()> {
         .run(&pts)
         .with_context(|| format!("reconstructing {}", input.display()))?;
     let t1 = Instant::now();
-    let json = recurve::io::json::to_json(&rec);
+    let json = recurve::io::json::to_json(&rec, true);
     let out = std::env::temp_dir().join(format!("recurve-bench-{}.json", std::process::id()));
     std::fs::write(&out, json).with_context(|| format!("cannot write {}", out.display()))?;
     let write = t1.elapsed().as_secs_f64();

@@ -86,6 +86,14 @@ struct ReconstructArgs {
     /// Write every stage's output as its own JSON file into this directory.
     #[arg(long)]
     stages: Option<PathBuf>,
+    /// Worker threads (default: one per core, or RAYON_NUM_THREADS). The output does not
+    /// depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Include the stage timings (`stats.seconds`) in the output; without it, the same input
+    /// always gives byte-identical output.
+    #[arg(long)]
+    timings: bool,
 }
 
 #[derive(clap::Args)]
@@ -138,6 +146,15 @@ pub(crate) fn read_points(path: &Path) -> Result<Vec<Point>> {
 }
 
 fn reconstruct(a: ReconstructArgs) -> Result<()> {
+    if let Some(n) = a.threads {
+        if n == 0 {
+            bail!("--threads must be at least 1");
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("setting up the thread pool")?;
+    }
     let pts = read_points(&a.input)?;
     if pts.is_empty() {
         bail!(
@@ -162,7 +179,7 @@ fn reconstruct(a: ReconstructArgs) -> Result<()> {
     if let Some(dir) = &a.stages {
         stages_io::write_stages(&rec, dir)?;
     }
-    let json = recurve::io::json::to_json(&rec);
+    let json = recurve::io::json::to_json(&rec, a.timings);
     match &a.output {
         Some(p) => {
             create_parent(p)?;

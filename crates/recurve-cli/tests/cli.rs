@@ -46,7 +46,8 @@ fn reconstruct_writes_the_documented_json() {
     );
     assert!(v["params"]["depth"].as_u64().unwrap() > 0);
     assert_eq!(v["stats"]["input_points"], 3000);
-    assert!(v["stats"]["seconds"]["total"].as_f64().unwrap() > 0.0);
+    // Timings only on request (they differ on every run).
+    assert!(v["stats"].get("seconds").is_none());
 }
 
 #[test]
@@ -164,4 +165,52 @@ fn stages_render_and_eval() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let h = v["hausdorff"].as_f64().unwrap();
     assert!(h > 0.0 && h < 0.05, "{h}");
+}
+
+#[test]
+fn output_is_byte_identical_across_runs_and_thread_counts() {
+    // Every parallel map of the pipeline collects in order and each item is computed
+    // sequentially, so the thread count must not change a single byte.
+    for name in ["glyph-dejavusans-R_n1_o0", "hershey-futural-T_n1_o0"] {
+        let mut outputs = Vec::new();
+        for (run, threads) in ["1", "2", "2", "1"].iter().enumerate() {
+            let out = tmp(&format!("det-{name}-{run}.json"));
+            let st = bin()
+                .args(["reconstruct", "--threads", threads])
+                .arg(case(name, "points.xy"))
+                .arg("-o")
+                .arg(&out)
+                .status()
+                .unwrap();
+            assert!(st.success());
+            outputs.push(std::fs::read(&out).unwrap());
+        }
+        assert!(outputs[0].len() > 1000);
+        for (k, o) in outputs.iter().enumerate().skip(1) {
+            assert!(o == &outputs[0], "{name}: run {k} differs from run 0");
+        }
+    }
+}
+
+#[test]
+fn timings_only_on_request() {
+    let out = tmp("timings.json");
+    let st = bin()
+        .args(["reconstruct", "--timings"])
+        .arg(case("ellipse_n1_o0", "points.xy"))
+        .arg("-o")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert!(v["stats"]["seconds"]["total"].as_f64().unwrap() > 0.0);
+    let bad = bin()
+        .args(["reconstruct", "--threads", "0"])
+        .arg(case("ellipse_n1_o0", "points.xy"))
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--threads"));
 }

@@ -15,13 +15,23 @@ pub struct ResultDocument<'a> {
     pub stats: &'a crate::pipeline::Stats,
 }
 
-/// Serializes a reconstruction's result document.
-pub fn to_json(rec: &Reconstruction) -> String {
+/// Serializes a reconstruction's result document. Without `timings`, `stats.seconds` (wall
+/// times, different on every run) is left out, so the same input always gives the same bytes.
+pub fn to_json(rec: &Reconstruction, timings: bool) -> String {
     let doc = ResultDocument {
         curves: &rec.curves,
         params: &rec.params,
         stats: &rec.stats,
     };
     // Serializing plain structs of numbers and strings cannot fail.
-    serde_json::to_string(&doc).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    let mut v = match serde_json::to_value(&doc) {
+        Ok(v) => v,
+        Err(e) => return format!("{{\"error\": \"{e}\"}}"),
+    };
+    if !timings {
+        if let Some(stats) = v.get_mut("stats").and_then(|s| s.as_object_mut()) {
+            stats.remove("seconds");
+        }
+    }
+    v.to_string()
 }

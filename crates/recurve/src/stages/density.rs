@@ -31,7 +31,9 @@
 //!
 //! Cost: the k-NN pass plus one O(N + G) count per scale (no point buckets).
 
-use crate::geom::kdtree::KdTree;
+use rayon::prelude::*;
+
+use crate::geom::kdtree::{KdTree, K_MAX};
 use crate::geom::Point;
 use crate::params::Params;
 use crate::stages::{components, grid};
@@ -93,12 +95,14 @@ pub fn knn_median(points: &[Point], k: usize) -> f64 {
     }
     let tree = KdTree::new(points.iter().map(|p| (p.x, p.y)));
     let step = n.div_ceil(KNN_SAMPLE).max(1);
-    let mut buf = vec![(0.0f64, 0usize); k + 1];
-    let mut d: Vec<f64> = points
-        .iter()
+    let mut d: Vec<f64> = (0..n)
+        .into_par_iter()
         .step_by(step)
-        .map(|p| {
-            let got = tree.nearest(p.x, p.y, &mut buf);
+        .with_min_len(256)
+        .map(|i| {
+            let p = points[i];
+            let mut buf = [(0.0f64, 0usize); K_MAX];
+            let got = tree.nearest(p.x, p.y, &mut buf[..(k + 1).min(K_MAX)]);
             if got == 0 {
                 0.0
             } else {

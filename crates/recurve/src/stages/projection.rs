@@ -25,6 +25,8 @@
 //! The grid is the spatial index: the points of the cells overlapping a circle's bounding box
 //! are tested. Cost O(Σ |cells in the box| + |points tested|).
 
+use rayon::prelude::*;
+
 use crate::error::InvariantError;
 use crate::geom::Point;
 use crate::stages::components::Components;
@@ -483,36 +485,47 @@ pub fn project(
 ) -> InitialCurves {
     let (skeleton, radius, attached) = build_samples(skel, pruned, paths, resample);
     let inc = skeleton.incidence();
-    let mut out = skeleton.vertices.clone();
-    let mut done = vec![false; out.len()];
-    let mut circles = Vec::new();
-    let mut empty = 0;
-    for c in &skeleton.curves {
-        for k in 0..c.verts.len() {
-            let v = c.verts[k] as usize;
-            if done[v] || inc[v] >= 3 {
-                continue;
+    // Each vertex once (a vertex shared by two curves meeting end to end goes with the first);
+    // junctions are left for Stage 10.
+    let mut done = vec![false; skeleton.vertices.len()];
+    let mut tasks = Vec::new();
+    for (ci, c) in skeleton.curves.iter().enumerate() {
+        for (k, &v) in c.verts.iter().enumerate() {
+            let v = v as usize;
+            if !done[v] && inc[v] < 3 {
+                done[v] = true;
+                tasks.push((ci, k));
             }
-            done[v] = true;
-            let Some(n) = vertex_normal(&skeleton.vertices, &c.verts, c.closed, k) else {
-                continue;
-            };
+        }
+    }
+    // Simultaneous updates from the original positions, in parallel (collected in order).
+    let moved: Vec<Option<(usize, Option<Point>)>> = tasks
+        .par_iter()
+        .with_min_len(PAR_MIN_LEN)
+        .map(|&(ci, k)| {
+            let c = &skeleton.curves[ci];
+            let v = c.verts[k] as usize;
+            let n = vertex_normal(&skeleton.vertices, &c.verts, c.closed, k)?;
             let centre = skeleton.vertices[v];
             // Offset sum Σ(p − centre) and count over the union of the circles.
             let m = if use_attached && !attached[v].is_empty() {
-                circles.clear();
+                let mut circles = Vec::with_capacity(1 + attached[v].len());
                 circles.push((centre, radius[v]));
                 circles.extend_from_slice(&attached[v]);
                 index.moments_in_union(centre, &circles)
             } else {
                 index.moments_near(centre, radius[v])
             };
-            let (sum, count) = (m.sum, m.count);
-            if count == 0 {
-                empty += 1;
-                continue;
-            }
-            out[v] = centre + n * (sum / count as f64).dot(n);
+            let to = (m.count > 0).then(|| centre + n * (m.sum / m.count as f64).dot(n));
+            Some((v, to))
+        })
+        .collect();
+    let mut out = skeleton.vertices.clone();
+    let mut empty = 0;
+    for (v, to) in moved.into_iter().flatten() {
+        match to {
+            Some(p) => out[v] = p,
+            None => empty += 1,
         }
     }
     let curves = CurveSet {
@@ -555,44 +568,53 @@ pub fn refit(
         return set.clone();
     }
     let inc = set.incidence();
-    // Noise width: RMS normal offset per vertex, median over vertices.
-    let mut rms = Vec::new();
-    for c in &set.curves {
-        for k in (0..c.verts.len()).step_by(4) {
+    let tasks: Vec<(usize, usize)> = set
+        .curves
+        .iter()
+        .enumerate()
+        .flat_map(|(ci, c)| (0..c.verts.len()).map(move |k| (ci, k)))
+        .collect();
+    // Noise width: RMS normal offset per vertex (every 4th), median over vertices.
+    let mut rms: Vec<f64> = tasks
+        .par_iter()
+        .with_min_len(PAR_MIN_LEN)
+        .filter(|&&(_, k)| k % 4 == 0)
+        .filter_map(|&(ci, k)| {
+            let c = &set.curves[ci];
             let v = c.verts[k] as usize;
-            let Some(n) = vertex_normal(&pos, &c.verts, c.closed, k) else {
-                continue;
-            };
+            let n = vertex_normal(&pos, &c.verts, c.closed, k)?;
             let mo = index.moments_near(pos[v], radius[v].max(h));
-            if mo.count >= 3 {
-                rms.push((mo.along2(n) / mo.count as f64).sqrt());
-            }
-        }
-    }
+            (mo.count >= 3).then(|| (mo.along2(n) / mo.count as f64).sqrt())
+        })
+        .collect();
     if rms.is_empty() {
         return set.clone();
     }
     rms.sort_by(f64::total_cmp);
     let sigma = rms[rms.len() / 2];
     for _ in 0..iterations {
-        let mut next = pos.clone();
-        for c in &set.curves {
-            for k in 0..c.verts.len() {
+        // Simultaneous updates, in parallel; applied in task order (a vertex shared by two
+        // curves takes the later curve's update, as a sequential sweep would).
+        let moved: Vec<Option<(usize, Point)>> = tasks
+            .par_iter()
+            .with_min_len(PAR_MIN_LEN)
+            .map(|&(ci, k)| {
+                let c = &set.curves[ci];
                 let v = c.verts[k] as usize;
                 if inc[v] >= 3 {
-                    continue;
+                    return None;
                 }
-                let Some(n) = vertex_normal(&pos, &c.verts, c.closed, k) else {
-                    continue;
-                };
+                let n = vertex_normal(&pos, &c.verts, c.closed, k)?;
                 let rho = (REFIT_SIGMAS * sigma)
                     .max(1.5 * h)
                     .min(radius[v].max(1.5 * h));
                 let mo = index.moments_near(pos[v], rho);
-                if mo.count >= 3 {
-                    next[v] = pos[v] + n * (mo.sum.dot(n) / mo.count as f64);
-                }
-            }
+                (mo.count >= 3).then(|| (v, pos[v] + n * (mo.sum.dot(n) / mo.count as f64)))
+            })
+            .collect();
+        let mut next = pos.clone();
+        for (v, p) in moved.into_iter().flatten() {
+            next[v] = p;
         }
         pos = next;
     }
@@ -604,6 +626,10 @@ pub fn refit(
 
 /// Window radius of the refit, in estimated noise widths.
 const REFIT_SIGMAS: f64 = 2.5;
+
+/// Smallest number of vertices a parallel task takes (a moment query costs about a
+/// microsecond; smaller tasks would cost more to schedule than to run).
+const PAR_MIN_LEN: usize = 64;
 
 #[cfg(test)]
 mod tests {
