@@ -21,19 +21,24 @@ fn tmp(name: &str) -> PathBuf {
     d.join(name)
 }
 
-#[test]
-fn reconstruct_writes_the_documented_json() {
-    let out = tmp("ellipse.json");
+/// Runs `recurve reconstruct` with `extra` arguments on a bundled case; the parsed output.
+fn reconstruct_json(name: &str, extra: &[&str], out: &str) -> serde_json::Value {
+    let out = tmp(out);
     let st = bin()
-        .args(["reconstruct"])
-        .arg(case("ellipse_n1_o0", "points.xy"))
+        .arg("reconstruct")
+        .args(extra)
+        .arg(case(name, "points.xy"))
         .arg("-o")
         .arg(&out)
         .status()
         .unwrap();
     assert!(st.success());
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap()
+}
+
+#[test]
+fn reconstruct_writes_the_documented_json() {
+    let v = reconstruct_json("ellipse_n1_o0", &[], "ellipse.json");
     let curves = v["curves"].as_array().unwrap();
     assert_eq!(curves.len(), 1);
     assert_eq!(curves[0]["closed"], true);
@@ -194,17 +199,7 @@ fn output_is_byte_identical_across_runs_and_thread_counts() {
 
 #[test]
 fn timings_only_on_request() {
-    let out = tmp("timings.json");
-    let st = bin()
-        .args(["reconstruct", "--timings"])
-        .arg(case("ellipse_n1_o0", "points.xy"))
-        .arg("-o")
-        .arg(&out)
-        .status()
-        .unwrap();
-    assert!(st.success());
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let v = reconstruct_json("ellipse_n1_o0", &["--timings"], "timings.json");
     assert!(v["stats"]["seconds"]["total"].as_f64().unwrap() > 0.0);
     let bad = bin()
         .args(["reconstruct", "--threads", "0"])
