@@ -36,6 +36,8 @@
 //!
 //! Cost O(V·w + points near candidates), `w` the window size in vertices.
 
+use rayon::prelude::*;
+
 use crate::geom::Point;
 use crate::stages::projection::CurveSet;
 pub use crate::stages::projection::PointIndex;
@@ -117,6 +119,12 @@ const EPS_RADII: f64 = 1.5;
 
 /// A corner candidate: apex, `ε`, `L`, and the centroids of the two arms.
 type Candidate = (Point, f64, f64, Point, Point);
+
+/// An accepted corner: vertex position in the curve, apex, the arms' centroids, `ε`, `L`.
+type Accepted = (usize, Point, Point, Point, f64, f64);
+
+/// Smallest number of vertices a parallel task takes.
+const PAR_MIN_LEN: usize = 64;
 
 /// Total-least-squares line through `pts`: (centroid, unit direction), or `None`.
 fn fit_line(pts: &[Point]) -> Option<(Point, Point)> {
@@ -693,21 +701,20 @@ fn restore(
         }
     };
     let min_cos = p.min_angle_deg.to_radians().cos();
-    let mut angle = vec![0.0f64; n];
-    let mut cand: Vec<Option<Candidate>> = vec![None; n];
-    for k in 0..n {
+    // Candidates at every vertex (read-only, in parallel; collected in order).
+    let candidate = |k: usize| -> Option<(f64, Candidate)> {
         let v = verts[k] as usize;
         if inc[v] >= 3 {
-            continue;
+            return None;
         }
         let r = radius.get(v).copied().unwrap_or(h);
         let eps = (2.0 * h).max(EPS_RADII * r);
         let len = eps + (3.0 * h).max(2.0 * r);
         if !closed && (s[k] < len || total - s[k] < len) {
-            continue;
+            return None;
         }
         if closed && total < 4.0 * len {
-            continue;
+            return None;
         }
         // Oriented total-least-squares lines of the arms over the arc window [lo, hi] each side.
         let arms = |lo: f64, hi: f64| -> Option<((Point, Point), (Point, Point))> {
@@ -749,15 +756,17 @@ fn restore(
             Some(((la.0, da), (lb.0, db)))
         };
         let Some((la, lb)) = arms(eps, len) else {
-            continue;
+            return None;
         };
         let cos = la.1.dot(lb.1);
         if cos > min_cos {
-            continue;
+            return None;
         }
-        let Some(x) = intersect(la, lb) else { continue };
+        let Some(x) = intersect(la, lb) else {
+            return None;
+        };
         if x.dist(pos[v]) > 2.0 * eps {
-            continue;
+            return None;
         }
         // Scale test: the angle between the arms measured further out, over [len, 2·len − eps],
         // stays the same at a corner (straight arms) and grows on a smooth bend (by the ratio of
@@ -766,19 +775,22 @@ fn restore(
             let a1 = cos.clamp(-1.0, 1.0).acos();
             let a2 = la2.1.dot(lb2.1).clamp(-1.0, 1.0).acos();
             if a2 > SCALE_GROWTH * a1 + SCALE_SLACK_DEG.to_radians() {
-                continue;
+                return None;
             }
         }
-        angle[k] = cos.clamp(-1.0, 1.0).acos();
-        cand[k] = Some((x, eps, len, la.0, lb.0));
-    }
-    // Local maxima of the angle within ±eps.
-    let mut remove = vec![false; n];
-    let mut replace: Vec<(usize, Point, Point, Point, f64, f64)> = Vec::new();
-    for k in 0..n {
-        let Some((x, eps, len, arm_a, arm_b)) = cand[k] else {
-            continue;
-        };
+        Some((cos.clamp(-1.0, 1.0).acos(), (x, eps, len, la.0, lb.0)))
+    };
+    let found: Vec<Option<(f64, Candidate)>> = (0..n)
+        .into_par_iter()
+        .with_min_len(PAR_MIN_LEN)
+        .map(candidate)
+        .collect();
+    let angle: Vec<f64> = found.iter().map(|c| c.map_or(0.0, |c| c.0)).collect();
+    let cand: Vec<Option<Candidate>> = found.iter().map(|c| c.map(|c| c.1)).collect();
+    // Local maxima of the angle within ±eps, each tested against the points (read-only, in
+    // parallel; collected in order). None: not a local maximum; Some(None): rejected.
+    let test = |k: usize| -> Option<Option<Accepted>> {
+        let (x, eps, len, arm_a, arm_b) = cand[k]?;
         let mut is_max = true;
         let mut o = 1isize;
         while (o as usize) < n && arc(k, o) <= eps {
@@ -790,7 +802,7 @@ fn restore(
             o += 1;
         }
         if !is_max {
-            continue;
+            return None;
         }
         // Model test on the input points near the corner: the local curve over ±len, in order.
         let reach = |sign: isize| {
@@ -802,7 +814,7 @@ fn restore(
         };
         let (back, fwd) = (reach(-1), reach(1));
         if closed && back + fwd + 1 > n as isize {
-            continue;
+            return None;
         }
         let ordered: Vec<Point> = (-back..=fwd)
             .map(|o| pos[verts[at(k as isize + o)] as usize])
@@ -844,9 +856,22 @@ fn restore(
         let (cx, ca, cb) = (count(x), count(arm_a), count(arm_b));
         let near_apex = cx >= APEX_DENSITY * 0.5 * (ca + cb);
         if m < 5 || e_corner >= MODEL_GAIN * e_curve || !near_apex {
+            return Some(None);
+        }
+        Some(Some((k, x, arm_a, arm_b, eps, len)))
+    };
+    let tested: Vec<Option<Option<Accepted>>> = (0..n)
+        .into_par_iter()
+        .with_min_len(PAR_MIN_LEN)
+        .map(test)
+        .collect();
+    let mut remove = vec![false; n];
+    let mut replace: Vec<Accepted> = Vec::new();
+    for t in tested.into_iter().flatten() {
+        let Some((k, x, arm_a, arm_b, eps, len)) = t else {
             report.rejected += 1;
             continue;
-        }
+        };
         report.corners += 1;
         let mut o = 1isize;
         while (o as usize) < n && arc(k, o) < eps {

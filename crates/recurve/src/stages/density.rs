@@ -16,11 +16,13 @@
 //!    segments of at least 2τ cells is the same at the next finer scale (a curve that starts to fragment gains pieces at
 //!    every refinement, while curves that separate stay separated).
 //!
-//! The scan runs coarse to fine over `k ∈ [−8, 4]` and stops after the first scale whose filled
-//! pin-holes exceed 10 % of the segment cells once a whole band (holes ≤ 10 %) has been seen:
-//! the band has broken up and finer grids, each dearer, only break it more (on the shared
-//! cases this never changed the choice; on a 1M-point glyph it saved the three finest scales,
-//! up to 7M cells). When no scale passes the 1 % hole test but the coarsest one is a whole band,
+//! The scan runs coarse to fine over `k ∈ [−8, 4]`; above `d0` it stops after the first scale
+//! whose filled pin-holes exceed 10 % of the segment cells: with cells smaller than the
+//! sampling spacing the band has broken up, and finer grids, each dearer, only break it more
+//! (on the shared cases this never changed the choice; on a 1M-point glyph it saved the three
+//! finest scales, up to 7M cells). Below `d0` the rule would be wrong: on a spiral the gaps
+//! between turns, merged at coarse scales, first show as holes (13 % at d = 13) and open into
+//! voids at finer scales. When no scale passes the 1 % hole test but the coarsest one is a whole band,
 //! the scan extends coarser while the holes shrink: dense noisy data (a million points with 2 %
 //! noise) puts `d0` so fine that `d0·1.25⁻⁸` still has pin-holes, and the fixed range made `d`
 //! grow with the point count (d = 532 at 4M points), and the cost with it.
@@ -152,8 +154,8 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
         })
     };
     let scale = |k: i32| clamp(d0 as f64 * 1.25f64.powi(k));
-    // Coarse to fine, until a band seen whole has broken up (holes over STOP_HOLE_FRACTION:
-    // finer grids only break it more, and each costs more).
+    // Coarse to fine, up to d0 and then until the band has broken up (holes over
+    // STOP_HOLE_FRACTION: finer grids only break it more, and each costs more).
     let mut scan: Vec<ScanEntry> = Vec::new();
     let mut last = 0;
     for k in SCAN_STEPS.0..=SCAN_STEPS.1 {
@@ -163,11 +165,10 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
         }
         last = d;
         let Some(e) = measure(d) else { break };
-        // Stop once a whole band has been seen and has broken up.
-        let stop = e.hole_fraction > STOP_HOLE_FRACTION
-            && scan
-                .iter()
-                .any(|s| s.segments > 0 && s.hole_fraction <= STOP_HOLE_FRACTION);
+        // Finer than d0 (cells smaller than the sampling spacing), pin-holes only multiply:
+        // stop at the first scale where the band has broken up. (Not below d0: there the gaps
+        // between close curves, merged at coarse scales, show as holes before they open.)
+        let stop = k > 0 && e.hole_fraction > STOP_HOLE_FRACTION;
         scan.push(e);
         if stop {
             break;
@@ -262,11 +263,11 @@ mod tests {
         // ... coarser than the fixed scan range reaches: the extension found it.
         let coarsest_fixed = (c.d0 as f64 * 1.25f64.powi(SCAN_STEPS.0)).round() as usize;
         assert!(c.depth < coarsest_fixed, "{c:?}");
-        // Nothing is measured beyond the first broken-up scale.
+        // Nothing is measured beyond the first broken-up scale finer than d0.
         let broken = c
             .scan
             .iter()
-            .position(|e| e.hole_fraction > STOP_HOLE_FRACTION)
+            .position(|e| e.depth > c.d0 && e.hole_fraction > STOP_HOLE_FRACTION)
             .unwrap_or(c.scan.len() - 1);
         assert_eq!(broken + 1, c.scan.len(), "{c:?}");
     }
