@@ -755,16 +755,12 @@ fn restore(
             };
             Some(((la.0, da), (lb.0, db)))
         };
-        let Some((la, lb)) = arms(eps, len) else {
-            return None;
-        };
+        let (la, lb) = arms(eps, len)?;
         let cos = la.1.dot(lb.1);
         if cos > min_cos {
             return None;
         }
-        let Some(x) = intersect(la, lb) else {
-            return None;
-        };
+        let x = intersect(la, lb)?;
         if x.dist(pos[v]) > 2.0 * eps {
             return None;
         }
