@@ -52,8 +52,11 @@ impl OccupancyGrid {
     /// The cell containing unit-box point `p` (clamped into the unpadded range).
     #[inline]
     pub fn cell_of(&self, p: Point) -> (usize, usize) {
-        let i = ((p.x * self.depth as f64).floor() as isize + 1).clamp(1, self.nx as isize - 2);
-        let j = ((p.y * self.depth as f64).floor() as isize + 1).clamp(1, self.ny as isize - 2);
+        // Truncation instead of `floor` (a libm call without SSE4.1): they differ only below
+        // zero, where both clamp to the first cell; NaN also lands there.
+        let d = self.depth as f64;
+        let i = ((p.x * d) as isize + 1).clamp(1, self.nx as isize - 2);
+        let j = ((p.y * d) as isize + 1).clamp(1, self.ny as isize - 2);
         (i as usize, j as usize)
     }
 

@@ -366,10 +366,12 @@ impl<'a> PointIndex<'a> {
         let g = self.grid;
         let lo = g.to_grid(Point::new(q.x - r, q.y - r));
         let hi = g.to_grid(Point::new(q.x + r, q.y + r));
-        let i0 = lo.x.floor().max(0.0) as usize;
-        let j0 = lo.y.floor().max(0.0) as usize;
-        let i1 = (hi.x.floor().max(0.0) as usize).min(g.nx - 1);
-        let j1 = (hi.y.floor().max(0.0) as usize).min(g.ny - 1);
+        // `as usize` truncates and saturates below zero (and maps NaN to 0): the same as
+        // `floor().max(0.0)`, without the libm call.
+        let i0 = lo.x as usize;
+        let j0 = lo.y as usize;
+        let i1 = (hi.x as usize).min(g.nx - 1);
+        let j1 = (hi.y as usize).min(g.ny - 1);
         (i0, i1, j0, j1)
     }
 
