@@ -71,3 +71,68 @@ fn grid_to_partition(b: Bencher, n: usize) {
         partition::partition(&pr, &p.partition)
     });
 }
+
+/// A synthetic skeleton of about `n` vertices: a long wavy spine with a short spur (pruned)
+/// every 10 vertices and a long branch (kept, a junction) every 500, and a cycle closing every
+/// 2 000 vertices, so pruning, the junction graph and the cycle handling all see work in
+/// proportion to `n`. Issue 5 asks that neither stage hide a quadratic loop; compare the
+/// times at 10k and 100k vertices.
+fn comb_skeleton(n: usize) -> medial_axis::Skeleton {
+    let h = 1e-4;
+    let mut g = recurve::Graph {
+        pos: Vec::new(),
+        radius: Vec::new(),
+        edges: Vec::new(),
+    };
+    let mut add = |g: &mut recurve::Graph, p: Point| {
+        g.pos.push(p);
+        g.radius.push(h);
+        g.pos.len() as u32 - 1
+    };
+    let spine_n = n * 10 / 14;
+    let mut spine = Vec::with_capacity(spine_n);
+    for k in 0..spine_n {
+        let x = k as f64 * h;
+        let v = add(&mut g, Point::new(x, 0.5 + 0.01 * (x * 50.0).sin()));
+        if let Some(&u) = spine.last() {
+            g.edges.push([u, v]);
+        }
+        spine.push(v);
+    }
+    for (k, &root) in spine.iter().enumerate() {
+        let base = g.pos[root as usize];
+        let len = match k {
+            0 => continue,
+            _ if k % 500 == 250 => 60,
+            _ if k % 10 == 0 => 3,
+            _ => continue,
+        };
+        let mut u = root;
+        for s in 1..=len {
+            let v = add(&mut g, base + Point::new(0.0, s as f64 * h));
+            g.edges.push([u.min(v), u.max(v)]);
+            u = v;
+        }
+    }
+    for k in (2_000..spine.len()).step_by(2_000) {
+        // A chord back to 40 vertices earlier makes a cycle.
+        let (a, b) = (spine[k - 40], spine[k]);
+        g.edges.push([a.min(b), a.max(b)]);
+    }
+    medial_axis::Skeleton {
+        segments: vec![medial_axis::SegmentSkeleton {
+            segment: 1,
+            graph: g,
+        }],
+    }
+}
+
+#[divan::bench(args = [10_000, 100_000], sample_count = 5)]
+fn prune_and_partition_large_skeleton(b: Bencher, n: usize) {
+    let sk = comb_skeleton(n);
+    let p = Params::default();
+    b.bench(|| {
+        let pr = prune::prune(&sk, p.prune.branch_length, 1e-4, p.prune.radius_factor);
+        partition::partition(&pr, &p.partition)
+    });
+}
