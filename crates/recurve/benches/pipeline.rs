@@ -84,7 +84,7 @@ fn comb_skeleton(n: usize) -> medial_axis::Skeleton {
         radius: Vec::new(),
         edges: Vec::new(),
     };
-    let mut add = |g: &mut recurve::Graph, p: Point| {
+    let add = |g: &mut recurve::Graph, p: Point| {
         g.pos.push(p);
         g.radius.push(h);
         g.pos.len() as u32 - 1
