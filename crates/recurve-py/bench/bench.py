@@ -35,30 +35,30 @@ REPO = pathlib.Path(__file__).resolve().parents[3]
 def overhead(args: argparse.Namespace) -> None:
     case = recurve.synth("gear", n=args.points, noise=0.005, seed=7)
     pts = case.points
-    walls, inner = [], []
-    for _ in range(args.repeat):
-        t0 = time.perf_counter()
-        rec = recurve.reconstruct(pts)
-        walls.append(time.perf_counter() - t0)
-        inner.append(rec.stats["seconds"]["total"])
-    rust = []
+    walls, inner, rust = [], [], []
     cli = pathlib.Path(args.cli)
-    if cli.exists():
-        with tempfile.TemporaryDirectory() as d:
-            f = pathlib.Path(d) / "points.xy"
-            f.write_text("".join(f"{x!r} {y!r}\n" for x, y in pts.tolist()))
-            for _ in range(args.repeat):
+    with tempfile.TemporaryDirectory() as d:
+        f = pathlib.Path(d) / "points.xy"
+        f.write_text("".join(f"{x!r} {y!r}\n" for x, y in pts.tolist()))
+        # Interleaved, so that both sides see the same load on the machine.
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            rec = recurve.reconstruct(pts)
+            walls.append(time.perf_counter() - t0)
+            inner.append(rec.stats["seconds"]["total"])
+            if cli.exists():
                 out = subprocess.run([str(cli), "bench", "speed-one", str(f)], check=True,
                                      capture_output=True, text=True)
                 rust.append(json.loads(out.stdout)["stages"]["total"])
-    w, i = statistics.median(walls), statistics.median(inner)
-    print(f"| points | Python `recurve.reconstruct` (s) | Rust `Pipeline::run`, same call (s) "
-          f"| Rust API, own process (s) | overhead vs same call | overhead vs own process |")
-    print("|---|---|---|---|---|---|")
-    r = statistics.median(rust) if rust else float("nan")
-    print(f"| {len(pts)} | {w:.4f} | {i:.4f} | {r:.4f} | {100 * (w - i) / i:+.2f} % "
-          f"| {100 * (w - r) / r:+.2f} % |")
-    print(f"\n{args.repeat} runs each, medians; {len(rec)} curves, d = {rec.params['depth']}.")
+    print("| points | statistic | Python `recurve.reconstruct` (s) | Rust `Pipeline::run`, same "
+          "call (s) | Rust API, own process (s) | overhead vs same call | vs own process |")
+    print("|---|---|---|---|---|---|---|")
+    for name, stat in (("median", statistics.median), ("min", min)):
+        w, i = stat(walls), stat(inner)
+        r = stat(rust) if rust else float("nan")
+        print(f"| {len(pts)} | {name} | {w:.4f} | {i:.4f} | {r:.4f} | {100 * (w - i) / i:+.2f} % "
+              f"| {100 * (w - r) / r:+.2f} % |")
+    print(f"\n{args.repeat} runs each, interleaved; {len(rec)} curves, d = {rec.params['depth']}.")
 
 
 def dask(args: argparse.Namespace) -> None:

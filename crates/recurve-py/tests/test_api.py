@@ -116,6 +116,8 @@ def test_library_errors_arrive_with_the_rust_message():
         recurve.reconstruct(recurve.synth("ellipse", n=500).points, xi=-1.0)
     with pytest.raises(recurve.RecurveError, match="exceeds the limit"):
         recurve.reconstruct(recurve.synth("ellipse", n=500).points, depth=10**6)
+    with pytest.raises(recurve.RecurveError, match="invalid parameter depth"):
+        recurve.reconstruct(recurve.synth("ellipse", n=500).points, depth=-3)
     assert issubclass(recurve.RecurveError, ValueError)
 
 

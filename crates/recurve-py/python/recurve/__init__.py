@@ -210,6 +210,9 @@ def reconstruct(
     points, a non-finite coordinate, a grid too large, ...).
     """
     arr = as_points(points)
+    for name, value in (("depth", depth), ("iterations", iterations)):
+        if value is not None and int(value) < 0:
+            raise RecurveError(f"invalid parameter {name}: must not be negative, got {value}")
     raw, params, stats = _recurve.reconstruct(
         arr,
         None if depth is None else int(depth),
