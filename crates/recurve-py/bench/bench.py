@@ -95,7 +95,10 @@ def dask(args: argparse.Namespace) -> None:
     print("|---|---|---|---|---|---|---|")
     print(f"| {args.slices} × {args.points} | {one:.1f} | {two:.1f} | {one / two:.2f}x | {batch} "
           f"| {startup:.1f} | {'yes' if same else 'NO'} |")
-    print(f"\n(generating the slices took {gen:.1f} s, not counted; {os.cpu_count()} cores)")
+    load = " / ".join(f"{v:.1f}" for v in os.getloadavg())
+    print(f"\n(generating the slices took {gen:.1f} s, not counted; {os.cpu_count()} cores; load "
+          f"average at the end {load} over 1 / 5 / 15 min: anything above 1 means other work "
+          "shared the cores)")
 
 
 def main() -> None:
