@@ -13,7 +13,9 @@ same points written to a file); medians over ``--repeat`` runs.
 ``recurve.dask.reconstruct_slices`` on a LocalCluster of 2 worker processes with one thread
 each, against the same loop (``recurve.dask.reconstruct_batch``) in this process on one thread.
 The cluster's start-up is timed apart; the Dask time includes sending the arrays to the workers
-and gathering the curves.
+and gathering the curves. The CPU columns (this process's CPU time for the loop, the busiest
+worker's for the Dask run) tell what the run would take with a core each when the machine is
+shared.
 """
 
 from __future__ import annotations
@@ -75,9 +77,9 @@ def dask(args: argparse.Namespace) -> None:
     }
     gen = time.perf_counter() - t0
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     serial = rd.reconstruct_batch(list(slices.items()))
-    one = time.perf_counter() - t0
+    one, one_cpu = time.perf_counter() - t0, time.process_time() - c0
 
     t0 = time.perf_counter()
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
@@ -85,15 +87,21 @@ def dask(args: argparse.Namespace) -> None:
                       silence_logs=40) as cluster, Client(cluster) as client:
         client.wait_for_workers(2)
         startup = time.perf_counter() - t0
+        cpu0 = client.run(time.process_time)
         t0 = time.perf_counter()
         got = rd.reconstruct_slices(client, slices)
         two = time.perf_counter() - t0
+        cpu1 = client.run(time.process_time)
+    # CPU seconds of the busiest worker: the wall time the run would take with a core each
+    busiest = max(cpu1[w] - cpu0[w] for w in cpu1)
     same = all(list(a.curves) == list(b.curves) for a, b in zip(got, serial))
     batch = rd.batch_size_for(len(slices), 2)
     print("| slices × points | one process, one thread (s) | Dask, 2 workers × 1 thread (s) "
-          "| speed-up | slices per task | cluster start-up (s) | same curves |")
-    print("|---|---|---|---|---|---|---|")
-    print(f"| {args.slices} × {args.points} | {one:.1f} | {two:.1f} | {one / two:.2f}x | {batch} "
+          "| speed-up | CPU s: serial / busiest worker | CPU speed-up | slices per task "
+          "| cluster start-up (s) | same curves |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    print(f"| {args.slices} × {args.points} | {one:.1f} | {two:.1f} | {one / two:.2f}x "
+          f"| {one_cpu:.1f} / {busiest:.1f} | {one_cpu / busiest:.2f}x | {batch} "
           f"| {startup:.1f} | {'yes' if same else 'NO'} |")
     load = " / ".join(f"{v:.1f}" for v in os.getloadavg())
     print(f"\n(generating the slices took {gen:.1f} s, not counted; {os.cpu_count()} cores; load "
