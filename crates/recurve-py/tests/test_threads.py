@@ -53,9 +53,31 @@ def test_calls_in_two_threads_overlap(slices):
     assert overlap > 0.25 * total, (overlap, total)
 
 
+def busy_cores(interval=0.5):
+    """Cores kept busy by other processes, from two samples of /proc/stat (None elsewhere)."""
+    def sample():
+        with open("/proc/stat") as f:
+            values = [int(v) for v in f.readline().split()[1:]]
+        return values[3] + values[4], sum(values)  # idle + iowait, total
+
+    try:
+        idle0, total0 = sample()
+        time.sleep(interval)
+        idle1, total1 = sample()
+    except OSError:
+        return None
+    busy = 1.0 - (idle1 - idle0) / max(1, total1 - total0)
+    return busy * (os.cpu_count() or 1)
+
+
 @pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="needs two cores")
 def test_two_threads_are_faster_than_one(slices):
-    """A conservative bound (the machine may be shared): best of five tries above 1.3x."""
+    """A conservative bound: best of five tries above 1.3x. A speed-up needs free cores: when
+    other processes keep more than half a core busy (a shared machine), the test is skipped
+    with the figure, since a wall-clock ratio then measures the neighbours."""
+    busy = busy_cores()
+    if busy is not None and busy > 0.5:
+        pytest.skip(f"other processes keep {busy:.1f} of {os.cpu_count()} cores busy")
     serial = [recurve.reconstruct(s) for s in slices]
     best = 0.0
     for _ in range(5):
