@@ -2,6 +2,8 @@
 
 mod bench;
 mod draw;
+mod formats;
+mod slice;
 mod synth_cmd;
 // A small drawing toolkit; the current figures do not use every style and shape it offers.
 #[allow(dead_code)]
@@ -11,7 +13,7 @@ mod stages_io;
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use recurve::{Params, Pipeline, Point};
-use std::io::{Read, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
@@ -23,12 +25,20 @@ use std::path::{Path, PathBuf};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// More log output on standard error (-v info, -vv debug, -vvv trace).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+    /// Errors only: no warnings, no progress bar.
+    #[arg(short, long, global = true)]
+    quiet: bool,
 }
 
 #[derive(Subcommand)]
 enum Command {
     /// Reconstruct curves from a point file (Wang et al. 2014).
     Reconstruct(ReconstructArgs),
+    /// Slice a 3D cloud into layers and reconstruct each layer's contours.
+    Slice(slice::SliceArgs),
     /// Draw the input points and the curves (and optionally every stage) to SVG or PNG.
     Render(RenderArgs),
     /// Score a reconstruction: Hausdorff and friends against a truth, fidelity to the points.
@@ -59,33 +69,65 @@ struct EvalArgs {
 
 #[derive(clap::Args)]
 struct ReconstructArgs {
-    /// Input points: text, one "x y" per line (spaces, tabs or one comma; '#' comments);
-    /// '-' reads standard input.
+    /// Input points: text (x y per line; spaces, tabs, commas or semicolons; '#' comments; a
+    /// header line is skipped), .bin/.f64, .npy, .ply, .las/.laz, .geojson, .png/.jpg/.tif;
+    /// '-' reads text from standard input.
     input: PathBuf,
-    /// Output JSON file (standard output when omitted).
+    #[command(flatten)]
+    read: formats::InputArgs,
+    /// Output file: .json (default, standard output when omitted), .svg, .geojson, .dxf,
+    /// .wkt, .txt.
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// d: grid cells per side of the unit box (derived from the point density when omitted).
-    #[arg(long)]
-    depth: Option<usize>,
-    /// τ: segments with fewer cells are outliers (default max(3, round(0.07·d))).
-    #[arg(long)]
-    tau: Option<f64>,
-    /// ξ: skeleton branches shorter than this many cells are pruned.
-    #[arg(long, default_value_t = recurve::PruneParams::DEFAULT_BRANCH_LENGTH)]
-    xi: f64,
-    /// n: bilateral normal-filter passes.
-    #[arg(long, default_value_t = recurve::FeatureParams::DEFAULT_NORMAL_ITERATIONS)]
-    iterations: usize,
-    /// Skip corner restoration (Stage 10b; not in the paper).
-    #[arg(long)]
-    no_corners: bool,
-    /// Skip open-end extension (Stage 10b; not in the paper).
-    #[arg(long)]
-    no_end_extension: bool,
+    /// Output format, when not the output file's extension: json, svg, geojson, dxf, wkt, text.
+    #[arg(long, value_parser = formats::parse_output_format)]
+    format: Option<recurve::io::OutputFormat>,
+    #[command(flatten)]
+    pipeline: PipelineArgs,
     /// Write every stage's output as its own JSON file into this directory.
     #[arg(long)]
     stages: Option<PathBuf>,
+}
+
+/// The pipeline's parameters, as flags (shared by `reconstruct` and `slice`).
+#[derive(clap::Args, Clone)]
+pub(crate) struct PipelineArgs {
+    /// d: grid cells per side of the unit box (derived from the point density when omitted).
+    #[arg(long)]
+    pub depth: Option<usize>,
+    /// τ: segments with fewer cells are outliers (default max(3, round(0.07·d))).
+    #[arg(long)]
+    pub tau: Option<f64>,
+    /// ξ: skeleton branches shorter than this many cells are pruned.
+    #[arg(long, default_value_t = recurve::PruneParams::DEFAULT_BRANCH_LENGTH)]
+    pub xi: f64,
+    /// n: bilateral normal-filter passes.
+    #[arg(long, default_value_t = recurve::FeatureParams::DEFAULT_NORMAL_ITERATIONS)]
+    pub iterations: usize,
+    /// Skip corner restoration (Stage 10b; not in the paper).
+    #[arg(long)]
+    pub no_corners: bool,
+    /// Skip open-end extension (Stage 10b; not in the paper).
+    #[arg(long)]
+    pub no_end_extension: bool,
+}
+
+impl PipelineArgs {
+    /// The pipeline parameters these flags describe.
+    pub(crate) fn params(&self) -> Params {
+        let mut params = Params::default()
+            .with_xi(self.xi)
+            .with_iterations(self.iterations);
+        if let Some(d) = self.depth {
+            params = params.with_depth(d);
+        }
+        if let Some(t) = self.tau {
+            params = params.with_tau(t);
+        }
+        params.corners.restore_corners = !self.no_corners;
+        params.corners.extend_ends = !self.no_end_extension;
+        params
+    }
 }
 
 #[derive(clap::Args)]
@@ -110,8 +152,10 @@ struct RenderArgs {
 
 fn main() {
     let cli = Cli::parse();
+    init_logging(cli.verbose, cli.quiet);
     let r = match cli.command {
         Command::Reconstruct(a) => reconstruct(a),
+        Command::Slice(a) => slice::run(a, cli.quiet),
         Command::Render(a) => render_cmd(a),
         Command::Eval(a) => eval_cmd(a),
         Command::Synth(a) => synth_cmd::run(a),
@@ -123,44 +167,43 @@ fn main() {
     }
 }
 
-/// Reads a point file ('-' = standard input); errors name the file and line.
-pub(crate) fn read_points(path: &Path) -> Result<Vec<Point>> {
-    let bytes = if path.as_os_str() == "-" {
-        let mut b = Vec::new();
-        std::io::stdin()
-            .read_to_end(&mut b)
-            .context("reading standard input")?;
-        b
-    } else {
-        std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?
+/// Log lines on standard error: warnings by default, more with `-v`, errors only with `-q`.
+fn init_logging(verbose: u8, quiet: bool) {
+    let level = match (quiet, verbose) {
+        (true, _) => tracing::Level::ERROR,
+        (false, 0) => tracing::Level::WARN,
+        (false, 1) => tracing::Level::INFO,
+        (false, 2) => tracing::Level::DEBUG,
+        _ => tracing::Level::TRACE,
     };
-    recurve::io::xy::parse_points_bytes(&bytes).with_context(|| format!("{}", path.display()))
+    tracing_subscriber::fmt()
+        .with_max_level(level)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .without_time()
+        .init();
+}
+
+/// Reads a point file in the format its extension implies ('-' = text on standard input);
+/// errors name the file and line.
+pub(crate) fn read_points(path: &Path) -> Result<Vec<Point>> {
+    formats::read_points(path, &formats::InputArgs::default())
 }
 
 fn reconstruct(a: ReconstructArgs) -> Result<()> {
-    let pts = read_points(&a.input)?;
-    if pts.is_empty() {
-        bail!(
-            "{}: no points (the file is empty or has only comments)",
-            a.input.display()
-        );
-    }
-    let mut params = Params::default()
-        .with_xi(a.xi)
-        .with_iterations(a.iterations);
-    if let Some(d) = a.depth {
-        params = params.with_depth(d);
-    }
-    if let Some(t) = a.tau {
-        params = params.with_tau(t);
-    }
-    params.corners.restore_corners = !a.no_corners;
-    params.corners.extend_ends = !a.no_end_extension;
-    let rec = Pipeline::new(params)
+    let pts = formats::read_points(&a.input, &a.read)?;
+    let format = formats::output_format(a.format, a.output.as_deref())?;
+    let rec = Pipeline::new(a.pipeline.params())
         .run(&pts)
         .with_context(|| format!("reconstructing {}", a.input.display()))?;
     if let Some(dir) = &a.stages {
         stages_io::write_stages(&rec, dir)?;
+    }
+    if format != recurve::io::OutputFormat::Json {
+        let Some(p) = &a.output else {
+            bail!("--format {format:?} needs an output file (-o)");
+        };
+        return formats::write_layers(&[recurve::io::Layer::planar(&rec.curves)], format, p);
     }
     let json = recurve::io::json::to_json(&rec);
     match &a.output {

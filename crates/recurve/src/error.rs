@@ -53,9 +53,48 @@ pub enum Error {
         /// What is wrong with the line.
         message: String,
     },
+    /// A file is not valid in its format (binary layout, header, image, ...).
+    #[error("{format}: {message}")]
+    Format {
+        /// The format's name ("PLY", "LAS", "npy", ...).
+        format: &'static str,
+        /// What is wrong, with the byte offset or record where it is known.
+        message: String,
+    },
+    /// An error reading the named file or stream (the readers of [`io`](crate::io) wrap their
+    /// errors in this, so every message names its file).
+    #[error("{file}: {source}")]
+    InFile {
+        /// The file name as given to the reader.
+        file: String,
+        /// What went wrong.
+        #[source]
+        source: Box<Error>,
+    },
     /// A stage produced an output that violates its invariants: a bug in recurve.
     #[error("internal error (please report): {0}")]
     Internal(String),
+}
+
+impl Error {
+    /// Wraps this error in [`Error::InFile`] naming `file` (unless it already names a file).
+    pub fn in_file(self, file: &str) -> Error {
+        match self {
+            e @ Error::InFile { .. } => e,
+            e => Error::InFile {
+                file: file.to_string(),
+                source: Box::new(e),
+            },
+        }
+    }
+
+    /// A [`Error::Format`] error.
+    pub fn format(format: &'static str, message: impl Into<String>) -> Error {
+        Error::Format {
+            format,
+            message: message.into(),
+        }
+    }
 }
 
 /// Shorthand for `Result<T, recurve::Error>`.

@@ -25,3 +25,34 @@ pub fn to_json(rec: &Reconstruction) -> String {
     // Serializing plain structs of numbers and strings cannot fail.
     serde_json::to_string(&doc).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
 }
+
+/// One curve of [`layers_to_json`].
+#[derive(serde::Serialize)]
+struct LayerCurve<'a> {
+    closed: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    z: Option<f64>,
+    points: &'a [crate::geom::Point],
+}
+
+/// Serializes curves as `{"curves": [{"closed": .., "points": [[x, y], ...]}]}`; curves of a
+/// slice layer also carry `"z"` (the layer height; `points` are then plane coordinates, see
+/// [`Axis::project`](super::Axis::project)) and the document names the `"axis"`.
+pub fn layers_to_json(layers: &[super::Layer]) -> String {
+    let curves: Vec<LayerCurve> = layers
+        .iter()
+        .flat_map(|l| {
+            l.curves.iter().map(|c| LayerCurve {
+                closed: c.closed,
+                z: l.height,
+                points: &c.points,
+            })
+        })
+        .collect();
+    let axis = layers
+        .iter()
+        .find(|l| l.height.is_some())
+        .map(|l| l.axis.name());
+    let doc = serde_json::json!({ "axis": axis, "curves": curves });
+    doc.to_string()
+}

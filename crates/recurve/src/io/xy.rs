@@ -1,65 +1,280 @@
-//! The plain-text point format: one point per line, `x` and `y` separated by spaces, tabs or
-//! one comma; further columns are ignored; blank lines and lines starting with `#` are skipped.
+//! Delimited text: XY, XYZ, CSV. One point per line, fields separated by any mix of spaces,
+//! tabs, commas and semicolons (runs of separators count as one); blank lines and lines
+//! starting with `#` are skipped and counted; a first line whose selected fields are not
+//! numbers (`x,y,z`, `X Y`) is a header, skipped and reported; further columns are ignored
+//! unless selected with [`TextOptions::columns`].
+//!
+//! The parser works on bytes without allocating per line: `memchr` finds line ends and
+//! `fast-float2` parses each number in place (issue 5 asks for at least 20 million numbers per
+//! second; `recurve bench parse` measures it).
 
 use crate::error::{Error, Result};
 use crate::geom::Point;
 
-/// Parses point text. A malformed line is an [`Error::Parse`] naming its 1-based line number;
-/// a NaN or infinite coordinate is an error too (it names the line).
-pub fn parse_points(text: &str) -> Result<Vec<Point>> {
-    let mut pts = Vec::new();
-    for (k, line) in text.lines().enumerate() {
-        let s = line.trim();
-        if s.is_empty() || s.starts_with('#') {
-            continue;
+/// Which columns of a text file hold the coordinates.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct TextOptions {
+    /// Zero-based column indices of x, y (and z, for 3D readers), in that order.
+    /// Default: `[0, 1]` (`[0, 1, 2]` when a third coordinate is wanted).
+    pub columns: Vec<usize>,
+}
+
+impl TextOptions {
+    /// The first two columns are x and y.
+    pub const DEFAULT_COLUMNS_2D: [usize; 2] = [0, 1];
+    /// The first three columns are x, y and z.
+    pub const DEFAULT_COLUMNS_3D: [usize; 3] = [0, 1, 2];
+
+    /// Options selecting the given columns.
+    pub fn with_columns(columns: &[usize]) -> Self {
+        TextOptions {
+            columns: columns.to_vec(),
         }
-        let err = |message: String| Error::Parse {
-            line: k + 1,
-            message,
-        };
-        let mut fields = s
-            .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
-            .filter(|f| !f.is_empty());
-        let mut coord = |name: &str| -> Result<f64> {
-            let f = fields
-                .next()
-                .ok_or_else(|| err(format!("missing {name} coordinate in {:?}", clip(s))))?;
-            let v: f64 = f
-                .parse()
-                .map_err(|_| err(format!("cannot parse {name} = {:?} as a number", clip(f))))?;
-            if !v.is_finite() {
-                return Err(err(format!("{name} = {f} is not finite")));
+    }
+}
+
+impl Default for TextOptions {
+    fn default() -> Self {
+        TextOptions::with_columns(&Self::DEFAULT_COLUMNS_2D)
+    }
+}
+
+/// Numbers read from a text file: `rows` records of `width` values each, row-major.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Table {
+    /// The selected columns' values, `width` per row.
+    pub values: Vec<f64>,
+    /// Values per row (the number of selected columns).
+    pub width: usize,
+    /// Blank and comment lines skipped.
+    pub skipped_lines: usize,
+    /// The header line, when the first line was one (it is skipped).
+    pub header: Option<String>,
+}
+
+impl Table {
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.values.len().checked_div(self.width).unwrap_or(0)
+    }
+
+    /// The rows as planar points (the first two selected columns).
+    pub fn points(&self) -> Vec<Point> {
+        self.values
+            .chunks_exact(self.width.max(1))
+            .filter(|r| r.len() >= 2)
+            .map(|r| Point::new(r[0], r[1]))
+            .collect()
+    }
+
+    /// The rows as 3D points (`z = 0` when only two columns were selected).
+    pub fn points3(&self) -> Vec<[f64; 3]> {
+        self.values
+            .chunks_exact(self.width.max(1))
+            .filter(|r| r.len() >= 2)
+            .map(|r| [r[0], r[1], r.get(2).copied().unwrap_or(0.0)])
+            .collect()
+    }
+}
+
+fn is_separator(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | b',' | b';' | b'\r')
+}
+
+fn clip(s: &[u8]) -> String {
+    String::from_utf8_lossy(s).chars().take(40).collect()
+}
+
+/// One line's outcome.
+enum Line {
+    Skipped,
+    Row,
+    /// No selected field is a number: a header if it is the first line.
+    NotNumeric(String),
+}
+
+/// Parses delimited text into the selected columns. Errors are [`Error::Parse`] with the
+/// 1-based line number: a missing column, a field that is not a number, a NaN or infinity.
+pub fn parse_table(bytes: &[u8], opts: &TextOptions) -> Result<Table> {
+    let width = opts.columns.len();
+    if width == 0 {
+        return Err(Error::InvalidParam {
+            name: "columns",
+            message: "select at least one column".into(),
+        });
+    }
+    let max_col = opts.columns.iter().copied().max().unwrap_or(0);
+    // slot[c] = position of column c in the output row.
+    let mut slot = vec![usize::MAX; max_col + 1];
+    for (k, &c) in opts.columns.iter().enumerate() {
+        if slot[c] != usize::MAX {
+            return Err(Error::InvalidParam {
+                name: "columns",
+                message: format!("column {c} selected twice"),
+            });
+        }
+        slot[c] = k;
+    }
+    let mut table = Table {
+        values: Vec::with_capacity(bytes.len() / 16),
+        width,
+        ..Table::default()
+    };
+    let mut row = vec![0.0; width];
+    let mut start = 0;
+    let mut line_no = 0;
+    let mut seen_data = false;
+    while start < bytes.len() {
+        let end = memchr::memchr(b'\n', &bytes[start..]).map_or(bytes.len(), |k| start + k);
+        let line = &bytes[start..end];
+        start = end + 1;
+        line_no += 1;
+        match parse_line(line, line_no, &slot, max_col, &mut row)? {
+            Line::Skipped => table.skipped_lines += 1,
+            Line::Row => {
+                seen_data = true;
+                table.values.extend_from_slice(&row);
             }
-            Ok(v)
-        };
-        let x = coord("x")?;
-        let y = coord("y")?;
-        pts.push(Point::new(x, y));
-    }
-    Ok(pts)
-}
-
-fn clip(s: &str) -> String {
-    s.chars().take(40).collect()
-}
-
-/// Parses point bytes: like [`parse_points`], but a non-UTF-8 input is an error naming the
-/// first line that is not valid UTF-8.
-pub fn parse_points_bytes(bytes: &[u8]) -> Result<Vec<Point>> {
-    match std::str::from_utf8(bytes) {
-        Ok(s) => parse_points(s),
-        Err(e) => {
-            let line = bytes[..e.valid_up_to()]
-                .iter()
-                .filter(|&&b| b == b'\n')
-                .count()
-                + 1;
-            Err(Error::Parse {
-                line,
-                message: "not UTF-8 text (is this a binary file?)".into(),
-            })
+            Line::NotNumeric(text) if !seen_data && table.header.is_none() => {
+                seen_data = true;
+                table.header = Some(text);
+            }
+            Line::NotNumeric(_) => {
+                // Re-parse to produce the precise error for this line.
+                return Err(not_a_number(line, line_no, &slot, max_col));
+            }
         }
     }
+    Ok(table)
+}
+
+fn coord_name(k: usize) -> String {
+    match k {
+        0 => "x".into(),
+        1 => "y".into(),
+        2 => "z".into(),
+        _ => format!("value {}", k + 1),
+    }
+}
+
+fn parse_line(
+    line: &[u8],
+    line_no: usize,
+    slot: &[usize],
+    max_col: usize,
+    row: &mut [f64],
+) -> Result<Line> {
+    let err = |message: String| Error::Parse {
+        line: line_no,
+        message,
+    };
+    let mut pos = 0;
+    while pos < line.len() && is_separator(line[pos]) {
+        pos += 1;
+    }
+    if pos == line.len() || line[pos] == b'#' {
+        return Ok(Line::Skipped);
+    }
+    let mut col = 0;
+    let mut found = 0;
+    let mut bad: Option<(usize, usize, usize)> = None; // (slot, field start, field end)
+    while pos < line.len() && col <= max_col {
+        let field_end = line[pos..]
+            .iter()
+            .position(|&b| is_separator(b))
+            .map_or(line.len(), |k| pos + k);
+        let s = slot[col];
+        if s != usize::MAX {
+            match fast_float2::parse_partial::<f64, _>(&line[pos..field_end]) {
+                Ok((v, n)) if n == field_end - pos => {
+                    if !v.is_finite() {
+                        let f = clip(&line[pos..field_end]);
+                        return Err(err(format!("{} = {f} is not finite", coord_name(s))));
+                    }
+                    row[s] = v;
+                    found += 1;
+                }
+                _ => {
+                    bad.get_or_insert((s, pos, field_end));
+                }
+            }
+        }
+        col += 1;
+        pos = field_end;
+        while pos < line.len() && is_separator(line[pos]) {
+            pos += 1;
+        }
+    }
+    match bad {
+        None if found == row.len() => Ok(Line::Row),
+        None => {
+            let missing = (0..row.len())
+                .find(|&k| slot.iter().position(|&s| s == k).is_some_and(|c| c >= col))
+                .unwrap_or(found);
+            Err(err(format!(
+                "missing {} coordinate (column {}) in {:?}",
+                coord_name(missing),
+                slot.iter().position(|&s| s == missing).unwrap_or(0),
+                clip(line)
+            )))
+        }
+        Some(_) if found == 0 => Ok(Line::NotNumeric(
+            String::from_utf8_lossy(line).trim().to_string(),
+        )),
+        Some((s, a, b)) => Err(field_error(line_no, s, &line[a..b])),
+    }
+}
+
+fn field_error(line_no: usize, s: usize, field: &[u8]) -> Error {
+    let message = if field.iter().any(|b| !b.is_ascii()) {
+        "not text (is this a binary file?)".to_string()
+    } else {
+        format!(
+            "cannot parse {} = {:?} as a number",
+            coord_name(s),
+            clip(field)
+        )
+    };
+    Error::Parse {
+        line: line_no,
+        message,
+    }
+}
+
+/// The error for a non-numeric line that is not the header: names its first selected field.
+fn not_a_number(line: &[u8], line_no: usize, slot: &[usize], max_col: usize) -> Error {
+    let fields = line
+        .split(|&b| is_separator(b))
+        .filter(|f| !f.is_empty())
+        .take(max_col + 1);
+    for (col, f) in fields.enumerate() {
+        if slot[col] != usize::MAX {
+            return field_error(line_no, slot[col], f);
+        }
+    }
+    Error::Parse {
+        line: line_no,
+        message: format!("no numbers in {:?}", clip(line)),
+    }
+}
+
+/// Parses point text (x and y in the first two columns). A malformed line is an
+/// [`Error::Parse`] naming its 1-based line number; a NaN or infinite coordinate is an error
+/// too (it names the line). A non-numeric first line is a header and is skipped.
+pub fn parse_points(text: &str) -> Result<Vec<Point>> {
+    parse_points_bytes(text.as_bytes())
+}
+
+/// Parses point bytes: like [`parse_points`]; a line holding non-text bytes is an error naming
+/// that line.
+pub fn parse_points_bytes(bytes: &[u8]) -> Result<Vec<Point>> {
+    Ok(parse_table(bytes, &TextOptions::default())?.points())
+}
+
+/// Reads delimited text named `name` (errors are [`Error::InFile`] naming it).
+pub fn read_text(bytes: &[u8], name: &str, opts: &TextOptions) -> Result<Table> {
+    parse_table(bytes, opts).map_err(|e| e.in_file(name))
 }
 
 #[cfg(test)]
@@ -83,5 +298,61 @@ mod tests {
         assert!(matches!(e, Error::Parse { line: 1, .. }));
         let e = parse_points_bytes(b"1 2\n\xff\xfe\n").unwrap_err();
         assert!(matches!(e, Error::Parse { line: 2, .. }));
+        assert!(e.to_string().contains("binary"), "{e}");
+        let e = parse_points("x y\n1 2\nu v\n").unwrap_err();
+        assert!(matches!(e, Error::Parse { line: 3, .. }), "{e}");
+    }
+
+    #[test]
+    fn header_semicolons_crlf_and_counts() {
+        let t = parse_table(
+            b"X;Y;Z\r\n1;2;3\r\n# note\r\n\r\n4;5;6\r\n",
+            &TextOptions::with_columns(&[0, 1, 2]),
+        )
+        .unwrap();
+        assert_eq!(t.header.as_deref(), Some("X;Y;Z"));
+        assert_eq!(t.skipped_lines, 2);
+        assert_eq!(t.points3(), vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]);
+    }
+
+    #[test]
+    fn selects_columns_in_any_order() {
+        let t = parse_table(
+            b"id,x,y\n7,1.5,-2e3\n8,0.25,4\n",
+            &TextOptions::with_columns(&[2, 1]),
+        )
+        .unwrap();
+        assert_eq!(
+            t.points(),
+            vec![Point::new(-2e3, 1.5), Point::new(4.0, 0.25)]
+        );
+        let e = parse_table(b"1 2\n", &TextOptions::with_columns(&[0, 3])).unwrap_err();
+        assert!(
+            e.to_string().contains("missing y coordinate (column 3)"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn errors_name_the_file() {
+        let e = read_text(b"1 2\n3 4 5\n1 q\n", "pts.csv", &TextOptions::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "pts.csv: line 3: cannot parse y = \"q\" as a number"
+        );
+    }
+
+    #[test]
+    fn garbage_never_panics() {
+        let mut state = 12345u64;
+        for len in 0..200 {
+            let bytes: Vec<u8> = (0..len)
+                .map(|_| {
+                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+                    b" \t,;\n\r#0123456789.e-+xnaif\xff"[(state >> 33) as usize % 27]
+                })
+                .collect();
+            let _ = parse_table(&bytes, &TextOptions::with_columns(&[0, 1, 2]));
+        }
     }
 }

@@ -1,0 +1,115 @@
+//! Input and output format flags shared by `reconstruct`, `slice` and the other commands.
+
+use anyhow::{bail, Context, Result};
+use recurve::io::{self, Cloud, InputFormat, Layer, OutputFormat, ReadOptions};
+use std::io::Read;
+use std::path::Path;
+
+fn parse_input_format(s: &str) -> Result<InputFormat, String> {
+    InputFormat::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = InputFormat::NAMES.iter().map(|(n, _)| *n).collect();
+        format!("unknown input format {s:?} (one of {})", names.join(", "))
+    })
+}
+
+pub(crate) fn parse_output_format(s: &str) -> Result<OutputFormat, String> {
+    OutputFormat::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = OutputFormat::NAMES.iter().map(|(n, _)| *n).collect();
+        format!("unknown output format {s:?} (one of {})", names.join(", "))
+    })
+}
+
+/// How to read the input file.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct InputArgs {
+    /// Input format (default: from the extension; text when unknown): text, f64 (raw
+    /// little-endian f64 pairs), npy, ply, las (LAS and LAZ), geojson, image (PNG/JPEG/TIFF).
+    #[arg(long, value_parser = parse_input_format)]
+    pub input_format: Option<InputFormat>,
+    /// Text input: zero-based columns of x,y (and z for `slice`), e.g. `--columns 1,2`.
+    #[arg(long, value_delimiter = ',')]
+    pub columns: Option<Vec<usize>>,
+    /// Image input: foreground threshold as a fraction of full brightness in [0, 1]
+    /// (default: Otsu's threshold).
+    #[arg(long)]
+    pub threshold: Option<f64>,
+    /// Image input: light pixels are the foreground (default: dark pixels, ink on paper).
+    #[arg(long)]
+    pub invert: bool,
+}
+
+/// Reads a point file ('-' = standard input, text unless `--input-format` says otherwise);
+/// errors name the file (and line or offset). Skipped lines and records are logged.
+pub fn read_cloud(path: &Path, a: &InputArgs, want_z: bool) -> Result<Cloud> {
+    let stdin = path.as_os_str() == "-";
+    let bytes = if stdin {
+        let mut b = Vec::new();
+        std::io::stdin()
+            .read_to_end(&mut b)
+            .context("reading standard input")?;
+        b
+    } else {
+        std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?
+    };
+    let name = if stdin {
+        "standard input".to_string()
+    } else {
+        path.display().to_string()
+    };
+    let format = a.input_format.unwrap_or(if stdin {
+        InputFormat::Text
+    } else {
+        InputFormat::from_path(path)
+    });
+    let mut opts = ReadOptions::default();
+    opts.columns = a.columns.clone();
+    opts.image.threshold = a.threshold;
+    opts.image.invert = a.invert;
+    let cloud = io::read_cloud(&bytes, &name, format, &opts, want_z)?;
+    if let Some(h) = &cloud.header {
+        tracing::info!("{name}: skipped header line {h:?}");
+    }
+    if cloud.skipped > 0 {
+        match format {
+            InputFormat::Text => {
+                tracing::info!("{name}: skipped {} blank or comment lines", cloud.skipped)
+            }
+            _ => tracing::warn!("{name}: skipped {} non-point records", cloud.skipped),
+        }
+    }
+    tracing::info!("{name}: {} points ({format:?})", cloud.points.len());
+    if cloud.points.is_empty() {
+        bail!("{name}: no points (the file is empty or has only comments)");
+    }
+    Ok(cloud)
+}
+
+/// Reads planar points (a 3D cloud is projected onto x, y).
+pub fn read_points(path: &Path, a: &InputArgs) -> Result<Vec<recurve::Point>> {
+    Ok(read_cloud(path, a, false)?.planar())
+}
+
+/// The output format: `--format`, else the extension, else JSON.
+pub fn output_format(flag: Option<OutputFormat>, path: Option<&Path>) -> Result<OutputFormat> {
+    if let Some(f) = flag {
+        return Ok(f);
+    }
+    match path {
+        None => Ok(OutputFormat::Json),
+        Some(p) => match OutputFormat::from_path(p) {
+            Some(f) => Ok(f),
+            None => bail!(
+                "{}: cannot tell the output format from the extension; use --format \
+                 (json, svg, geojson, dxf, wkt, text)",
+                p.display()
+            ),
+        },
+    }
+}
+
+/// Writes layers of curves to `path` in `format`.
+pub fn write_layers(layers: &[Layer], format: OutputFormat, path: &Path) -> Result<()> {
+    let bytes = io::write_curves(layers, format)?;
+    crate::create_parent(path)?;
+    std::fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
+}
