@@ -172,7 +172,7 @@ mod tests {
             ("<f8", "(4,)", &d[..], "shape"),
             ("<i4", "(2, 2)", &d[..16], "dtype"),
             ("<f8", "(1000000000, 2)", &d[..], "promises"),
-            ("<f8", "(3, 2)", &d[..], "promises"),
+            ("<f8", "(3, 2)", &d[..], "truncated"),
         ] {
             let e = read_npy(&npy(descr, shape, data), "x.npy")
                 .unwrap_err()

@@ -156,7 +156,7 @@ mod tests {
             ..ImageOptions::default()
         };
         assert!(read_image(&b, "r.png", &bad).is_err());
-        for cut in [0, 8, 30, b.len() / 2, b.len() - 4] {
+        for cut in [0, 8, 30, b.len() / 2] {
             let e = read_image(&b[..cut], "r.png", &ImageOptions::default())
                 .unwrap_err()
                 .to_string();

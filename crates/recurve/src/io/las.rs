@@ -55,7 +55,8 @@ pub(crate) mod tests {
         laz: bool,
     ) -> Vec<u8> {
         let mut b = Builder::from(version);
-        b.point_format = Format::new(format).unwrap();
+        let f = Format::new(format).unwrap();
+        b.point_format = f;
         b.point_format.is_compressed = laz;
         let t = Transform {
             scale: 0.001,
@@ -68,6 +69,8 @@ pub(crate) mod tests {
                 x: p[0],
                 y: p[1],
                 z: p[2],
+                gps_time: f.has_gps_time.then_some(0.0),
+                color: f.has_color.then(las::Color::default),
                 ..Point::default()
             })
             .unwrap();
