@@ -75,11 +75,12 @@ struct ReconstructArgs {
     input: PathBuf,
     #[command(flatten)]
     read: formats::InputArgs,
-    /// Output file: .json (default, standard output when omitted), .svg, .geojson, .dxf,
-    /// .wkt, .txt.
+    /// Output file: .json (the default; standard output when omitted), .svg, .geojson, .dxf,
+    /// .wkt, .txt; repeat `-o` to write several formats from one run.
     #[arg(short, long)]
-    output: Option<PathBuf>,
-    /// Output format, when not the output file's extension: json, svg, geojson, dxf, wkt, text.
+    output: Vec<PathBuf>,
+    /// Output format, when not the (single) output file's extension: json, svg, geojson, dxf,
+    /// wkt, text.
     #[arg(long, value_parser = formats::parse_output_format)]
     format: Option<recurve::io::OutputFormat>,
     #[command(flatten)]
@@ -191,30 +192,38 @@ pub(crate) fn read_points(path: &Path) -> Result<Vec<Point>> {
 }
 
 fn reconstruct(a: ReconstructArgs) -> Result<()> {
+    use recurve::io::{Layer, OutputFormat};
     let pts = formats::read_points(&a.input, &a.read)?;
-    let format = formats::output_format(a.format, a.output.as_deref())?;
+    if a.format.is_some() && a.output.len() > 1 {
+        bail!(
+            "--format applies to a single output file; name each output's format by its extension"
+        );
+    }
+    let outputs: Vec<(OutputFormat, &Path)> = a
+        .output
+        .iter()
+        .map(|p| Ok((formats::output_format(a.format, Some(p))?, p.as_path())))
+        .collect::<Result<_>>()?;
+    if outputs.is_empty() && a.format.is_some_and(|f| f != OutputFormat::Json) {
+        bail!("--format other than json needs an output file (-o)");
+    }
     let rec = Pipeline::new(a.pipeline.params())
         .run(&pts)
         .with_context(|| format!("reconstructing {}", a.input.display()))?;
     if let Some(dir) = &a.stages {
         stages_io::write_stages(&rec, dir)?;
     }
-    if format != recurve::io::OutputFormat::Json {
-        let Some(p) = &a.output else {
-            bail!("--format {format:?} needs an output file (-o)");
-        };
-        return formats::write_layers(&[recurve::io::Layer::planar(&rec.curves)], format, p);
+    let json = || recurve::io::json::to_json(&rec) + "\n";
+    if outputs.is_empty() {
+        let mut out = std::io::stdout().lock();
+        write!(out, "{}", json()).context("writing standard output")?;
     }
-    let json = recurve::io::json::to_json(&rec);
-    match &a.output {
-        Some(p) => {
+    for (format, p) in outputs {
+        if format == OutputFormat::Json {
             create_parent(p)?;
-            std::fs::write(p, json + "\n")
-                .with_context(|| format!("cannot write {}", p.display()))?
-        }
-        None => {
-            let mut out = std::io::stdout().lock();
-            writeln!(out, "{json}").context("writing standard output")?;
+            std::fs::write(p, json()).with_context(|| format!("cannot write {}", p.display()))?;
+        } else {
+            formats::write_layers(&[Layer::planar(&rec.curves)], format, p)?;
         }
     }
     Ok(())

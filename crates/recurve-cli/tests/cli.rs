@@ -1,12 +1,10 @@
 //! The `recurve` binary end to end: output format, errors naming file and line, stage dumps,
 //! rendering, scoring.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_recurve"))
-}
+use common::bin;
+use std::path::{Path, PathBuf};
 
 fn case(name: &str, file: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
