@@ -29,6 +29,11 @@
 //! Layout: [`geom`] (points, polylines, graphs), [`stages`] (one module per pipeline stage),
 //! [`Pipeline`] and [`Reconstruction`], [`metrics`] (the reference scorer's metrics), [`io`]
 //! (file formats), [`synth`] (synthetic benchmark cases).
+//!
+//! Cargo features (all off by default; the `recurve` CLI turns them all on) add the readers
+//! and writers with heavy dependencies: `ply` (PLY clouds), `las` (LAS and LAZ clouds),
+//! `image` (PNG, JPEG and TIFF thresholded into points), `dxf` (DXF output), and
+//! `all-formats` for the four. Text, raw `f64`, `.npy`, GeoJSON, SVG, WKT and JSON need none.
 
 #![deny(rustdoc::broken_intra_doc_links)]
 

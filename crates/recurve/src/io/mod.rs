@@ -6,8 +6,8 @@
 //! Writers turn [`Layer`]s of curves into bytes; [`write_curves`] picks one from an
 //! [`OutputFormat`].
 //!
-//! Heavy formats are behind cargo features: `ply` ([`ply`]), `las` ([`las`], LAS and LAZ),
-//! `image` ([`image`]), `dxf` ([`dxf`]); the CLI enables all of them.
+//! Heavy formats are behind cargo features: `ply` (module `ply`), `las` (module `las`, LAS and LAZ),
+//! `image` (module `image`), `dxf` (module `dxf`); the CLI enables all of them.
 
 #[allow(unused_imports)]
 use crate::error::{Error, Result};
