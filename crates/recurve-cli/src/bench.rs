@@ -43,6 +43,23 @@ enum What {
         #[arg(long)]
         shape: Option<PathBuf>,
     },
+    /// Parse throughput (numbers per second) of the text and binary readers on a generated
+    /// file of N points.
+    Parse {
+        /// Points in the generated file.
+        #[arg(long, default_value_t = 1_000_000)]
+        n: usize,
+    },
+    /// Slicing a cloud of N points into L layers vs reconstructing the same N points in one
+    /// layer (issue 6: the first must take no longer than the second, plus reading).
+    Slice {
+        /// Points in the cloud.
+        #[arg(long, default_value_t = 1_000_000)]
+        n: usize,
+        /// Layers.
+        #[arg(long, default_value_t = 100)]
+        layers: usize,
+    },
     /// (internal) one timed run, printed as JSON: used by `speed` in a child process.
     #[command(hide = true)]
     SpeedOne {
@@ -57,6 +74,8 @@ pub fn run(a: BenchArgs) -> Result<()> {
         What::Quality { cases, anchors } => quality(cases, anchors),
         What::Speed { sizes, shape } => speed(&sizes, shape),
         What::SpeedOne { input } => speed_one(&input),
+        What::Parse { n } => parse_bench(n),
+        What::Slice { n, layers } => slice_bench(n, layers),
     }
 }
 
@@ -429,5 +448,158 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>) -> Result<()> {
             sxy / sxx
         );
     }
+    Ok(())
+}
+
+/// Repetitions of each timed parse (the best is reported).
+const PARSE_REPEATS: usize = 5;
+
+/// The bundled glyph "R" with 2 % noise and 10 % outliers, `n` points in all.
+fn glyph_points(n: usize) -> Result<Vec<recurve::Point>> {
+    use recurve::synth::{self, Outliers, Sampling, Shape, SynthParams};
+    let path = repo_root().join("examples/glyph-R/truth.json");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    let (curves, corners) =
+        synth::truth_from_json(&text).with_context(|| format!("{}", path.display()))?;
+    let curve_n = ((n as f64) / 1.1).round() as usize;
+    Ok(synth::generate(&SynthParams {
+        shape: Shape::Curves { curves, corners },
+        n: curve_n,
+        noise: 0.02,
+        outliers: Outliers::Count(n.saturating_sub(curve_n)),
+        sampling: Sampling::Uniform,
+        seed: 7,
+    })
+    .context("generating the benchmark input")?
+    .points)
+}
+
+fn best_of<T>(mut f: impl FnMut() -> Result<T>) -> Result<(f64, T)> {
+    let mut best = f64::INFINITY;
+    let mut out = None;
+    for _ in 0..PARSE_REPEATS {
+        let t = Instant::now();
+        let v = f()?;
+        best = best.min(t.elapsed().as_secs_f64());
+        out = Some(v);
+    }
+    Ok((best, out.expect("at least one repetition")))
+}
+
+fn parse_bench(n: usize) -> Result<()> {
+    use recurve::io::{binary, xy};
+    let pts = glyph_points(n)?;
+    let dir = std::env::temp_dir().join(format!("recurve-parse-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let text_path = dir.join("points.xy");
+    let mut text = String::with_capacity(pts.len() * 40);
+    for p in &pts {
+        text.push_str(&format!("{} {}\n", p.x, p.y));
+    }
+    std::fs::write(&text_path, &text).context("writing the text file")?;
+    let bin_path = dir.join("points.f64");
+    let pairs: Vec<[f64; 2]> = pts.iter().map(|p| [p.x, p.y]).collect();
+    std::fs::write(&bin_path, binary::write_f64_pairs(&pairs)).context("writing the f64 file")?;
+    let numbers = 2 * pts.len();
+    println!("| reader ({} points, {numbers} numbers) | bytes | best of {PARSE_REPEATS} (s) | Mnumbers/s | MB/s |", pts.len());
+    println!("|---|---|---|---|---|");
+    let row = |name: &str, bytes: usize, secs: f64| {
+        println!(
+            "| {name} | {bytes} | {secs:.4} | {:.1} | {:.0} |",
+            numbers as f64 / secs / 1e6,
+            bytes as f64 / secs / 1e6
+        )
+    };
+    let opts = xy::TextOptions::default();
+    let (secs, t) = best_of(|| Ok(xy::parse_table(text.as_bytes(), &opts)?))?;
+    if t.rows() != pts.len() {
+        bail!("text parse read {} rows, wrote {}", t.rows(), pts.len());
+    }
+    row("text, parse only", text.len(), secs);
+    let (secs, _) = best_of(|| {
+        let b = std::fs::read(&text_path)?;
+        Ok(xy::read_text(&b, "points.xy", &opts)?)
+    })?;
+    row("text, read file + parse", text.len(), secs);
+    let (secs, p) = best_of(|| {
+        let b = std::fs::read(&bin_path)?;
+        Ok(binary::read_f64_pairs(&b, "points.f64")?)
+    })?;
+    if p.len() != pts.len() {
+        bail!("f64 read {} points, wrote {}", p.len(), pts.len());
+    }
+    row("f64 pairs, read file + decode", 16 * pts.len(), secs);
+    std::fs::remove_dir_all(&dir).ok();
+    Ok(())
+}
+
+fn slice_bench(n: usize, layers: usize) -> Result<()> {
+    use recurve::io::{Axis, InputFormat, ReadOptions};
+    if layers == 0 {
+        bail!("--layers must be at least 1");
+    }
+    let pts = glyph_points(n)?;
+    // The cloud: the glyph stacked `layers` times, point k in layer k mod layers.
+    let dir = std::env::temp_dir().join(format!("recurve-slice-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let path = dir.join("cloud.xyz");
+    let mut text = String::with_capacity(pts.len() * 50);
+    for (k, p) in pts.iter().enumerate() {
+        text.push_str(&format!("{} {} {}\n", p.x, p.y, (k % layers) as f64));
+    }
+    std::fs::write(&path, &text).context("writing the cloud")?;
+    let t = Instant::now();
+    let bytes = std::fs::read(&path).context("reading the cloud")?;
+    let cloud = recurve::io::read_cloud(
+        &bytes,
+        "cloud.xyz",
+        InputFormat::Text,
+        &ReadOptions::default(),
+        true,
+    )?;
+    let read_s = t.elapsed().as_secs_f64();
+    let pipeline = Pipeline::new(Params::default());
+    let t = Instant::now();
+    let one = pipeline
+        .run(&cloud.planar())
+        .context("reconstructing one layer")?;
+    let one_s = t.elapsed().as_secs_f64();
+    let heights: Vec<f64> = (0..layers).map(|k| k as f64).collect();
+    let t = Instant::now();
+    let sliced = crate::slice::slice_cloud(
+        &cloud.points,
+        Axis::Z,
+        &heights,
+        0.5,
+        &pipeline,
+        &indicatif::ProgressBar::hidden(),
+    );
+    let slice_s = t.elapsed().as_secs_f64();
+    let curves: usize = sliced.iter().map(|l| l.curves.len()).sum();
+    let failed = sliced.iter().filter(|l| l.error.is_some()).count();
+    println!(
+        "| {} points, {layers} layers, {} threads | seconds | curves |",
+        pts.len(),
+        rayon::current_num_threads()
+    );
+    println!("|---|---|---|");
+    println!("| read + parse the cloud | {read_s:.3} | |");
+    println!(
+        "| reconstruct all points in one layer | {one_s:.3} | {} |",
+        one.curves.len()
+    );
+    println!("| slice into {layers} layers and reconstruct each | {slice_s:.3} | {curves} ({failed} layers failed) |");
+    println!(
+        "slice / one layer = {:.2}; target: slice <= one layer + read ({:.3} s) -> {}",
+        slice_s / one_s,
+        one_s + read_s,
+        if slice_s <= one_s + read_s {
+            "met"
+        } else {
+            "NOT met"
+        }
+    );
+    std::fs::remove_dir_all(&dir).ok();
     Ok(())
 }

@@ -82,6 +82,14 @@ fn is_separator(b: u8) -> bool {
     matches!(b, b' ' | b'\t' | b',' | b';' | b'\r')
 }
 
+/// End of the field starting at `pos`.
+fn field_end(line: &[u8], pos: usize) -> usize {
+    line[pos..]
+        .iter()
+        .position(|&b| is_separator(b))
+        .map_or(line.len(), |k| pos + k)
+}
+
 fn clip(s: &[u8]) -> String {
     String::from_utf8_lossy(s).chars().take(40).collect()
 }
@@ -180,26 +188,28 @@ fn parse_line(
     let mut found = 0;
     let mut bad: Option<(usize, usize, usize)> = None; // (slot, field start, field end)
     while pos < line.len() && col <= max_col {
-        let field_end = line[pos..]
-            .iter()
-            .position(|&b| is_separator(b))
-            .map_or(line.len(), |k| pos + k);
         let s = slot[col];
-        if s != usize::MAX {
-            match fast_float2::parse_partial::<f64, _>(&line[pos..field_end]) {
-                Ok((v, n)) if n == field_end - pos => {
+        let field_end = if s == usize::MAX {
+            field_end(line, pos)
+        } else {
+            // Parse in place, then require the number to fill the field.
+            match fast_float2::parse_partial::<f64, _>(&line[pos..]) {
+                Ok((v, n)) if line.get(pos + n).is_none_or(|&b| is_separator(b)) => {
                     if !v.is_finite() {
-                        let f = clip(&line[pos..field_end]);
+                        let f = clip(&line[pos..pos + n]);
                         return Err(err(format!("{} = {f} is not finite", coord_name(s))));
                     }
                     row[s] = v;
                     found += 1;
+                    pos + n
                 }
                 _ => {
-                    bad.get_or_insert((s, pos, field_end));
+                    let end = field_end(line, pos);
+                    bad.get_or_insert((s, pos, end));
+                    end
                 }
             }
-        }
+        };
         col += 1;
         pos = field_end;
         while pos < line.len() && is_separator(line[pos]) {
