@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{bin, tmp_dir};
+use common::{bin, layered_cloud, tmp_dir, write_csv};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -238,34 +238,11 @@ fn example_outputs_open_in_third_party_readers() {
     check_with_python(&entries, &dir);
 }
 
-/// A 3D text cloud: an ellipse at z = 0, a larger one at z = 2 and a square at z = 4.
-fn layered_cloud(path: &Path) {
-    let mut s = String::from("x,y,z\n");
-    for (z, a, b) in [(0.0, 3.0, 2.0), (2.0, 4.0, 2.5)] {
-        for k in 0..1500 {
-            let t = k as f64 * std::f64::consts::TAU / 1500.0;
-            let j = 0.01 * ((k * 7919) % 13) as f64 / 13.0;
-            s += &format!("{},{},{}\n", (a + j) * t.cos(), (b + j) * t.sin(), z + j);
-        }
-    }
-    for k in 0..1600 {
-        let u = (k % 400) as f64 / 400.0 * 4.0 - 2.0;
-        let (x, y) = match k / 400 {
-            0 => (u, -2.0),
-            1 => (2.0, u),
-            2 => (-u, 2.0),
-            _ => (-2.0, -u),
-        };
-        s += &format!("{x},{y},4\n");
-    }
-    std::fs::write(path, s).unwrap();
-}
-
 #[test]
 fn slice_outputs_keep_heights_in_third_party_readers() {
     let dir = tmp_dir("third-party-slice");
     let cloud = dir.join("cloud.csv");
-    layered_cloud(&cloud);
+    write_csv(&layered_cloud(), &cloud);
     let slice = |out: &Path| {
         let st = bin()
             .args(["slice", "-q", "--at", "0,2,4", "--thickness", "0.5"])
