@@ -517,6 +517,16 @@ fn parse_bench(n: usize) -> Result<()> {
         bail!("text parse read {} rows, wrote {}", t.rows(), pts.len());
     }
     row("text, parse only", text.len(), secs);
+    // Baselines on the same text: the number parsers alone over whitespace-split tokens.
+    let sum_with = |parse: &dyn Fn(&str) -> Option<f64>| -> Result<f64> {
+        text.split_ascii_whitespace()
+            .map(|t| parse(t).context("token is not a number"))
+            .sum()
+    };
+    let (secs, _) = best_of(|| sum_with(&|t| t.parse::<f64>().ok()))?;
+    row("baseline: std str::parse alone", text.len(), secs);
+    let (secs, _) = best_of(|| sum_with(&|t| fast_float2::parse::<f64, _>(t).ok()))?;
+    row("baseline: fast-float2 alone", text.len(), secs);
     let (secs, _) = best_of(|| {
         let b = std::fs::read(&text_path)?;
         Ok(xy::read_text(&b, "points.xy", &opts)?)
