@@ -199,6 +199,11 @@ pub fn run(a: SliceArgs, quiet: bool) -> Result<()> {
     let pipeline = Pipeline::new(a.pipeline.params());
     let layers = slice_cloud(&cloud.points, a.axis, &heights, thickness, &pipeline, &bar);
     bar.finish_and_clear();
+    let in_slabs: usize = layers.iter().map(|l| l.points).sum();
+    tracing::info!(
+        "the slabs hold {in_slabs} of the {} points (points between slabs are not used)",
+        cloud.points.len()
+    );
     let mut failed = 0;
     for l in &layers {
         match &l.error {

@@ -144,6 +144,14 @@ mod tests {
     }
 
     #[test]
+    fn jpeg_is_thresholded_despite_compression_artefacts() {
+        let (b, n) = ring(Luma([20u8]), Luma([230u8]), ImageFormat::Jpeg);
+        let p = read_image(&b, "r.jpg", &ImageOptions::default()).unwrap();
+        // Lossy compression blurs the ring's edges by a pixel or so.
+        assert!(p.len().abs_diff(n) * 5 < n, "{} vs {n}", p.len());
+    }
+
+    #[test]
     fn explicit_threshold_and_broken_files() {
         let (b, _) = ring(Luma([20u8]), Luma([230u8]), ImageFormat::Png);
         let all = ImageOptions {

@@ -1,7 +1,7 @@
 //! File formats, one module per format. Stages never depend on this module.
 //!
 //! Every reader takes the file's bytes and its name (`read_xxx(bytes, name, ...)`), so it can
-//! be fuzzed and never needs the file system; its errors are [`Error::InFile`] naming the file.
+//! be fuzzed and never needs the file system; its errors are [`Error::InFile`](crate::Error::InFile) naming the file.
 //! [`read_cloud`] picks the reader from an [`InputFormat`] (see [`InputFormat::from_path`]).
 //! Writers turn [`Layer`]s of curves into bytes; [`write_curves`] picks one from an
 //! [`OutputFormat`].
@@ -9,8 +9,7 @@
 //! Heavy formats are behind cargo features: `ply` (module `ply`), `las` (module `las`, LAS and LAZ),
 //! `image` (module `image`), `dxf` (module `dxf`); the CLI enables all of them.
 
-#[allow(unused_imports)]
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::geom::{Point, Polyline};
 use std::path::Path;
 
@@ -180,8 +179,8 @@ pub fn read_cloud(
 }
 
 #[cfg(not(all(feature = "ply", feature = "las", feature = "image")))]
-fn missing_feature(name: &str, feature: &str) -> Error {
-    Error::InvalidParam {
+fn missing_feature(name: &str, feature: &str) -> crate::Error {
+    crate::Error::InvalidParam {
         name: "input-format",
         message: format!("recurve was built without the `{feature}` feature"),
     }
@@ -334,7 +333,7 @@ pub fn write_curves(layers: &[Layer], format: OutputFormat) -> Result<Vec<u8>> {
         OutputFormat::Dxf => dxf::write(layers)?,
         #[cfg(not(feature = "dxf"))]
         OutputFormat::Dxf => {
-            return Err(Error::InvalidParam {
+            return Err(crate::Error::InvalidParam {
                 name: "format",
                 message: "recurve was built without the `dxf` feature".into(),
             })
