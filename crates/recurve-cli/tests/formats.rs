@@ -289,3 +289,36 @@ fn broken_files_fail_naming_the_file() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+/// The README's workflows on the bundled examples: a sketch image to SVG-ready curves (the
+/// letter R: outline and counter), and the binary PLY vase sliced into closed layers.
+#[test]
+fn bundled_examples_of_the_readme_workflows() {
+    let dir = tmp_dir("formats-examples");
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let v = run_json(
+        &["reconstruct"],
+        &examples.join("sketch-R.png"),
+        &dir.join("sketch.json"),
+    );
+    let closed: Vec<bool> = v["curves"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["closed"].as_bool().unwrap())
+        .collect();
+    assert_eq!(closed, vec![true, true], "the R's outline and counter");
+    let v = run_json(
+        &["slice", "-q", "--step", "1"],
+        &examples.join("vase.ply"),
+        &dir.join("vase.json"),
+    );
+    let layers = layer_summary(&v);
+    let heights: Vec<f64> = layers.iter().map(|l| l.0).collect();
+    assert_eq!(
+        heights,
+        (1..=9).map(f64::from).collect::<Vec<_>>(),
+        "one contour per layer"
+    );
+    assert!(layers.iter().all(|l| l.1 && l.2 > 20), "{layers:?}");
+}
