@@ -173,6 +173,24 @@ mod tests {
     }
 
     #[test]
+    fn corrupted_bytes_never_panic() {
+        let mut state = 3u64;
+        for format in [ImageFormat::Png, ImageFormat::Tiff, ImageFormat::Jpeg] {
+            let (mut b, _) = ring(Luma([20u8]), Luma([230u8]), format);
+            for k in 0..300 {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let i = (state >> 33) as usize % b.len();
+                b[i] = (state >> 20) as u8;
+                if k % 6 == 0 {
+                    let _ = read_image(&b, "m.png", &ImageOptions::default());
+                }
+            }
+        }
+    }
+
+    #[test]
     fn otsu_splits_two_peaks() {
         let mut h = vec![0u64; 256];
         h[40] = 100;
