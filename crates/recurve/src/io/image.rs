@@ -174,19 +174,11 @@ mod tests {
 
     #[test]
     fn corrupted_bytes_never_panic() {
-        let mut state = 3u64;
         for format in [ImageFormat::Png, ImageFormat::Tiff, ImageFormat::Jpeg] {
-            let (mut b, _) = ring(Luma([20u8]), Luma([230u8]), format);
-            for k in 0..300 {
-                state = state
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                let i = (state >> 33) as usize % b.len();
-                b[i] = (state >> 20) as u8;
-                if k % 6 == 0 {
-                    let _ = read_image(&b, "m.png", &ImageOptions::default());
-                }
-            }
+            let (b, _) = ring(Luma([20u8]), Luma([230u8]), format);
+            crate::test_util::corrupt_and_read(b, 3, 300, 6, |b| {
+                let _ = read_image(b, "m.png", &ImageOptions::default());
+            });
         }
     }
 

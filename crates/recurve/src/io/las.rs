@@ -123,19 +123,11 @@ pub(crate) mod tests {
 
     #[test]
     fn corrupted_bytes_never_panic() {
-        let mut state = 7u64;
         for laz in [false, true] {
-            let mut b = make_las(&sample(), (1, 4), 6, laz);
-            for k in 0..400 {
-                state = state
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                let i = (state >> 33) as usize % b.len();
-                b[i] = (state >> 20) as u8;
-                if k % 8 == 0 {
-                    let _ = read_las(&b, "m.laz");
-                }
-            }
+            let b = make_las(&sample(), (1, 4), 6, laz);
+            crate::test_util::corrupt_and_read(b, 7, 400, 8, |b| {
+                let _ = read_las(b, "m.laz");
+            });
         }
     }
 }

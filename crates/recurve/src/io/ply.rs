@@ -180,17 +180,9 @@ pub(crate) mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("no `vertex` element"), "{e}");
-        let mut state = 99u64;
-        let mut head = make_ply(&sample(), Encoding::BinaryLittleEndian);
-        for k in 0..200 {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let i = (state >> 33) as usize % head.len();
-            head[i] = (state >> 20) as u8;
-            if k % 10 == 0 {
-                let _ = read_ply(&head, "g.ply");
-            }
-        }
+        let b = make_ply(&sample(), Encoding::BinaryLittleEndian);
+        crate::test_util::corrupt_and_read(b, 99, 200, 10, |b| {
+            let _ = read_ply(b, "g.ply");
+        });
     }
 }
