@@ -26,12 +26,41 @@ pub(crate) fn grid_from(rows: &[&str]) -> OccupancyGrid {
 pub(crate) struct Lcg(pub u64);
 
 impl Lcg {
-    /// The next uniform number in `[0, 1)`.
-    pub(crate) fn next_f64(&mut self) -> f64 {
+    /// The next state.
+    pub(crate) fn next_u64(&mut self) -> u64 {
         self.0 = self
             .0
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        self.0
+    }
+
+    /// The next uniform number in `[0, 1)`.
+    pub(crate) fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Overwrites `count` pseudo-random bytes of `bytes` (a seeded LCG, deterministic) and calls
+/// `read` on the result after every `every` overwrites: the readers' "corrupted input never
+/// panics" tests.
+#[cfg(any(feature = "ply", feature = "las", feature = "image"))]
+pub(crate) fn corrupt_and_read(
+    mut bytes: Vec<u8>,
+    seed: u64,
+    count: usize,
+    every: usize,
+    mut read: impl FnMut(&[u8]),
+) {
+    let mut rng = Lcg(seed);
+    for k in 0..count {
+        let state = rng.next_u64();
+        let i = (state >> 33) as usize % bytes.len().max(1);
+        if let Some(b) = bytes.get_mut(i) {
+            *b = (state >> 20) as u8;
+        }
+        if k % every == 0 {
+            read(&bytes);
+        }
     }
 }
