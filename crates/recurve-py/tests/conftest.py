@@ -7,6 +7,11 @@ import pathlib
 
 import pytest
 
+# The library runs its stages on a thread pool sized to the machine (rayon). The tests measure
+# what the binding does (the GIL released, threads of Python running in parallel), so each call
+# gets one thread; this must be set before the first call in the process.
+os.environ.setdefault("RAYON_NUM_THREADS", "1")
+
 REPO = pathlib.Path(__file__).resolve().parents[3]
 #: Cases bundled with the repository (copies of a few shared cases, with truth).
 BUNDLED_CASES = REPO / "crates" / "recurve" / "tests" / "data" / "cases"

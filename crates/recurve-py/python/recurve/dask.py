@@ -61,12 +61,28 @@ def _items(slices: Union[Mapping[Hashable, Slice], Iterable[Tuple[Hashable, Slic
     return items
 
 
+def _match_worker_threads() -> None:
+    """On a Dask worker, sizes the library's own thread pool (rayon, set up on the first
+    call in the process) to the worker's threads, so that workers sharing a machine do not
+    each start one thread per core. An explicit ``RAYON_NUM_THREADS`` wins."""
+    if "RAYON_NUM_THREADS" in os.environ:
+        return
+    try:
+        from distributed import get_worker
+
+        nthreads = get_worker().state.nthreads
+    except (ImportError, ValueError, AttributeError):
+        return
+    os.environ["RAYON_NUM_THREADS"] = str(max(1, int(nthreads)))
+
+
 def reconstruct_batch(
     batch: Iterable[Tuple[Hashable, Slice]], **params: Any
 ) -> List[SliceResult]:
     """Reconstructs every slice of ``batch`` (``(slice_id, path or array)`` pairs) with
     :func:`recurve.reconstruct` and ``params``; one slice's failure (unreadable file, too few
     points, ...) becomes its :class:`SliceResult` error and does not stop the others."""
+    _match_worker_threads()
     out = []
     for slice_id, source in batch:
         try:
