@@ -128,7 +128,11 @@ impl KdTree {
         while top > 0 {
             top -= 1;
             let (ni, bd2) = stack[top];
-            if count == k && bd2 > best[k - 1].0 {
+            // `>=`, not `>`: a node no nearer than the k-th best cannot improve it (the leaf
+            // scan only takes strictly nearer points), and with `>` a query among many
+            // coincident points visited every node (found by the degenerate-input tests: 10⁶
+            // points on one spot took minutes in the density scan).
+            if count == k && bd2 >= best[k - 1].0 {
                 continue;
             }
             let node = self.nodes[ni as usize];
@@ -202,5 +206,21 @@ mod tests {
         let one = KdTree::new([(1.0, 2.0)].into_iter());
         assert_eq!(one.nearest(0.0, 0.0, &mut out), 1);
         assert_eq!(out[0], (5.0, 0));
+    }
+
+    /// Regression (degenerate-input tests of issue 7): a query among many coincident points
+    /// visited every node, so the k-NN pass of the density scan was quadratic and 10⁶
+    /// points on one spot ran for minutes. The pruning must stop at equal distances.
+    #[test]
+    fn coincident_points_do_not_visit_every_node() {
+        let n = 200_000;
+        let tree = KdTree::new(std::iter::repeat_n((0.5, 0.5), n));
+        let mut out = [(0.0, 0usize); 7];
+        // Quadratic behaviour would be 4·10¹⁰ distance evaluations here: minutes, not
+        // milliseconds. Every answer is at distance 0.
+        for _ in 0..n {
+            assert_eq!(tree.nearest(0.5, 0.5, &mut out), 7);
+            assert!(out.iter().all(|&(d, _)| d == 0.0));
+        }
     }
 }
