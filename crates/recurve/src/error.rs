@@ -32,10 +32,11 @@ pub enum Error {
         /// What is wrong with it.
         message: String,
     },
-    /// The grid would need more cells than allowed.
+    /// The grid would need more cells than allowed ([`GridParams::max_cells`](crate::GridParams::max_cells)).
+    /// Returned before anything is allocated.
     #[error(
         "grid of {nx} x {ny} cells exceeds the limit of {limit} cells (lower --depth, \
-         or raise GridParams::max_cells)"
+         or raise the limit with --max-cells / GridParams::max_cells)"
     )]
     GridTooLarge {
         /// Cells along x (with padding).
@@ -44,6 +45,34 @@ pub enum Error {
         ny: usize,
         /// The limit in force.
         limit: usize,
+    },
+    /// More points than allowed ([`GridParams::max_points`](crate::GridParams::max_points)).
+    /// The readers return it as soon as the count passes the limit, before storing the rest;
+    /// [`Pipeline::run`](crate::Pipeline::run) before any stage.
+    #[error(
+        "at least {found} points exceed the limit of {limit} points (raise it with --max-points / \
+         GridParams::max_points)"
+    )]
+    TooManyPoints {
+        /// Points found (for a reader: the limit plus one, where it stopped reading).
+        found: usize,
+        /// The limit in force.
+        limit: usize,
+    },
+    /// The input's bounding box is too small or too large for `f64` arithmetic: its longer
+    /// side (or its inverse) is zero, subnormal or infinite, e.g. points spread over 10⁻³¹⁰ or
+    /// from −10³⁰⁸ to 10³⁰⁸. Rescale the input.
+    #[error(
+        "the points span {span:e} units, outside the usable range {min:e} to {max:e} \
+         (rescale the input)"
+    )]
+    SpanOutOfRange {
+        /// The longer side of the input's bounding box (may be infinite).
+        span: f64,
+        /// Smallest usable span.
+        min: f64,
+        /// Largest usable span.
+        max: f64,
     },
     /// A line of a text input could not be parsed.
     #[error("line {line}: {message}")]

@@ -48,10 +48,20 @@ pub struct Normalized {
     pub extent: Point,
 }
 
+/// Smallest accepted longer side of the input's bounding box: 10⁴ times the smallest normal
+/// `f64` (2.2·10⁻³⁰⁸), so that `1/span` is finite and a detail of 10⁻⁴ of the span (a
+/// fraction of a cell at the finest automatic grid) is still a normal number.
+pub const MIN_SPAN: f64 = 1e-304;
+/// Largest accepted longer side of the input's bounding box: 10⁴ below `f64::MAX`, so that
+/// curves a few cells outside the box (grid padding, end extension) stay finite in input
+/// coordinates and squared distances of unit-box points never overflow.
+pub const MAX_SPAN: f64 = 1e304;
+
 /// Scales `points` into the unit box.
 ///
 /// Errors: [`Error::NonFinite`] for a NaN or infinite coordinate, [`Error::TooFewPoints`] when
-/// there are fewer than 3 points or they all coincide.
+/// there are fewer than 3 points or they all coincide, [`Error::SpanOutOfRange`] when the
+/// longer side of their bounding box is outside [`MIN_SPAN`]`..=`[`MAX_SPAN`] (or overflows).
 pub fn normalize(points: &[Point]) -> Result<Normalized> {
     if let Some(index) = points.iter().position(|p| !p.is_finite()) {
         return Err(Error::NonFinite { index });
@@ -67,10 +77,17 @@ pub fn normalize(points: &[Point]) -> Result<Normalized> {
         needed: 3,
     })?;
     let side = bbox.width().max(bbox.height());
-    if !(side > 0.0) || !side.is_finite() {
+    if side == 0.0 {
         return Err(Error::TooFewPoints {
             found: 1,
             needed: 3,
+        });
+    }
+    if !(MIN_SPAN..=MAX_SPAN).contains(&side) {
+        return Err(Error::SpanOutOfRange {
+            span: side,
+            min: MIN_SPAN,
+            max: MAX_SPAN,
         });
     }
     let scale = 1.0 / side;
@@ -122,6 +139,22 @@ mod tests {
         assert!(matches!(normalize(&[]), Err(Error::TooFewPoints { .. })));
         let same = vec![Point::new(1.0, 1.0); 10];
         assert!(matches!(normalize(&same), Err(Error::TooFewPoints { .. })));
+        // Regression (degenerate-input tests of issue 7): spans outside the f64 range were
+        // reported as "too few distinct points".
+        let tiny = [
+            Point::ZERO,
+            Point::new(1e-310, 0.0),
+            Point::new(0.0, 1e-310),
+        ];
+        assert!(matches!(
+            normalize(&tiny),
+            Err(Error::SpanOutOfRange { .. })
+        ));
+        let wide = [Point::new(-1e308, 0.0), Point::new(1e308, 0.0), Point::ZERO];
+        assert!(matches!(
+            normalize(&wide),
+            Err(Error::SpanOutOfRange { .. })
+        ));
         let nan = vec![Point::new(0.0, 0.0), Point::new(f64::NAN, 1.0), Point::ZERO];
         assert!(matches!(
             normalize(&nan),
