@@ -11,7 +11,7 @@ mod stages_io;
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use recurve::{Params, Pipeline, Point};
-use std::io::{Read, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
@@ -86,6 +86,15 @@ struct ReconstructArgs {
     /// Write every stage's output as its own JSON file into this directory.
     #[arg(long)]
     stages: Option<PathBuf>,
+    /// Refuse inputs with more points than this (checked while reading).
+    #[arg(long, default_value_t = recurve::GridParams::DEFAULT_MAX_POINTS)]
+    max_points: usize,
+    /// Refuse grids with more cells than this (checked before the grid is allocated).
+    #[arg(long, default_value_t = recurve::GridParams::DEFAULT_MAX_CELLS)]
+    max_cells: usize,
+    /// Print the time and memory estimate and the point counts to standard error.
+    #[arg(short, long)]
+    verbose: bool,
 }
 
 #[derive(clap::Args)]
@@ -125,20 +134,25 @@ fn main() {
 
 /// Reads a point file ('-' = standard input); errors name the file and line.
 pub(crate) fn read_points(path: &Path) -> Result<Vec<Point>> {
-    let bytes = if path.as_os_str() == "-" {
-        let mut b = Vec::new();
-        std::io::stdin()
-            .read_to_end(&mut b)
-            .context("reading standard input")?;
-        b
+    read_points_limited(path, recurve::GridParams::DEFAULT_MAX_POINTS)
+}
+
+/// [`read_points`] refusing more than `max_points` points while reading (the file is streamed,
+/// so memory holds the points read so far, never the whole file).
+pub(crate) fn read_points_limited(path: &Path, max_points: usize) -> Result<Vec<Point>> {
+    use recurve::io::xy;
+    let r = if path.as_os_str() == "-" {
+        xy::read_points(std::io::stdin().lock(), max_points)
     } else {
-        std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?
+        let f =
+            std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+        xy::read_points(std::io::BufReader::new(f), max_points)
     };
-    recurve::io::xy::parse_points_bytes(&bytes).with_context(|| format!("{}", path.display()))
+    r.with_context(|| format!("{}", path.display()))
 }
 
 fn reconstruct(a: ReconstructArgs) -> Result<()> {
-    let pts = read_points(&a.input)?;
+    let pts = read_points_limited(&a.input, a.max_points)?;
     if pts.is_empty() {
         bail!(
             "{}: no points (the file is empty or has only comments)",
@@ -147,7 +161,9 @@ fn reconstruct(a: ReconstructArgs) -> Result<()> {
     }
     let mut params = Params::default()
         .with_xi(a.xi)
-        .with_iterations(a.iterations);
+        .with_iterations(a.iterations)
+        .with_max_points(a.max_points)
+        .with_max_cells(a.max_cells);
     if let Some(d) = a.depth {
         params = params.with_depth(d);
     }
@@ -156,9 +172,36 @@ fn reconstruct(a: ReconstructArgs) -> Result<()> {
     }
     params.corners.restore_corners = !a.no_corners;
     params.corners.extend_ends = !a.no_end_extension;
+    if a.verbose {
+        // Before the run only the point count is known; the grid term follows with the result.
+        let e = recurve::limits::estimate(pts.len(), 0);
+        eprintln!(
+            "recurve: {}: {} points read; estimated {:.0} MiB and {:.1} s before the grid",
+            a.input.display(),
+            pts.len(),
+            e.bytes / (1u64 << 20) as f64,
+            e.seconds
+        );
+    }
     let rec = Pipeline::new(params)
         .run(&pts)
         .with_context(|| format!("reconstructing {}", a.input.display()))?;
+    if a.verbose {
+        let (e, s) = (&rec.stats.estimate, &rec.stats);
+        eprintln!(
+            "recurve: {}: {} points, grid {} x {}: estimated {:.0} MiB, {:.1} s; \
+             {} outlier points dropped; {} curves in {:.2} s",
+            a.input.display(),
+            e.points,
+            s.grid_nx,
+            s.grid_ny,
+            e.bytes / (1u64 << 20) as f64,
+            e.seconds,
+            s.outlier_points,
+            s.curves,
+            s.seconds.total
+        );
+    }
     if let Some(dir) = &a.stages {
         stages_io::write_stages(&rec, dir)?;
     }

@@ -27,14 +27,15 @@
 //! ```
 //!
 //! Layout: [`geom`] (points, polylines, graphs), [`stages`] (one module per pipeline stage),
-//! [`Pipeline`] and [`Reconstruction`], [`metrics`] (the reference scorer's metrics), [`io`]
-//! (file formats), [`synth`] (synthetic benchmark cases).
+//! [`Pipeline`] and [`Reconstruction`], [`limits`] (resource bounds), [`metrics`] (the
+//! reference scorer's metrics), [`io`] (file formats), [`synth`] (synthetic benchmark cases).
 
 #![deny(rustdoc::broken_intra_doc_links)]
 
 pub mod error;
 pub mod geom;
 pub mod io;
+pub mod limits;
 pub mod metrics;
 pub mod params;
 pub mod pipeline;
@@ -45,6 +46,7 @@ mod test_util;
 
 pub use error::{Error, InvariantError, Result};
 pub use geom::{BBox, Graph, Point, Polyline};
+pub use limits::ResourceEstimate;
 pub use params::{
     FeatureParams, GridParams, MuMode, Params, PartitionParams, ProjectionParams, PruneParams,
     SegmentParams, SkeletonParams, SmoothParams,

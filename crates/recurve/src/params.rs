@@ -32,11 +32,29 @@ pub struct GridParams {
     /// [`GridParams::DEFAULT_MAX_CELLS`]: 2²⁶ cells (256 MiB of counts), far above any useful
     /// grid for 2D curves (d = 8192 on a square box).
     pub max_cells: usize,
+    /// Upper limit on the number of input points; more are refused with
+    /// [`Error::TooManyPoints`](crate::Error::TooManyPoints) before any stage runs (and by the
+    /// readers before the rest is stored). Default [`GridParams::DEFAULT_MAX_POINTS`]; at most
+    /// [`GridParams::MAX_POINTS_CEILING`], since the grid indexes points with `u32`.
+    #[serde(default = "GridParams::default_max_points")]
+    pub max_points: usize,
 }
 
 impl GridParams {
     /// Default of [`GridParams::max_cells`].
     pub const DEFAULT_MAX_CELLS: usize = 1 << 26;
+    /// Default of [`GridParams::max_points`]: 2²⁵ ≈ 33.5 M points. Sized for a 24 GiB machine
+    /// shared with other work: at the measured peak of at most ~230 bytes per point (the
+    /// `bench speed` table of BENCHMARKS.md, text parsing included) plus a full grid of
+    /// [`GridParams::DEFAULT_MAX_CELLS`] cells (see [`crate::limits`]) a run is estimated to
+    /// stay below 10 GiB. A 50 M-point input is therefore refused up front unless the limit is raised.
+    pub const DEFAULT_MAX_POINTS: usize = 1 << 25;
+    /// Largest accepted [`GridParams::max_points`]: the grid's point buckets are `u32`.
+    pub const MAX_POINTS_CEILING: usize = u32::MAX as usize;
+
+    fn default_max_points() -> usize {
+        Self::DEFAULT_MAX_POINTS
+    }
 }
 
 impl Default for GridParams {
@@ -44,6 +62,7 @@ impl Default for GridParams {
         GridParams {
             depth: None,
             max_cells: Self::DEFAULT_MAX_CELLS,
+            max_points: Self::DEFAULT_MAX_POINTS,
         }
     }
 }
@@ -323,6 +342,16 @@ impl Params {
         self.prune.branch_length = xi;
         self
     }
+    /// Sets the limit on grid cells ([`GridParams::max_cells`]).
+    pub fn with_max_cells(mut self, cells: usize) -> Self {
+        self.grid.max_cells = cells;
+        self
+    }
+    /// Sets the limit on input points ([`GridParams::max_points`]).
+    pub fn with_max_points(mut self, points: usize) -> Self {
+        self.grid.max_points = points;
+        self
+    }
     /// Sets `n` (normal-filter passes).
     pub fn with_iterations(mut self, n: usize) -> Self {
         self.feature.normal_iterations = n;
@@ -351,6 +380,9 @@ impl Params {
             if d == 0 {
                 return bad("depth", "must be at least 1");
             }
+        }
+        if self.grid.max_points > GridParams::MAX_POINTS_CEILING {
+            return bad("max_points", "must be at most 2^32 - 1");
         }
         if let Some(t) = self.segment.min_cells {
             if !(t.is_finite() && t >= 0.0) {

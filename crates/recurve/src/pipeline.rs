@@ -1,8 +1,9 @@
 //! [`Pipeline`]: the stages of ALGORITHM.md §1 chained, every output kept in a
 //! [`Reconstruction`].
 
-use crate::error::Result;
+use crate::error::{Error, InvariantError, Result};
 use crate::geom::{Point, Polyline};
+use crate::limits::{self, ResourceEstimate};
 use crate::params::Params;
 use crate::stages::boundary::{self, Boundaries};
 use crate::stages::components::{self, Components};
@@ -117,6 +118,8 @@ pub struct Stats {
     pub spurs_dropped: usize,
     /// Output curves.
     pub curves: usize,
+    /// Time and memory estimate made before the grid was built (see [`crate::limits`]).
+    pub estimate: ResourceEstimate,
     /// Wall time per stage.
     pub seconds: StageTimes,
 }
@@ -186,6 +189,85 @@ impl Reconstruction {
     }
 }
 
+/// Margin, in grid cells, by which output curves may leave the input's bounding box (see
+/// [`Reconstruction::check_output`]): one cell of grid padding, in which the medial axis of a
+/// band along the box edge can lie, plus corner restoration and open-end extension, which
+/// extend fitted lines by up to a few cells. Measured: the fuzzing and property tests of issue 7
+/// and the shared cases never exceeded this.
+pub const OUTPUT_MARGIN_CELLS: f64 = 4.0;
+
+impl Reconstruction {
+    /// Checks the properties every result has, against the `points` it was computed from:
+    /// every output coordinate is finite and inside the points' bounding box padded by
+    /// [`OUTPUT_MARGIN_CELLS`] cells ([`UsedParams::cell_size`]); every curve has at least 2
+    /// vertices and no zero-length edge; a closed curve has at least 3 distinct vertices; the
+    /// point counts of `stats` add up (kept + outliers = input). Used by the fuzz targets and
+    /// the property tests.
+    pub fn check_output(&self, points: &[Point]) -> Result<(), InvariantError> {
+        let e = |m: String| Err(InvariantError::new("output", m));
+        let Some(bbox) = crate::BBox::of(points) else {
+            return e("no input points".into());
+        };
+        let pad = OUTPUT_MARGIN_CELLS * self.params.cell_size;
+        for (k, c) in self.curves.iter().enumerate() {
+            if c.points.len() < 2 {
+                return e(format!("curve {k} has {} vertices", c.points.len()));
+            }
+            for q in &c.points {
+                if !q.is_finite() {
+                    return e(format!("curve {k} has a non-finite vertex"));
+                }
+                let out = (bbox.min.x - q.x)
+                    .max(q.x - bbox.max.x)
+                    .max(bbox.min.y - q.y)
+                    .max(q.y - bbox.max.y);
+                if out > pad {
+                    return e(format!(
+                        "curve {k}: vertex ({}, {}) is {out} outside the input box, \
+                         margin {pad}",
+                        q.x, q.y
+                    ));
+                }
+            }
+            if let Some((a, _)) = c.edges().find(|(a, b)| a == b) {
+                return e(format!(
+                    "curve {k} has a zero-length edge at ({}, {})",
+                    a.x, a.y
+                ));
+            }
+            if c.closed {
+                let mut distinct = c.points.clone();
+                distinct.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+                distinct.dedup();
+                if distinct.len() < 3 {
+                    return e(format!(
+                        "closed curve {k} has {} distinct vertices",
+                        distinct.len()
+                    ));
+                }
+            }
+        }
+        let s = &self.stats;
+        let kept: usize = self.components.segments.iter().map(|g| g.points).sum();
+        if s.input_points != points.len() || kept + s.outlier_points != s.input_points {
+            return e(format!(
+                "stats: {} input points, {kept} kept + {} outliers, {} given",
+                s.input_points,
+                s.outlier_points,
+                points.len()
+            ));
+        }
+        if s.curves != self.curves.len() {
+            return e(format!(
+                "stats: {} curves, {} output",
+                s.curves,
+                self.curves.len()
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The reconstruction pipeline with fixed parameters.
 #[derive(Clone, Debug, Default)]
 pub struct Pipeline {
@@ -204,9 +286,27 @@ impl Pipeline {
     }
 
     /// Reconstructs curves from `points` (input coordinates).
+    ///
+    /// Errors: [`Error::InvalidParam`] for a parameter out of range, [`Error::TooManyPoints`]
+    /// beyond [`GridParams::max_points`](crate::GridParams::max_points) and
+    /// [`Error::GridTooLarge`] beyond [`GridParams::max_cells`](crate::GridParams::max_cells)
+    /// (both before anything of that size is allocated), and the errors of
+    /// [`normalize::normalize`] for unusable points. Never panics on any input.
     pub fn run(&self, points: &[Point]) -> Result<Reconstruction> {
         let p = &self.params;
         p.validate()?;
+        limits::check_points(points.len(), &p.grid)?;
+        if let Some(d) = p.grid.depth {
+            // The grid has d + 2 cells along its longer side and at least 3 along the other:
+            // refuse before the dimensions are computed (d + 2 may overflow).
+            if d > p.grid.max_cells / 3 {
+                return Err(Error::GridTooLarge {
+                    nx: d.saturating_add(2),
+                    ny: 3,
+                    limit: p.grid.max_cells,
+                });
+            }
+        }
         let mut t = StageTimes::default();
         let t0 = Instant::now();
         let mut clock = Instant::now();
@@ -228,6 +328,8 @@ impl Pipeline {
         };
         lap(&mut t.density);
 
+        let (nx, ny) = grid::dimensions(depth, normalized.extent, p.grid.max_cells)?;
+        let estimate = limits::estimate(points.len(), nx * ny);
         let grid = grid::build(
             &normalized.points,
             normalized.extent,
@@ -330,6 +432,7 @@ impl Pipeline {
             ends_linked: corner_report.ends_linked,
             spurs_dropped: corner_report.spurs_dropped,
             curves: curves.len(),
+            estimate,
             seconds: t,
         };
         let params = UsedParams {
@@ -378,7 +481,7 @@ fn to_output(set: &CurveSet, n: &Normalized) -> Vec<Polyline> {
             }
         }
         let mut closed = c.closed;
-        if closed && pts.len() > 1 && pts.first() == pts.last() {
+        while closed && pts.len() > 1 && pts.first() == pts.last() {
             pts.pop();
         }
         if closed && pts.len() < 3 {
