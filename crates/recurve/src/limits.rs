@@ -19,9 +19,10 @@ use crate::params::GridParams;
 /// weigh less), rounded up.
 pub const BYTES_PER_POINT: f64 = 240.0;
 /// Peak bytes per grid cell: the grid's `u32` counts and prefix sums, the components' `u32`
-/// labels and the void/fill bookkeeping, measured as the peak RSS of a run of 4 points with
-/// `--depth 8000` (6.4·10⁷ cells) divided by the cell count, rounded up.
-pub const BYTES_PER_CELL: f64 = 24.0;
+/// labels and the void/fill bookkeeping. Measured as the peak RSS of `recurve reconstruct` on
+/// 5 points with `--depth 5000` (2.5·10⁷ cells: 420 MB) and `--depth 8000` (6.4·10⁷ cells:
+/// 1067 MB), 16.7 bytes per cell, rounded up.
+pub const BYTES_PER_CELL: f64 = 20.0;
 /// Seconds for 10⁶ points with automatic `d` (the `bench speed` table: 6.98 s).
 pub const SECONDS_PER_MEGAPOINT: f64 = 7.0;
 /// Growth exponent of the run time with the point count (the `bench speed` table's fit from
