@@ -316,3 +316,60 @@ fn fifty_million_points_are_refused_by_the_reader_at_the_default_limit() {
         other => panic!("{:?}", other.map(|p| p.len())),
     }
 }
+
+/// Found by the `pipeline` fuzz target on 2026-12-15 (artifact
+/// `timeout-4bb1496061b032d24a655e6b79edd149c6a2fda9`, libFuzzer timeout after 15 s): 52
+/// points 10¹⁰ from the origin, 27 of them on one spot and 7 on another, automatic `d`. The
+/// coincident points make the 6-NN spacing 0, so the density scan starts from d0 = 1024 and
+/// bins 13 grids of up to 2500 cells a side. Natively this takes about 0.5 s of CPU; the
+/// timeout came from coverage instrumentation, two runs per input and a loaded machine. Kept
+/// as a regression test of the 10 s bound.
+#[test]
+fn fuzz_timeout_coincident_points_far_from_the_origin() {
+    #[rustfmt::skip]
+    let raw: [(i16, i16); 52] = [
+        (10240, 124), (4096, 39), (-19968, 10043), (209, -7896), (9991, -1), (-1, -1), (-1, -1),
+        (-1, 104), (-1, -1), (-1, -1), (-1, -1), (-1, -23809), (0, -9600), (200, 31784),
+        (203, 10000), (0, 3506), (-11993, -9728), (-3085, -3085), (-3085, -3085),
+        (-3085, -3085), (-3085, -3085), (-3085, -3085), (-3085, -3085), (-3085, -3085),
+        (-3085, -3085), (-3085, -3085), (-3085, -3085), (-3085, -3085), (-3085, -3085),
+        (-3085, -3085), (-3085, -3085), (-3085, -3085), (-3085, -3085), (-3085, -3085),
+        (-3085, -3085), (-3085, -3085), (-3085, -3085), (-3085, -3085), (-3085, -3085),
+        (-3085, -3085), (-3085, -3085), (-3085, -3085), (-3085, -3085), (-3085, -3085),
+        (2017, 39), (-7718, 10013), (-94, -1), (-1, -1), (2303, -1), (-1, -1), (3327, -1),
+        (-1, 255),
+    ];
+    let offset = 1e10 - 1.0;
+    let pts: Vec<Point> = raw
+        .iter()
+        .map(|&(x, y)| Point::new(offset + x as f64, offset + y as f64))
+        .collect();
+    let rec = auto(pts).unwrap();
+    assert_eq!(rec.stats.input_points, 52);
+    assert_eq!(
+        rec.stats.outlier_points
+            + rec
+                .components
+                .segments
+                .iter()
+                .map(|s| s.points)
+                .sum::<usize>(),
+        52
+    );
+}
+
+#[test]
+fn tight_clusters_push_the_automatic_depth_to_its_maximum_within_the_bound() {
+    // 7-point clusters 10⁻⁷ wide in a unit box: the 6-NN spacing is 10⁻⁷, so d0 is clamped to
+    // the largest automatic d (4096) and the scan bins its largest grids.
+    let pts: Vec<Point> = (0..60)
+        .flat_map(|c| {
+            let (x, y) = ((c * 37 % 60) as f64 / 60.0, (c * 11 % 60) as f64 / 60.0);
+            (0..7).map(move |k| Point::new(x + k as f64 * 1e-8, y + (k % 2) as f64 * 1e-8))
+        })
+        .collect();
+    let rec = auto(pts).unwrap();
+    let choice = rec.depth_choice.as_ref().unwrap();
+    assert_eq!(choice.d0, recurve::stages::density::DEPTH_RANGE.1);
+    assert_eq!(rec.stats.input_points, 420);
+}
