@@ -174,7 +174,7 @@ fn reconstruct(a: ReconstructArgs) -> Result<()> {
     params.corners.extend_ends = !a.no_end_extension;
     if a.verbose {
         // Before the run only the point count is known; the grid term follows with the result.
-        let e = recurve::limits::estimate(pts.len(), 0);
+        let e = recurve::limits::estimate(pts.len(), 0, 0);
         eprintln!(
             "recurve: {}: {} points read; estimated {:.0} MiB and {:.1} s before the grid",
             a.input.display(),

@@ -25,6 +25,10 @@ pub const BYTES_PER_POINT: f64 = 240.0;
 pub const BYTES_PER_CELL: f64 = 20.0;
 /// Seconds for 10⁶ points with automatic `d` (the `bench speed` table: 6.98 s).
 pub const SECONDS_PER_MEGAPOINT: f64 = 7.0;
+/// Seconds per grid cell binned and segmented: 420 points in 60 tight clusters drive the
+/// automatic `d` to 4096, and the density scan's grids (4.5·10⁷ cells in all) took 2.75 s of
+/// CPU time (`tests/degenerate.rs`, `tight_clusters_…`): 61 ns per cell.
+pub const SECONDS_PER_CELL: f64 = 6e-8;
 /// Growth exponent of the run time with the point count (the `bench speed` table's fit from
 /// 10⁴ points up: 1.32).
 pub const TIME_EXPONENT: f64 = 1.32;
@@ -34,8 +38,12 @@ pub const TIME_EXPONENT: f64 = 1.32;
 pub struct ResourceEstimate {
     /// Input points.
     pub points: usize,
-    /// Grid cells of the chosen `d` (padding included).
+    /// Cells of the largest grid binned (padding included): the chosen `d`'s or, with an
+    /// automatic `d`, possibly a finer one of the density scan.
     pub cells: usize,
+    /// Grid cells binned in all: the density scan's grids (when `d` is automatic) and the
+    /// chosen one.
+    pub scanned_cells: usize,
     /// Estimated peak memory in bytes.
     pub bytes: f64,
     /// Estimated wall time in seconds (single thread, automatic `d`; a model of the
@@ -43,14 +51,18 @@ pub struct ResourceEstimate {
     pub seconds: f64,
 }
 
-/// The estimate for `points` input points on a grid of `cells` cells.
-pub fn estimate(points: usize, cells: usize) -> ResourceEstimate {
+/// The estimate for `points` input points whose largest grid has `cells` cells, with
+/// `scanned_cells` cells binned in all (at least `cells`).
+pub fn estimate(points: usize, cells: usize, scanned_cells: usize) -> ResourceEstimate {
     let n = points as f64;
+    let scanned_cells = scanned_cells.max(cells);
     ResourceEstimate {
         points,
         cells,
+        scanned_cells,
         bytes: n * BYTES_PER_POINT + cells as f64 * BYTES_PER_CELL,
-        seconds: SECONDS_PER_MEGAPOINT * (n / 1e6).powf(TIME_EXPONENT),
+        seconds: SECONDS_PER_MEGAPOINT * (n / 1e6).powf(TIME_EXPONENT)
+            + SECONDS_PER_CELL * scanned_cells as f64,
     }
 }
 
@@ -72,18 +84,19 @@ mod tests {
 
     #[test]
     fn estimate_grows_with_points_and_cells() {
-        let a = estimate(1_000_000, 0);
+        let a = estimate(1_000_000, 0, 0);
         assert!((a.seconds - SECONDS_PER_MEGAPOINT).abs() < 1e-9);
         assert_eq!(a.bytes, 1e6 * BYTES_PER_POINT);
-        let b = estimate(1_000_000, 1 << 20);
-        assert!(b.bytes > a.bytes);
-        assert!(estimate(4_000_000, 0).seconds > 4.0 * a.seconds);
+        let b = estimate(1_000_000, 1 << 20, 0);
+        assert!(b.bytes > a.bytes && b.seconds > a.seconds);
+        assert_eq!(b.scanned_cells, 1 << 20);
+        assert!(estimate(4_000_000, 0, 0).seconds > 4.0 * a.seconds);
     }
 
     #[test]
     fn the_default_limits_fit_the_documented_budget() {
         let g = GridParams::default();
-        let e = estimate(g.max_points, g.max_cells);
+        let e = estimate(g.max_points, g.max_cells, g.max_cells);
         assert!(e.bytes < 10.0 * (1u64 << 30) as f64, "{}", e.bytes);
         assert!(check_points(g.max_points, &g).is_ok());
         assert!(matches!(

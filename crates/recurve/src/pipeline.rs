@@ -328,8 +328,16 @@ impl Pipeline {
         };
         lap(&mut t.density);
 
-        let (nx, ny) = grid::dimensions(depth, normalized.extent, p.grid.max_cells)?;
-        let estimate = limits::estimate(points.len(), nx * ny);
+        let cells_of =
+            |d| grid::dimensions(d, normalized.extent, p.grid.max_cells).map(|(nx, ny)| nx * ny);
+        let cells = cells_of(depth)?;
+        let scan: Vec<usize> = depth_choice
+            .iter()
+            .flat_map(|c| &c.scan)
+            .map(|e| cells_of(e.depth).unwrap_or(0))
+            .collect();
+        let largest = scan.iter().copied().fold(cells, usize::max);
+        let estimate = limits::estimate(points.len(), largest, scan.iter().sum::<usize>() + cells);
         let grid = grid::build(
             &normalized.points,
             normalized.extent,
