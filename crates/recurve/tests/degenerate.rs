@@ -373,3 +373,29 @@ fn tight_clusters_push_the_automatic_depth_to_its_maximum_within_the_bound() {
     assert_eq!(choice.d0, recurve::stages::density::DEPTH_RANGE.1);
     assert_eq!(rec.stats.input_points, 420);
 }
+
+/// Found by the `pipeline` fuzz target on 2026-12-15 (artifact
+/// `timeout-fcb16f52d569dcd1cd12c4fdb4b41801ef8d33c1`, libFuzzer timeout after 27 s): the same
+/// family as `fuzz_timeout_coincident_points_far_from_the_origin`, 45 points (22 distinct)
+/// 10¹⁰ from the origin; the scan bins grids up to 4096 cells a side. Natively 2.3 s of CPU.
+#[test]
+fn fuzz_timeout_near_duplicates_drive_the_scan_to_its_finest_grids() {
+    #[rustfmt::skip]
+    let raw: [(i16, i16); 45] = [
+        (10240, 124), (4096, 39), (-19968, 10043), (209, -7896), (9991, -1), (-1, -1), (-1, -1),
+        (-4, -1), (-1, -1), (-1, -513), (-1, 24575), (24415, 24415), (24415, 24415), (24415,
+        24415), (24415, 24415), (24415, 24415), (24415, 24415), (24415, 24415), (24415, 24415),
+        (24415, 24415), (24415, 24415), (24415, 24415), (24415, 24415), (24415, 24415), (24415,
+        24415), (24415, 24415), (24415, 24415), (24415, 24415), (24415, 24415), (24415, 24415),
+        (24415, -161), (-1, -23809), (0, -9600), (200, 31784), (203, 10000), (0, 3506), (-11993,
+        -9728), (2017, 39), (-7718, 9991), (-94, -1), (-1, -1), (2303, -256), (-1, -1), (-1,
+        -1), (-1, 255),
+    ];
+    let offset = 1e10 - 1.0;
+    let pts: Vec<Point> = raw
+        .iter()
+        .map(|&(x, y)| Point::new(offset + x as f64, offset + y as f64))
+        .collect();
+    let rec = auto(pts).unwrap();
+    assert_eq!(rec.stats.input_points, 45);
+}
