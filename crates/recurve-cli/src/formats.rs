@@ -36,6 +36,9 @@ pub struct InputArgs {
     /// Image input: light pixels are the foreground (default: dark pixels, ink on paper).
     #[arg(long)]
     pub invert: bool,
+    /// Refuse more points than this (set from `--max-points`, not a flag of its own).
+    #[arg(skip)]
+    pub max_points: Option<usize>,
 }
 
 /// Reads a point file ('-' = standard input, text unless `--input-format` says otherwise);
@@ -63,6 +66,7 @@ pub fn read_cloud(path: &Path, a: &InputArgs, want_z: bool) -> Result<Cloud> {
     });
     let mut opts = ReadOptions::default();
     opts.columns = a.columns.clone();
+    opts.max_points = a.max_points;
     opts.image.threshold = a.threshold;
     opts.image.invert = a.invert;
     let cloud = io::read_cloud(&bytes, &name, format, &opts, want_z)?;

@@ -119,6 +119,12 @@ pub(crate) struct PipelineArgs {
     /// Skip open-end extension (Stage 10b; not in the paper).
     #[arg(long)]
     pub no_end_extension: bool,
+    /// Refuse inputs with more points than this (checked while reading).
+    #[arg(long, default_value_t = recurve::GridParams::DEFAULT_MAX_POINTS)]
+    pub max_points: usize,
+    /// Refuse grids with more cells than this (checked before the grid is allocated).
+    #[arg(long, default_value_t = recurve::GridParams::DEFAULT_MAX_CELLS)]
+    pub max_cells: usize,
 }
 
 impl PipelineArgs {
@@ -126,7 +132,9 @@ impl PipelineArgs {
     pub(crate) fn params(&self) -> Params {
         let mut params = Params::default()
             .with_xi(self.xi)
-            .with_iterations(self.iterations);
+            .with_iterations(self.iterations)
+            .with_max_points(self.max_points)
+            .with_max_cells(self.max_cells);
         if let Some(d) = self.depth {
             params = params.with_depth(d);
         }
@@ -217,7 +225,18 @@ pub(crate) fn init_threads(n: Option<usize>) -> Result<()> {
 fn reconstruct(a: ReconstructArgs) -> Result<()> {
     init_threads(a.threads)?;
     use recurve::io::{Layer, OutputFormat};
-    let pts = formats::read_points(&a.input, &a.read)?;
+    let mut read = a.read.clone();
+    read.max_points = Some(a.pipeline.max_points);
+    let pts = formats::read_points(&a.input, &read)?;
+    // Before the run only the point count is known; the grid term follows with the result.
+    let e = recurve::limits::estimate(pts.len(), 0, 0);
+    tracing::info!(
+        "{}: {} points read; estimated {:.0} MiB and {:.1} s before the grid",
+        a.input.display(),
+        pts.len(),
+        e.bytes / (1u64 << 20) as f64,
+        e.seconds
+    );
     if a.format.is_some() && a.output.len() > 1 {
         bail!(
             "--format applies to a single output file; name each output's format by its extension"
@@ -234,6 +253,22 @@ fn reconstruct(a: ReconstructArgs) -> Result<()> {
     let rec = Pipeline::new(a.pipeline.params())
         .run(&pts)
         .with_context(|| format!("reconstructing {}", a.input.display()))?;
+    {
+        let (e, s) = (&rec.stats.estimate, &rec.stats);
+        tracing::info!(
+            "{}: {} points, grid {} x {}: estimated {:.0} MiB, {:.1} s; \
+             {} outlier points dropped; {} curves in {:.2} s",
+            a.input.display(),
+            e.points,
+            s.grid_nx,
+            s.grid_ny,
+            e.bytes / (1u64 << 20) as f64,
+            e.seconds,
+            s.outlier_points,
+            s.curves,
+            s.seconds.total
+        );
+    }
     if let Some(dir) = &a.stages {
         stages_io::write_stages(&rec, dir)?;
     }

@@ -172,7 +172,9 @@ pub fn slice_cloud(
 /// Runs `recurve slice`.
 pub fn run(a: SliceArgs, quiet: bool) -> Result<()> {
     crate::init_threads(a.threads)?;
-    let cloud = formats::read_cloud(&a.cloud, &a.read, true)?;
+    let mut read = a.read.clone();
+    read.max_points = Some(a.pipeline.max_points);
+    let cloud = formats::read_cloud(&a.cloud, &read, true)?;
     if !cloud.has_z {
         tracing::warn!(
             "{}: the format has no third coordinate; every point is at height 0",

@@ -27,7 +27,7 @@
 //! ```
 //!
 //! Layout: [`geom`] (points, polylines, graphs), [`stages`] (one module per pipeline stage),
-//! [`Pipeline`] and [`Reconstruction`], [`metrics`] (the reference scorer's metrics), [`io`]
+//! [`Pipeline`] and [`Reconstruction`], [`limits`] (resource bounds), [`metrics`] (the reference scorer's metrics), [`io`]
 //! (file formats), [`synth`] (synthetic benchmark cases).
 //!
 //! Cargo features (all off by default; the `recurve` CLI turns them all on) add the readers
@@ -40,6 +40,7 @@
 pub mod error;
 pub mod geom;
 pub mod io;
+pub mod limits;
 pub mod metrics;
 pub mod params;
 pub mod pipeline;
@@ -50,6 +51,7 @@ mod test_util;
 
 pub use error::{Error, InvariantError, Result};
 pub use geom::{BBox, Graph, Point, Polyline};
+pub use limits::ResourceEstimate;
 pub use params::{
     FeatureParams, GridParams, MuMode, Params, PartitionParams, ProjectionParams, PruneParams,
     SegmentParams, SkeletonParams, SmoothParams,

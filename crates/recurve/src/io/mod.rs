@@ -95,6 +95,9 @@ impl InputFormat {
 pub struct ReadOptions {
     /// Text column selection (`None`: x, y[, z] in the first columns).
     pub columns: Option<Vec<usize>>,
+    /// More points than this are refused with [`Error::TooManyPoints`](crate::Error) (text:
+    /// as soon as the count passes it, before the rest is parsed). `None`: no limit.
+    pub max_points: Option<usize>,
     /// Image thresholding.
     #[cfg(feature = "image")]
     pub image: image::ImageOptions,
@@ -129,7 +132,27 @@ impl Cloud {
 }
 
 /// Reads the points of a file in `format`; `want_z` selects three text columns instead of two.
+/// More than [`ReadOptions::max_points`] points are an [`Error::TooManyPoints`](crate::Error)
+/// naming the file.
 pub fn read_cloud(
+    bytes: &[u8],
+    name: &str,
+    format: InputFormat,
+    opts: &ReadOptions,
+    want_z: bool,
+) -> Result<Cloud> {
+    let cloud = read_any(bytes, name, format, opts, want_z)?;
+    match opts.max_points {
+        Some(limit) if cloud.points.len() > limit => Err(crate::Error::TooManyPoints {
+            found: cloud.points.len(),
+            limit,
+        }
+        .in_file(name)),
+        _ => Ok(cloud),
+    }
+}
+
+fn read_any(
     bytes: &[u8],
     name: &str,
     format: InputFormat,
@@ -143,7 +166,9 @@ pub fn read_cloud(
                 None if want_z => xy::TextOptions::DEFAULT_COLUMNS_3D.to_vec(),
                 None => xy::TextOptions::DEFAULT_COLUMNS_2D.to_vec(),
             };
-            let t = xy::read_text(bytes, name, &xy::TextOptions::with_columns(&columns))?;
+            let mut text_opts = xy::TextOptions::with_columns(&columns);
+            text_opts.max_rows = opts.max_points.unwrap_or(usize::MAX);
+            let t = xy::read_text(bytes, name, &text_opts)?;
             Ok(Cloud {
                 points: t.points3(),
                 has_z: t.width >= 3,

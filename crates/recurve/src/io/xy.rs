@@ -18,6 +18,9 @@ pub struct TextOptions {
     /// Zero-based column indices of x, y (and z, for 3D readers), in that order.
     /// Default: `[0, 1]` (`[0, 1, 2]` when a third coordinate is wanted).
     pub columns: Vec<usize>,
+    /// More rows than this are refused with [`Error::TooManyPoints`] as soon as the count
+    /// passes it (default: no limit).
+    pub max_rows: usize,
 }
 
 impl TextOptions {
@@ -30,6 +33,7 @@ impl TextOptions {
     pub fn with_columns(columns: &[usize]) -> Self {
         TextOptions {
             columns: columns.to_vec(),
+            max_rows: usize::MAX,
         }
     }
 }
@@ -105,56 +109,129 @@ enum Line {
 /// Parses delimited text into the selected columns. Errors are [`Error::Parse`] with the
 /// 1-based line number: a missing column, a field that is not a number, a NaN or infinity.
 pub fn parse_table(bytes: &[u8], opts: &TextOptions) -> Result<Table> {
-    let width = opts.columns.len();
-    if width == 0 {
-        return Err(Error::InvalidParam {
-            name: "columns",
-            message: "select at least one column".into(),
-        });
-    }
-    let max_col = opts.columns.iter().copied().max().unwrap_or(0);
-    // slot[c] = position of column c in the output row.
-    let mut slot = vec![usize::MAX; max_col + 1];
-    for (k, &c) in opts.columns.iter().enumerate() {
-        if slot[c] != usize::MAX {
+    let mut parser = TableParser::new(opts, opts.max_rows, bytes.len() / 16)?;
+    parser.feed(bytes)?;
+    Ok(parser.table)
+}
+
+/// The incremental parser behind [`parse_table`] and [`read_points`]: fed whole lines, in
+/// order, any number at a time.
+struct TableParser {
+    table: Table,
+    /// `slot[c]` = position of column `c` in the output row.
+    slot: Vec<usize>,
+    max_col: usize,
+    row: Vec<f64>,
+    line_no: usize,
+    seen_data: bool,
+    max_rows: usize,
+}
+
+impl TableParser {
+    fn new(opts: &TextOptions, max_rows: usize, capacity: usize) -> Result<Self> {
+        let width = opts.columns.len();
+        if width == 0 {
             return Err(Error::InvalidParam {
                 name: "columns",
-                message: format!("column {c} selected twice"),
+                message: "select at least one column".into(),
             });
         }
-        slot[c] = k;
+        let max_col = opts.columns.iter().copied().max().unwrap_or(0);
+        let mut slot = vec![usize::MAX; max_col + 1];
+        for (k, &c) in opts.columns.iter().enumerate() {
+            if slot[c] != usize::MAX {
+                return Err(Error::InvalidParam {
+                    name: "columns",
+                    message: format!("column {c} selected twice"),
+                });
+            }
+            slot[c] = k;
+        }
+        Ok(TableParser {
+            table: Table {
+                values: Vec::with_capacity(capacity),
+                width,
+                ..Table::default()
+            },
+            slot,
+            max_col,
+            row: vec![0.0; width],
+            line_no: 0,
+            seen_data: false,
+            max_rows,
+        })
     }
-    let mut table = Table {
-        values: Vec::with_capacity(bytes.len() / 16),
-        width,
-        ..Table::default()
-    };
-    let mut row = vec![0.0; width];
-    let mut start = 0;
-    let mut line_no = 0;
-    let mut seen_data = false;
-    while start < bytes.len() {
-        let end = memchr::memchr(b'\n', &bytes[start..]).map_or(bytes.len(), |k| start + k);
-        let line = &bytes[start..end];
-        start = end + 1;
-        line_no += 1;
-        match parse_line(line, line_no, &slot, max_col, &mut row)? {
-            Line::Skipped => table.skipped_lines += 1,
-            Line::Row => {
-                seen_data = true;
-                table.values.extend_from_slice(&row);
-            }
-            Line::NotNumeric(text) if !seen_data && table.header.is_none() => {
-                seen_data = true;
-                table.header = Some(text);
-            }
-            Line::NotNumeric(_) => {
-                // Re-parse to produce the precise error for this line.
-                return Err(not_a_number(line, line_no, &slot, max_col));
+
+    /// Parses `bytes`, whole lines (the last one may lack its newline only at the end of the
+    /// input).
+    fn feed(&mut self, bytes: &[u8]) -> Result<()> {
+        let mut start = 0;
+        while start < bytes.len() {
+            let end = memchr::memchr(b'\n', &bytes[start..]).map_or(bytes.len(), |k| start + k);
+            let line = &bytes[start..end];
+            start = end + 1;
+            self.line_no += 1;
+            match parse_line(line, self.line_no, &self.slot, self.max_col, &mut self.row)? {
+                Line::Skipped => self.table.skipped_lines += 1,
+                Line::Row => {
+                    if self.table.rows() == self.max_rows {
+                        return Err(Error::TooManyPoints {
+                            found: self.max_rows.saturating_add(1),
+                            limit: self.max_rows,
+                        });
+                    }
+                    self.seen_data = true;
+                    self.table.values.extend_from_slice(&self.row);
+                }
+                Line::NotNumeric(text)
+                    if !self.seen_data && self.table.header.is_none() && is_text(line) =>
+                {
+                    self.seen_data = true;
+                    self.table.header = Some(text);
+                }
+                Line::NotNumeric(_) => {
+                    // Re-parse to produce the precise error for this line.
+                    return Err(not_a_number(line, self.line_no, &self.slot, self.max_col));
+                }
             }
         }
+        Ok(())
     }
-    Ok(table)
+}
+
+/// A header must be text: UTF-8 without control characters (a binary file's first bytes are
+/// not a header).
+fn is_text(line: &[u8]) -> bool {
+    std::str::from_utf8(line).is_ok() && !line.iter().any(|&b| b < 0x20 && b != b'\t' && b != b'\r')
+}
+
+/// Reads point text (x and y in the first two columns, as [`parse_points`]) from `reader` in
+/// blocks, so that memory holds the points and one block, never the whole input; more than
+/// `max_points` points are refused with [`Error::TooManyPoints`] as soon as the count passes
+/// the limit, before the rest is read. A read failure is an [`Error::Parse`] naming the line
+/// it happened on.
+pub fn read_points(mut reader: impl std::io::Read, max_points: usize) -> Result<Vec<Point>> {
+    const BLOCK: usize = 1 << 20;
+    let mut parser = TableParser::new(&TextOptions::default(), max_points, 0)?;
+    let mut buf: Vec<u8> = Vec::with_capacity(BLOCK);
+    let mut chunk = vec![0u8; BLOCK];
+    loop {
+        let n = reader.read(&mut chunk).map_err(|e| Error::Parse {
+            line: parser.line_no + 1,
+            message: format!("read failed: {e}"),
+        })?;
+        if n == 0 {
+            parser.feed(&buf)?;
+            break;
+        }
+        buf.extend_from_slice(&chunk[..n]);
+        // Feed the complete lines; keep the partial last one for the next block.
+        if let Some(last) = memchr::memrchr(b'\n', &buf) {
+            parser.feed(&buf[..last])?;
+            buf.drain(..=last);
+        }
+    }
+    Ok(parser.table.points())
 }
 
 fn coord_name(k: usize) -> String {
