@@ -2,7 +2,7 @@
 //!
 //! Invariants beyond "no panic": every point read is finite; there are no more points than
 //! non-empty lines; an error names a line that exists; the in-memory and the streaming reader
-//! agree on valid UTF-8; a limit is honoured exactly.
+//! agree; a limit is honoured exactly.
 
 #![no_main]
 
@@ -23,21 +23,15 @@ fuzz_target!(|data: &[u8]| {
         }
         Err(e) => panic!("unexpected error kind: {e}"),
     }
+    // The streaming reader runs the same parser over 1 MiB blocks: it must agree exactly,
+    // UTF-8 or not.
     let streamed = xy::read_points(data, usize::MAX);
-    if std::str::from_utf8(data).is_ok() {
-        match (&whole, &streamed) {
-            (Ok(a), Ok(b)) => assert_eq!(a, b, "readers disagree"),
-            (Err(Error::Parse { line: a, .. }), Err(Error::Parse { line: b, .. })) => {
-                assert_eq!(a, b, "readers name different lines")
-            }
-            (a, b) => panic!("readers disagree: {a:?} vs {b:?}"),
+    match (&whole, &streamed) {
+        (Ok(a), Ok(b)) => assert_eq!(a, b, "readers disagree"),
+        (Err(Error::Parse { line: a, .. }), Err(Error::Parse { line: b, .. })) => {
+            assert_eq!(a, b, "readers name different lines")
         }
-    } else if let Err(Error::Parse { line, .. }) = &streamed {
-        assert!(*line >= 1 && *line <= lines, "line {line} of {lines}");
-    } else {
-        // Only the lines before the first invalid one are read; they may parse, but then the
-        // invalid line must be reported.
-        panic!("streaming reader accepted non-UTF-8 input: {streamed:?}");
+        (a, b) => panic!("readers disagree: {a:?} vs {b:?}"),
     }
     // A limit below the count refuses; at or above it changes nothing.
     if let Ok(pts) = &streamed {

@@ -226,8 +226,10 @@ pub fn read_points(mut reader: impl std::io::Read, max_points: usize) -> Result<
         }
         buf.extend_from_slice(&chunk[..n]);
         // Feed the complete lines; keep the partial last one for the next block.
+        // (Including the last newline: without it, an empty line just before it would be lost
+        // and later line numbers shifted; found by the `xy_reader` fuzz target.)
         if let Some(last) = memchr::memrchr(b'\n', &buf) {
-            parser.feed(&buf[..last])?;
+            parser.feed(&buf[..=last])?;
             buf.drain(..=last);
         }
     }
@@ -367,6 +369,48 @@ pub fn read_text(bytes: &[u8], name: &str, opts: &TextOptions) -> Result<Table> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn streaming_reader_counts_an_empty_line_before_a_block_end() {
+        // Regression, found by the `xy_reader` fuzz target on 2026-12-15 (artifact
+        // crash-d921c605…): the streaming reader dropped the empty line 3 and named line 3
+        // for the error on line 4.
+        let data = b"# c\r\n2 5\n\n-1e300\t1e\0\0 S 1z";
+        let whole = parse_points_bytes(data);
+        let streamed = read_points(&data[..], usize::MAX);
+        assert!(
+            matches!(whole, Err(Error::Parse { line: 4, .. })),
+            "{whole:?}"
+        );
+        assert!(
+            matches!(streamed, Err(Error::Parse { line: 4, .. })),
+            "{streamed:?}"
+        );
+        // Across block boundaries too: the same text split at every position by a reader
+        // that returns one byte at a time.
+        struct Trickle<'a>(&'a [u8]);
+        impl std::io::Read for Trickle<'_> {
+            fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+                match (self.0.split_first(), out.first_mut()) {
+                    (Some((&b, rest)), Some(o)) => {
+                        *o = b;
+                        self.0 = rest;
+                        Ok(1)
+                    }
+                    _ => Ok(0),
+                }
+            }
+        }
+        let text = b"1 2\n\n# x\n3 4\n\n\n5 6";
+        assert_eq!(
+            read_points(Trickle(text), usize::MAX).unwrap(),
+            parse_points_bytes(text).unwrap()
+        );
+        assert!(matches!(
+            read_points(Trickle(b"1 2\n\n\nx y\n"), usize::MAX),
+            Err(Error::Parse { line: 4, .. })
+        ));
+    }
 
     #[test]
     fn accepts_separators_comments_and_extra_columns() {
