@@ -56,11 +56,8 @@ fuzz_target!(|data: &[u8]| {
                 panic!("output invariant: {e}");
             }
             let again = pipeline.run(&pts).expect("the second run of an accepted input");
-            let json = |r: &recurve::Reconstruction| {
-                let mut r = r.clone();
-                r.stats.seconds = Default::default();
-                recurve::io::json::to_json(&r)
-            };
+            // The default document leaves out the wall times, the only part that varies.
+            let json = |r: &recurve::Reconstruction| recurve::io::json::to_json(r, false);
             assert_eq!(json(&rec), json(&again), "not deterministic");
         }
         Err(Error::Internal(m)) => panic!("internal error: {m}"),

@@ -5,7 +5,8 @@
 //! must round-trip within 1e-9 relative.
 //!
 //! Without ezdxf/shapely the Python checks print a skip message, unless
-//! `RECURVE_REQUIRE_THIRD_PARTY=1` (set by `.ci/run`), which makes them fail.
+//! `RECURVE_REQUIRE_THIRD_PARTY=1` (set by `scripts/test`, with `RECURVE_PYTHON` the venv's
+//! Python), which makes them fail.
 
 mod common;
 

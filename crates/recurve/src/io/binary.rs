@@ -59,11 +59,37 @@ pub fn write_f64_pairs(points: &[[f64; 2]]) -> Vec<u8> {
         .collect()
 }
 
+/// Rejects `.npy` headers that are not the flat dict numpy writes (`{'descr': '<f8',
+/// 'fortran_order': False, 'shape': (N, 2), }`): at most one `{…}` and one `(…)`, no other
+/// brackets. Found by the `readers` fuzz target (2026-12-15): npyz's literal parser
+/// backtracks exponentially on nested brackets, and a 329-byte header with a run of `{` took
+/// over 10 s.
+fn check_npy_header(bytes: &[u8]) -> std::result::Result<(), String> {
+    // Magic (6), version (2), header length: 2 bytes in version 1, 4 in versions 2 and 3.
+    let (len, start) = match bytes.get(6) {
+        Some(1) if bytes.len() >= 10 => {
+            (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10usize)
+        }
+        Some(2 | 3) if bytes.len() >= 12 => (
+            u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+            12,
+        ),
+        _ => return Ok(()), // not a header npyz accepts anyway; it reports the error
+    };
+    let header = &bytes[start..bytes.len().min(start.saturating_add(len))];
+    let count = |c: u8| header.iter().filter(|&&b| b == c).count();
+    if count(b'{') > 1 || count(b'(') > 1 || count(b'[') > 0 || header.len() > 4096 {
+        return Err("bad header: not the dict numpy writes (nested or oversized)".into());
+    }
+    Ok(())
+}
+
 /// Reads a NumPy `.npy` array of shape `(N, 2)` or `(N, 3)` (x, y[, z]), `float32` or
 /// `float64`, C order.
 pub fn read_npy(bytes: &[u8], name: &str) -> Result<Vec<[f64; 3]>> {
     let inner = || -> Result<Vec<[f64; 3]>> {
         let bad = |m: String| Error::format("npy", m);
+        check_npy_header(bytes).map_err(bad)?;
         let file = npyz::NpyFile::new(bytes).map_err(|e| bad(format!("bad header: {e}")))?;
         let shape = file.shape().to_vec();
         let (n, width) = match shape[..] {
@@ -122,6 +148,18 @@ pub fn read_npy(bytes: &[u8], name: &str) -> Result<Vec<[f64; 3]>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn nested_npy_header_is_refused_quickly() {
+        // Regression, found by the `readers` fuzz target on 2026-12-15 (artifact
+        // timeout-da1cb608…, kept in tests/data/fuzz): a 329-byte header whose shape is a run
+        // of `{` made npyz's literal parser backtrack for over 10 s.
+        let data = include_bytes!("../../tests/data/fuzz/npy-nested-header.bin");
+        // The first byte selected the format in the fuzz target; the rest is the file.
+        let e = read_npy(&data[1..], "nested.npy").unwrap_err();
+        assert!(e.to_string().contains("nested.npy"), "{e}");
+        assert!(e.to_string().contains("header"), "{e}");
+    }
 
     fn npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
         let mut header =
