@@ -9,6 +9,9 @@ use std::io::Cursor;
 /// allocate before the data runs out.
 const CHUNK_POINTS: u64 = 1 << 16;
 
+/// Most LAZ points a byte of the file may hold (an upper bound for the header check).
+const LAZ_POINTS_PER_BYTE: u64 = 64;
+
 /// Reads the points of a LAS or LAZ file.
 pub fn read_las(bytes: &[u8], name: &str) -> Result<Vec<[f64; 3]>> {
     let inner = || -> Result<Vec<[f64; 3]>> {
@@ -16,6 +19,26 @@ pub fn read_las(bytes: &[u8], name: &str) -> Result<Vec<[f64; 3]>> {
         let mut reader = Reader::new(Cursor::new(bytes.to_vec()))
             .map_err(|e| bad(format!("bad header: {e}")))?;
         let total = reader.header().number_of_points();
+        // Every point takes at least a byte of the file (a record of `len` bytes uncompressed;
+        // LAZ compresses, so allow a generous factor): a header claiming more, or records of
+        // zero bytes, would otherwise make the reader produce points without consuming any
+        // (found by the `readers` fuzz target: 386 bytes grew to 4 GB of points).
+        let format = reader.header().point_format();
+        let record = u64::from(format.len());
+        if record == 0 {
+            return Err(bad("point records of zero bytes".into()));
+        }
+        let most = if format.is_compressed {
+            (bytes.len() as u64).saturating_mul(LAZ_POINTS_PER_BYTE)
+        } else {
+            bytes.len() as u64 / record
+        };
+        if total > most {
+            return Err(bad(format!(
+                "the header claims {total} points but a file of {} bytes holds at most {most}",
+                bytes.len()
+            )));
+        }
         let mut out = Vec::new();
         let mut chunk = reader
             .read_points(0)
@@ -26,6 +49,12 @@ pub fn read_las(bytes: &[u8], name: &str) -> Result<Vec<[f64; 3]>> {
                 .map_err(|e| bad(format!("reading point {} of {total}: {e}", out.len() + 1)))?;
             if n == 0 {
                 break;
+            }
+            if out.len() as u64 + n > most {
+                return Err(bad(format!(
+                    "more than {most} points in a file of {} bytes",
+                    bytes.len()
+                )));
             }
             for p in chunk.points() {
                 let p = p.map_err(|e| bad(format!("point {}: {e}", out.len())))?;
@@ -107,6 +136,15 @@ pub(crate) mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_header_claiming_more_points_than_the_file_holds_is_refused() {
+        // Regression, found by the `readers` fuzz target on 2026-12-15 (artifact oom-d6a313…,
+        // kept in tests/data/fuzz): 386 bytes made the reader produce 4 GB of points.
+        let data = include_bytes!("../../tests/data/fuzz/las-huge-count.bin");
+        let e = read_las(&data[1..], "huge.las").unwrap_err();
+        assert!(e.to_string().contains("huge.las"), "{e}");
     }
 
     #[test]

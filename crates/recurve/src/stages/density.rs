@@ -85,6 +85,11 @@ const KNN_SAMPLE: usize = 100_000;
 const SCAN_STEPS: (i32, i32) = (-8, 4);
 /// Hole criterion of step 3 (ALGORITHM.md §2).
 const MAX_HOLE_FRACTION: f64 = 0.01;
+/// Scales with more than this many cells per point (and more than [`SCAN_MIN_CELL_CAP`]
+/// cells) are not measured (the coarsest scale always is).
+const SCAN_CELLS_PER_POINT: usize = 1024;
+/// See [`SCAN_CELLS_PER_POINT`].
+const SCAN_MIN_CELL_CAP: usize = 1 << 16;
 /// Above `d0`, the scan stops after the first scale with more than this fraction of filled
 /// pin-hole cells (ten times the acceptance bound).
 const STOP_HOLE_FRACTION: f64 = 0.1;
@@ -158,12 +163,20 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
     // STOP_HOLE_FRACTION: finer grids only break it more, and each costs more).
     let mut scan: Vec<ScanEntry> = Vec::new();
     let mut last = 0;
+    // Grids far finer than the points can fill are never chosen (nearly every cell is empty)
+    // but cost their cells: a few dozen nearly coincident points put d0 at 4096 (found by the
+    // `pipeline` fuzz target, seconds per input). Scales with more cells than this are skipped.
+    let cell_cap = (SCAN_CELLS_PER_POINT * points.len()).max(SCAN_MIN_CELL_CAP);
     for k in SCAN_STEPS.0..=SCAN_STEPS.1 {
         let d = scale(k);
         if d == last {
             continue;
         }
         last = d;
+        let cells = (d as f64 * extent.x).ceil() * (d as f64 * extent.y).ceil();
+        if cells > cell_cap as f64 && !scan.is_empty() {
+            break;
+        }
         let Some(e) = measure(d) else { break };
         // Finer than d0 (cells smaller than the sampling spacing), pin-holes only multiply:
         // stop at the first scale where the band has broken up. (Not below d0: there the gaps
