@@ -27,6 +27,10 @@
 //! noise) puts `d0` so fine that `d0·1.25⁻⁸` still has pin-holes, and the fixed range made `d`
 //! grow with the point count (d = 532 at 4M points), and the cost with it.
 //!
+//! Scales with more than 1024 cells per point are skipped: nearly all their cells are empty,
+//! so they are never chosen, and a few dozen nearly coincident points (d0 = 4096) made the
+//! scan measure thirteen grids of up to 16M cells (found by fuzzing).
+//!
 //! Deviation from ALGORITHM.md §2: its plateau rule (the longest run of equal segment counts)
 //! picked merged curves whenever the merged run was longest (e.g. a glyph 'R' with 1 % noise
 //! merged at d ≤ 33 and separated at 41–64); the signal rule does not depend on counts.
