@@ -19,8 +19,8 @@ fn tmp(name: &str) -> PathBuf {
     d.join(name)
 }
 
-/// Runs `recurve reconstruct` with `extra` arguments on a bundled case; the parsed output.
-fn reconstruct_json(name: &str, extra: &[&str], out: &str) -> serde_json::Value {
+/// Runs `recurve reconstruct` with `extra` arguments on a bundled case; the output's bytes.
+fn reconstruct_bytes(name: &str, extra: &[&str], out: &str) -> Vec<u8> {
     let out = tmp(out);
     let st = bin()
         .arg("reconstruct")
@@ -31,7 +31,12 @@ fn reconstruct_json(name: &str, extra: &[&str], out: &str) -> serde_json::Value 
         .status()
         .unwrap();
     assert!(st.success());
-    serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap()
+    std::fs::read(&out).unwrap()
+}
+
+/// [`reconstruct_bytes`], parsed.
+fn reconstruct_json(name: &str, extra: &[&str], out: &str) -> serde_json::Value {
+    serde_json::from_slice(&reconstruct_bytes(name, extra, out)).unwrap()
 }
 
 #[test]
@@ -177,16 +182,8 @@ fn output_is_byte_identical_across_runs_and_thread_counts() {
     for name in ["glyph-dejavusans-R_n1_o0", "hershey-futural-T_n1_o0"] {
         let mut outputs = Vec::new();
         for (run, threads) in ["1", "2", "2", "1"].iter().enumerate() {
-            let out = tmp(&format!("det-{name}-{run}.json"));
-            let st = bin()
-                .args(["reconstruct", "--threads", threads])
-                .arg(case(name, "points.xy"))
-                .arg("-o")
-                .arg(&out)
-                .status()
-                .unwrap();
-            assert!(st.success());
-            outputs.push(std::fs::read(&out).unwrap());
+            let out = format!("det-{name}-{run}.json");
+            outputs.push(reconstruct_bytes(name, &["--threads", threads], &out));
         }
         assert!(outputs[0].len() > 1000);
         for (k, o) in outputs.iter().enumerate().skip(1) {

@@ -375,8 +375,8 @@ impl<'a> PointIndex<'a> {
         (i0, i1, j0, j1)
     }
 
-    /// Calls `f(index, point)` for every kept point strictly within `r` of `q`.
-    pub fn for_each_near_indexed(&self, q: Point, r: f64, mut f: impl FnMut(usize, Point)) {
+    /// Calls `f` for every kept point strictly within `r` of `q`.
+    pub fn for_each_near(&self, q: Point, r: f64, mut f: impl FnMut(Point)) {
         let g = self.grid;
         let (i0, i1, j0, j1) = self.cell_range(q, r);
         let r2 = r * r;
@@ -389,16 +389,11 @@ impl<'a> PointIndex<'a> {
                 for &pi in g.points_in(c) {
                     let p = self.points[pi as usize];
                     if p.dist2(q) < r2 {
-                        f(pi as usize, p);
+                        f(p);
                     }
                 }
             }
         }
-    }
-
-    /// Calls `f` for every kept point strictly within `r` of `q`.
-    pub fn for_each_near(&self, q: Point, r: f64, mut f: impl FnMut(Point)) {
-        self.for_each_near_indexed(q, r, |_, p| f(p));
     }
 
     /// Count and moments about `q` of the kept points strictly within `r` of `q` (the same
