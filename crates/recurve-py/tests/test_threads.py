@@ -20,20 +20,32 @@ def slices():
 
 
 def test_python_threads_run_during_a_reconstruction(slices):
-    """With the GIL held, the main thread would stand still for the whole reconstruction."""
+    """With the GIL held, the main thread would stand still for a whole call.
+
+    Nothing here depends on how fast the machine is: the worker repeats the call until half a
+    second has passed, and the main thread's longest stall is compared with the shortest call
+    (a held GIL would make some stall at least that long)."""
+    calls = []
+
+    def work():
+        start = time.perf_counter()
+        while time.perf_counter() - start < 0.5:
+            t0 = time.perf_counter()
+            recurve.reconstruct(slices[0])
+            calls.append(time.perf_counter() - t0)
+
     ticks = []
-    worker = threading.Thread(target=recurve.reconstruct, args=(slices[0],))
+    worker = threading.Thread(target=work)
     t0 = time.perf_counter()
     worker.start()
     while worker.is_alive():
         ticks.append(time.perf_counter())
         time.sleep(0.001)
     worker.join()
-    duration = time.perf_counter() - t0
     longest_stall = max(b - a for a, b in zip([t0] + ticks, ticks + [time.perf_counter()]))
-    assert duration > 0.1, "the input is too small to show anything"
-    assert len(ticks) > 20
-    assert longest_stall < 0.5 * duration, (longest_stall, duration)
+    shortest_call = min(calls)
+    assert shortest_call > 0.01, "the input is too small to show anything"
+    assert longest_stall < 0.5 * shortest_call, (longest_stall, shortest_call, len(calls))
 
 
 def test_calls_in_two_threads_overlap(slices):
