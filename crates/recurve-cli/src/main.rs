@@ -96,6 +96,11 @@ struct ReconstructArgs {
     /// always gives byte-identical output.
     #[arg(long)]
     timings: bool,
+    /// Print the estimates made from the data (spacing, gaps, background, noise width) and the
+    /// parameters chosen from them, in words, to standard error; the same values are in the
+    /// output's `params`.
+    #[arg(long)]
+    explain: bool,
 }
 
 /// The pipeline's parameters, as flags (shared by `reconstruct` and `slice`).
@@ -268,6 +273,9 @@ fn reconstruct(a: ReconstructArgs) -> Result<()> {
             s.curves,
             s.seconds.total
         );
+    }
+    if a.explain {
+        eprint!("{}: {}", a.input.display(), rec.explain());
     }
     if let Some(dir) = &a.stages {
         stages_io::write_stages(&rec, dir)?;

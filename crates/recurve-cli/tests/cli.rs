@@ -204,3 +204,44 @@ fn timings_only_on_request() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--threads"));
 }
+
+#[test]
+fn explain_prints_the_estimates_and_the_choices_that_the_output_records() {
+    let out = tmp("explain.json");
+    let run = bin()
+        .args(["reconstruct", "--explain"])
+        .arg(case("ellipse_n1_o0", "points.xy"))
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    let text = String::from_utf8(run.stderr).unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let p = &v["params"];
+    let depth = p["depth"].as_u64().unwrap();
+    assert!(
+        text.contains(&format!("d = {depth} cells per side")),
+        "{text}"
+    );
+    let tau = p["tau"].as_f64().unwrap();
+    assert!(text.contains(&format!("τ = {tau} cells")), "{text}");
+    for key in ["spacing", "gap", "noise_width"] {
+        assert!(p["estimates"][key].as_f64().unwrap() > 0.0, "{key}: {p}");
+    }
+    // No outliers in this case.
+    assert_eq!(p["estimates"]["background_density"], 0.0);
+    assert_eq!(p["depth_rule"], "finest_stable");
+    // The spacing printed is the recorded one, in input units.
+    let spacing = p["estimates"]["spacing"].as_f64().unwrap() * p["unit"].as_f64().unwrap();
+    assert!(text.contains(&format!("{spacing:.4}")), "{text}");
+    // Without the flag, nothing of it on standard error.
+    let quiet = bin()
+        .arg("reconstruct")
+        .arg(case("ellipse_n1_o0", "points.xy"))
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!String::from_utf8_lossy(&quiet.stderr).contains("estimates"));
+}

@@ -76,8 +76,14 @@ fn library_error(e: impl std::fmt::Display) -> PyErr {
 }
 
 /// One reconstruction's curves as `(points, closed)` pairs, with the used parameters and the
-/// statistics as JSON texts (the `params` and `stats` of `recurve reconstruct`'s output).
-type Reconstructed<'py> = (Vec<(Bound<'py, PyArray2<f64>>, bool)>, String, String);
+/// statistics as JSON texts (the `params` and `stats` of `recurve reconstruct`'s output) and
+/// the estimates and choices in words (`--explain`).
+type Reconstructed<'py> = (
+    Vec<(Bound<'py, PyArray2<f64>>, bool)>,
+    String,
+    String,
+    String,
+);
 
 /// Reconstructs curves from an `(N, 2)` float array; the parameters are the CLI's (`None`
 /// = derived from the data). The GIL is released while the pipeline runs.
@@ -105,12 +111,13 @@ fn reconstruct<'py>(
     }
     params.corners.restore_corners = corners;
     params.corners.extend_ends = end_extension;
-    let (curves, used, stats) = py
+    let (curves, used, stats, explanation) = py
         .detach(move || -> recurve::Result<_> {
             let rec = Pipeline::new(params).run(&pts)?;
             let used = serde_json::to_string(&rec.params);
             let stats = serde_json::to_string(&rec.stats);
-            Ok((rec.curves, used, stats))
+            let explanation = rec.explain();
+            Ok((rec.curves, used, stats, explanation))
         })
         .map_err(library_error)?;
     let curves = pairs_of(py, &curves);
@@ -119,6 +126,7 @@ fn reconstruct<'py>(
         curves,
         used.map_err(library_error)?,
         stats.map_err(library_error)?,
+        explanation,
     ))
 }
 

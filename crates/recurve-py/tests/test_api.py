@@ -45,6 +45,11 @@ def test_params_and_stats_are_on_the_result(star):
     assert auto.params["depth_auto"] is True
     assert auto.params["xi"] == recurve.DEFAULT_XI
     assert auto.params["iterations"] == recurve.DEFAULT_ITERATIONS
+    # The estimates and their explanation (`--explain`) come with the result.
+    assert auto.params["depth_rule"] == "finest_stable"
+    assert auto.params["estimates"]["spacing"] > 0
+    assert f"d = {auto.params['depth']} cells per side" in auto.explanation
+    assert "as given" in curves.explanation
 
 
 def test_corner_and_end_switches_reach_the_library(star):

@@ -4,7 +4,7 @@
 
 use divan::Bencher;
 use recurve::stages::{
-    boundary, components, density, grid, medial_axis, normalize, partition, prune, smooth,
+    boundary, components, density, estimate, grid, medial_axis, normalize, partition, prune, smooth,
 };
 use recurve::synth::{self, Outliers, Sampling, Shape, SynthParams};
 use recurve::{Params, Pipeline, Point};
@@ -50,7 +50,10 @@ fn density_scan(b: Bencher, n: usize) {
     let pts = input(n);
     let norm = normalize::normalize(&pts).expect("normalizes");
     let p = Params::default();
-    b.bench(|| density::choose_depth(&norm.points, norm.extent, &p));
+    b.bench(|| {
+        let est = estimate::estimate(&norm.points, norm.extent);
+        density::choose_depth(&norm.points, norm.extent, &p, &est)
+    });
 }
 
 /// Stages 2–8 at the automatically chosen depth.
@@ -59,8 +62,9 @@ fn grid_to_partition(b: Bencher, n: usize) {
     let pts = input(n);
     let norm = normalize::normalize(&pts).expect("normalizes");
     let p = Params::default();
-    let d = density::choose_depth(&norm.points, norm.extent, &p).depth;
-    let bg = components::background_density(&norm.points, norm.extent);
+    let est = estimate::estimate(&norm.points, norm.extent);
+    let d = density::choose_depth(&norm.points, norm.extent, &p, &est).depth;
+    let bg = est.background_density;
     b.bench(|| {
         let g = grid::build(&norm.points, norm.extent, d, p.grid.max_cells).expect("grid");
         let c = components::segment_with(&g, &p, bg);

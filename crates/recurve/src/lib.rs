@@ -38,6 +38,7 @@
 #![deny(rustdoc::broken_intra_doc_links)]
 
 pub mod error;
+mod explain;
 pub mod geom;
 pub mod io;
 pub mod limits;

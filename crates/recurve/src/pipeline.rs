@@ -7,7 +7,8 @@ use crate::limits::{self, ResourceEstimate};
 use crate::params::Params;
 use crate::stages::boundary::{self, Boundaries};
 use crate::stages::components::{self, Components};
-use crate::stages::density::{self, DepthChoice};
+use crate::stages::density::{self, DepthChoice, DepthRule};
+use crate::stages::estimate::{self, Estimates};
 use crate::stages::grid::{self, OccupancyGrid};
 use crate::stages::medial_axis::{self, Skeleton};
 use crate::stages::normalize::{self, Normalized};
@@ -39,6 +40,13 @@ pub struct UsedParams {
     pub cell_size: f64,
     /// `true` when `d` was derived from the data.
     pub depth_auto: bool,
+    /// The rule of the density scan that chose `d` (`None` when `d` was given).
+    pub depth_rule: Option<DepthRule>,
+    /// What the data says about itself (unit-box lengths; multiply by
+    /// [`UsedParams::unit`] for input units).
+    pub estimates: Estimates,
+    /// One unit-box length in input units.
+    pub unit: f64,
     /// Every parameter, as given (unset ones as `null`).
     pub all: Params,
 }
@@ -319,10 +327,11 @@ impl Pipeline {
         let normalized = normalize::normalize(points)?;
         lap(&mut t.normalize);
 
+        let mut estimates = estimate::estimate(&normalized.points, normalized.extent);
         let (depth, depth_choice) = match p.grid.depth {
             Some(d) => (d, None),
             None => {
-                let c = density::choose_depth(&normalized.points, normalized.extent, p);
+                let c = density::choose_depth(&normalized.points, normalized.extent, p, &estimates);
                 (c.depth, Some(c))
             }
         };
@@ -346,12 +355,7 @@ impl Pipeline {
         )?;
         lap(&mut t.grid);
 
-        // The density scan already estimated the background; only an explicit d needs it here.
-        let background = match &depth_choice {
-            Some(c) => c.background_density,
-            None => components::background_density(&normalized.points, normalized.extent),
-        };
-        let components = components::segment_with(&grid, p, background);
+        let components = components::segment_with(&grid, p, estimates.background_density);
         let (tau, fill) = (
             components.tau,
             p.segment.fill_holes_below.unwrap_or(components.tau),
@@ -389,7 +393,7 @@ impl Pipeline {
         );
         lap(&mut t.projection);
 
-        let refit_curves = projection::refit(
+        let (refit_curves, noise_width) = projection::refit(
             &initial.curves,
             &initial.radius,
             &index,
@@ -397,6 +401,7 @@ impl Pipeline {
             p.projection.refit_iterations,
         );
         lap(&mut t.refit);
+        estimates.noise_width = noise_width;
 
         let smoothed_curves = normals::smooth_features(&refit_curves, grid.h, &p.feature);
         lap(&mut t.feature);
@@ -447,6 +452,9 @@ impl Pipeline {
             background_rate: components.background_rate,
             cell_size: normalized.transform.inverse_len(grid.h),
             depth_auto: p.grid.depth.is_none(),
+            depth_rule: depth_choice.as_ref().map(|c| c.rule),
+            estimates,
+            unit: normalized.transform.inverse_len(1.0),
             all: p.clone(),
         };
         Ok(Reconstruction {

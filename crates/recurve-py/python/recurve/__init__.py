@@ -147,9 +147,12 @@ class Curves(list):
     * ``params``: the parameters actually used (``depth``, ``tau``, ``xi``, ``iterations``,
       the derived ``min_points``, ``cell_size``, ..., and ``all``: every parameter as given);
     * ``stats``: counts (``input_points``, ``segments_kept``, ``outlier_points``, ...,
-      ``curves``) and ``seconds``, the wall time of each stage.
+      ``curves``) and ``seconds``, the wall time of each stage;
+    * ``explanation``: the estimates made from the data (``params["estimates"]``: spacing,
+      gaps, background, noise width) and the parameters chosen from them, in words (what
+      ``recurve reconstruct --explain`` prints).
 
-    These are the ``params`` and ``stats`` of ``recurve reconstruct``'s JSON output.
+    ``params`` and ``stats`` are those of ``recurve reconstruct``'s JSON output.
     """
 
     def __init__(
@@ -157,10 +160,12 @@ class Curves(list):
         curves: Iterable[Curve] = (),
         params: Optional[dict] = None,
         stats: Optional[dict] = None,
+        explanation: str = "",
     ) -> None:
         super().__init__(curves)
         self.params: dict = params if params is not None else {}
         self.stats: dict = stats if stats is not None else {}
+        self.explanation: str = explanation
 
     def __repr__(self) -> str:
         return f"Curves({list.__repr__(self)})"
@@ -213,7 +218,7 @@ def reconstruct(
     for name, value in (("depth", depth), ("iterations", iterations)):
         if value is not None and int(value) < 0:
             raise RecurveError(f"invalid parameter {name}: must not be negative, got {value}")
-    raw, params, stats = _recurve.reconstruct(
+    raw, params, stats, explanation = _recurve.reconstruct(
         arr,
         None if depth is None else int(depth),
         None if tau is None else float(tau),
@@ -223,7 +228,7 @@ def reconstruct(
         bool(end_extension),
     )
     return Curves(
-        (_curve(p, c) for p, c in raw), json.loads(params), json.loads(stats)
+        (_curve(p, c) for p, c in raw), json.loads(params), json.loads(stats), explanation
     )
 
 

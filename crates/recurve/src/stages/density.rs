@@ -5,7 +5,7 @@
 //! the corrected `κ·diag/d_avg` overshoots on noise-free data. We follow ALGORITHM.md §2:
 //!
 //! 1. `d0 = round(1 / median(distance to the 6th nearest neighbour))` in unit-box units, over a
-//!    deterministic subsample of at most 10⁵ points (the crate's k-d tree, see `geom`).
+//!    deterministic subsample of at most 10⁵ points ([`super::estimate`]).
 //! 2. Scan a geometric series `d0·1.25^k`: for every `d`, segment the grid with its τ and hole
 //!    filling and cell threshold and measure the *signal points* (points in kept segments minus
 //!    the background expected in their cells) and the small enclosed holes.
@@ -35,13 +35,11 @@
 //! picked merged curves whenever the merged run was longest (e.g. a glyph 'R' with 1 % noise
 //! merged at d ≤ 33 and separated at 41–64); the signal rule does not depend on counts.
 //!
-//! Cost: the k-NN pass plus one O(N + G) count per scale (no point buckets).
+//! Cost: one O(N + G) count per scale (no point buckets); the k-NN pass is [`super::estimate`]'s.
 
-use rayon::prelude::*;
-
-use crate::geom::kdtree::{KdTree, K_MAX};
 use crate::geom::Point;
 use crate::params::Params;
+use crate::stages::estimate::Estimates;
 use crate::stages::{components, grid};
 
 /// What the density scan measured and chose.
@@ -55,9 +53,40 @@ pub struct DepthChoice {
     pub scan: Vec<ScanEntry>,
     /// The chosen `d`.
     pub depth: usize,
+    /// Which rule chose it.
+    pub rule: DepthRule,
     /// Background (outlier) density used by the scan, points per unit area (see
     /// [`components::background_density`]); the pipeline reuses it.
     pub background_density: f64,
+}
+
+/// The rule of the scan that chose `d` (module doc, step 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DepthRule {
+    /// The finest scale with a solid band, most of the signal and a stable segment count.
+    FinestStable,
+    /// No scale passed: the coarsest scale no finer than `d0` with the most signal.
+    MostSignal,
+    /// Nothing measurable (no scale had a segment): `d0` itself.
+    Initial,
+}
+
+impl DepthRule {
+    /// The rule in words, for `--explain`.
+    pub fn describe(self) -> &'static str {
+        match self {
+            DepthRule::FinestStable => {
+                "the finest scale whose band is solid (under 1 % filled pin-holes), keeps 90 % of \
+                 the signal points and has as many large segments as the next finer scale"
+            }
+            DepthRule::MostSignal => {
+                "no scale passed every test; the scale no finer than d0 that keeps the most \
+                 signal points"
+            }
+            DepthRule::Initial => "no scale had a segment; the initial estimate d0",
+        }
+    }
 }
 
 /// One scale of the density scan.
@@ -83,8 +112,6 @@ const LARGE_SEGMENT_TAUS: f64 = 2.0;
 const MIN_SIGNAL_RETAINED: f64 = 0.9;
 /// Smallest and largest automatic `d`.
 pub const DEPTH_RANGE: (usize, usize) = (4, 4096);
-/// Points used for the k-NN statistic at most.
-const KNN_SAMPLE: usize = 100_000;
 /// Scales tried below and above `d0` (factor 1.25 each).
 const SCAN_STEPS: (i32, i32) = (-8, 4);
 /// Hole criterion of step 3 (ALGORITHM.md §2).
@@ -98,43 +125,22 @@ const SCAN_MIN_CELL_CAP: usize = 1 << 16;
 /// pin-hole cells (ten times the acceptance bound).
 const STOP_HOLE_FRACTION: f64 = 0.1;
 
-/// Median distance to the `k`-th nearest neighbour over a deterministic subsample.
-pub fn knn_median(points: &[Point], k: usize) -> f64 {
-    let n = points.len();
-    if n <= k {
-        return 0.0;
-    }
-    let tree = KdTree::new(points.iter().map(|p| (p.x, p.y)));
-    let step = n.div_ceil(KNN_SAMPLE).max(1);
-    let mut d: Vec<f64> = (0..n)
-        .into_par_iter()
-        .step_by(step)
-        .with_min_len(256)
-        .map(|i| {
-            let p = points[i];
-            let mut buf = [(0.0f64, 0usize); K_MAX];
-            let got = tree.nearest(p.x, p.y, &mut buf[..(k + 1).min(K_MAX)]);
-            if got == 0 {
-                0.0
-            } else {
-                buf[got - 1].0.sqrt()
-            }
-        })
-        .collect();
-    d.sort_by(f64::total_cmp);
-    d[d.len() / 2]
-}
-
-/// Chooses `d` for unit-box `points` of the given extent.
-pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthChoice {
-    let med = knn_median(points, 6);
+/// Chooses `d` for unit-box `points` of the given extent, from the sampling estimates `est`
+/// ([`estimate::estimate`] of the same points).
+pub fn choose_depth(
+    points: &[Point],
+    extent: Point,
+    params: &Params,
+    est: &Estimates,
+) -> DepthChoice {
+    let med = est.knn6_median;
     let clamp = |d: f64| (d.round() as usize).clamp(DEPTH_RANGE.0, DEPTH_RANGE.1);
     let d0 = if med > 0.0 {
         clamp(1.0 / med)
     } else {
         DEPTH_RANGE.1 / 4
     };
-    let background = components::background_density(points, extent);
+    let background = est.background_density;
     let measure = |d: usize| -> Option<ScanEntry> {
         let g = grid::build_counts(points, extent, d, params.grid.max_cells).ok()?;
         let c = components::segment_with(&g, params, background);
@@ -223,7 +229,7 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
         .filter(|e| e.depth <= d0)
         .map(|e| e.signal_points)
         .fold(0.0, f64::max);
-    let depth = (0..scan.len())
+    let stable = (0..scan.len())
         .rev()
         .find(|&k| {
             let e = &scan[k];
@@ -234,18 +240,20 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
                     .get(k + 1)
                     .is_some_and(|n| n.large_segments == e.large_segments)
         })
-        .map(|k| scan[k].depth)
+        .map(|k| (scan[k].depth, DepthRule::FinestStable));
+    let (depth, rule) = stable
         .or_else(|| {
             scan.iter()
                 .find(|e| e.depth <= d0 && e.signal_points >= best_signal)
-                .map(|e| e.depth)
+                .map(|e| (e.depth, DepthRule::MostSignal))
         })
-        .unwrap_or(d0);
+        .unwrap_or((d0, DepthRule::Initial));
     DepthChoice {
         knn6_median: med,
         d0,
         scan,
         depth,
+        rule,
         background_density: background,
     }
 }
@@ -268,12 +276,19 @@ mod tests {
             .collect()
     }
 
+    /// [`choose_depth`] with default parameters for points in the unit square.
+    fn choose_in_unit_box(pts: &[Point]) -> DepthChoice {
+        let ext = Point::new(1.0, 1.0);
+        let est = crate::stages::estimate::estimate(pts, ext);
+        choose_depth(pts, ext, &Params::default(), &est)
+    }
+
     #[test]
     fn dense_noisy_band_gets_a_solid_grid_and_the_scan_stops_early() {
         // 1M points with 4 % noise: d0 (from the 6-NN distance) is far finer than any grid on
         // which the band is solid ...
         let pts = noisy_circle(1_000_000, 0.04);
-        let c = choose_depth(&pts, Point::new(1.0, 1.0), &Params::default());
+        let c = choose_in_unit_box(&pts);
         let chosen = c.scan.iter().find(|e| e.depth == c.depth).unwrap();
         assert!(chosen.hole_fraction < MAX_HOLE_FRACTION, "{c:?}");
         assert!(c.depth < c.d0 / 2, "{c:?}");
@@ -299,7 +314,7 @@ mod tests {
                 Point::new(0.5 + 0.35 * t.cos(), 0.5 + 0.35 * t.sin())
             })
             .collect();
-        let c = choose_depth(&pts, Point::new(1.0, 1.0), &Params::default());
+        let c = choose_in_unit_box(&pts);
         let coarsest = c.scan.first().unwrap().depth;
         assert!(coarsest >= (c.d0 as f64 * 1.25f64.powi(SCAN_STEPS.0)).round() as usize - 1);
         assert!(c.depth >= DEPTH_RANGE.0 * 2, "{c:?}");

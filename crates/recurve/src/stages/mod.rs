@@ -7,6 +7,7 @@ pub mod boundary;
 pub mod components;
 pub mod corners;
 pub mod density;
+pub mod estimate;
 pub mod grid;
 pub mod medial_axis;
 pub mod normalize;

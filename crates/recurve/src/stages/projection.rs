@@ -547,7 +547,8 @@ pub fn project(
 /// inscribed circle, and then, `iterations` times, moves every vertex along its normal to the
 /// mean normal offset of the points within `ρ = clamp(2.5·σ̂, 1.5h, r_i)` of it (a window that
 /// resolves features larger than the noise, never wider than the inscribed circle).
-/// Junction vertices are left to Stage 10. Updates are simultaneous.
+/// Junction vertices are left to Stage 10. Updates are simultaneous. Returns the curves and
+/// `σ̂` (`None` when no vertex had 3 points around it; the curves are then unchanged).
 ///
 /// Measured on the shared cases: median Hausdorff of the low-noise group 0.0095 → 0.0079,
 /// corner recall 0.479 → 0.496; it costs up to 0.002 of the diagonal on some noise-free cases
@@ -559,10 +560,10 @@ pub fn refit(
     index: &PointIndex,
     h: f64,
     iterations: usize,
-) -> CurveSet {
+) -> (CurveSet, Option<f64>) {
     let mut pos = set.vertices.clone();
-    if iterations == 0 || set.curves.is_empty() {
-        return set.clone();
+    if set.curves.is_empty() {
+        return (set.clone(), None);
     }
     let inc = set.incidence();
     let tasks: Vec<(usize, usize)> = set
@@ -585,7 +586,7 @@ pub fn refit(
         })
         .collect();
     if rms.is_empty() {
-        return set.clone();
+        return (set.clone(), None);
     }
     rms.sort_by(f64::total_cmp);
     let sigma = rms[rms.len() / 2];
@@ -615,10 +616,11 @@ pub fn refit(
         }
         pos = next;
     }
-    CurveSet {
+    let curves = CurveSet {
         vertices: pos,
         curves: set.curves.clone(),
-    }
+    };
+    (curves, Some(sigma))
 }
 
 /// Window radius of the refit, in estimated noise widths.

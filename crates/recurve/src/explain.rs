@@ -1,0 +1,165 @@
+//! [`Reconstruction::explain`]: the estimates and the parameters chosen from them, in words
+//! (`recurve reconstruct --explain`, and `Result.explain()` in Python). Every figure printed is
+//! also in the output's `params` (`params.estimates`, `params.depth_rule`, …).
+
+use crate::params::{FeatureParams, PruneParams};
+use crate::pipeline::Reconstruction;
+use std::fmt::Write;
+
+impl Reconstruction {
+    /// The estimates and the chosen parameters, in words; lengths in input units.
+    pub fn explain(&self) -> String {
+        let p = &self.params;
+        let e = &p.estimates;
+        let u = p.unit;
+        let len = |x: f64| format!("{:.4}", x * u);
+        let mut s = String::new();
+        // Writing to a String cannot fail.
+        let mut line = |text: String| {
+            let _ = writeln!(s, "{text}");
+        };
+        line(format!(
+            "estimates from {} points (lengths in input units; cell = {}):",
+            e.points,
+            len(1.0 / p.depth as f64)
+        ));
+        let kept = e.sampled as f64 * (1.0 - e.isolated_fraction);
+        line(format!(
+            "  sampling spacing  {}  median distance to the nearest neighbour over {kept:.0} \
+             sampled points that are not isolated",
+            len(e.spacing)
+        ));
+        line(format!(
+            "  widest gap        {}  {:.0} % of those points have their 2nd neighbour closer",
+            len(e.gap),
+            100.0 * crate::stages::estimate::GAP_QUANTILE
+        ));
+        line(format!(
+            "  background        {:.1} outliers expected in the box ({:.1} % of the input); \
+             {:.1} % of the sampled points are isolated",
+            e.expected_outliers,
+            100.0 * e.expected_outliers / e.points.max(1) as f64,
+            100.0 * e.isolated_fraction
+        ));
+        match e.noise_width {
+            Some(w) => line(format!(
+                "  noise width       {}  RMS distance of the points from the initial curves \
+                 ({:.2} cells)",
+                len(w),
+                w * p.depth as f64
+            )),
+            None => line("  noise width       unknown (no curve had 3 points around it)".into()),
+        }
+        line("parameters:".into());
+        let depth_why = match (&self.depth_choice, p.depth_rule) {
+            (Some(c), Some(rule)) => {
+                let (lo, hi) = c.scan.iter().fold((usize::MAX, 0), |(a, b), x| {
+                    (a.min(x.depth), b.max(x.depth))
+                });
+                format!(
+                    "from d0 = {} (1 / median 6th-neighbour distance {}), {} scales tried \
+                     ({lo}..{hi}): {}",
+                    c.d0,
+                    len(c.knn6_median),
+                    c.scan.len(),
+                    rule.describe()
+                )
+            }
+            _ => "as given".into(),
+        };
+        line(format!(
+            "  d = {} cells per side (cell {} = {:.1} spacings), {depth_why}",
+            p.depth,
+            len(1.0 / p.depth as f64),
+            if e.spacing > 0.0 {
+                1.0 / (p.depth as f64 * e.spacing)
+            } else {
+                f64::NAN
+            }
+        ));
+        let tau_why = if p.all.segment.min_cells.is_some() {
+            "as given".to_string()
+        } else {
+            format!(
+                "max({}, round({}·d))",
+                crate::params::SegmentParams::MIN_TAU,
+                crate::params::SegmentParams::DEFAULT_TAU_RATIO
+            )
+        };
+        line(format!(
+            "  τ = {} cells: smaller segments are outliers ({tau_why}); {} segments kept, {} \
+             removed",
+            p.tau, self.stats.segments_kept, self.stats.segments_removed
+        ));
+        line(format!(
+            "  min points per cell = {}: a cell with fewer is empty (background rate {:.3} \
+             points per cell); enclosed holes under {} cells filled",
+            p.min_points, p.background_rate, p.fill_holes_below
+        ));
+        let default = |given: bool| if given { "default" } else { "as given" };
+        line(format!(
+            "  ξ = {} cells ({}): shorter skeleton branches are pruned ({}; in cells, so it \
+             follows d)",
+            p.xi,
+            len(p.xi / p.depth as f64),
+            default(p.xi == PruneParams::DEFAULT_BRANCH_LENGTH)
+        ));
+        line(format!(
+            "  n = {} bilateral normal-filter passes ({})",
+            p.iterations,
+            default(p.iterations == FeatureParams::DEFAULT_NORMAL_ITERATIONS)
+        ));
+        let closed = self.curves.iter().filter(|c| c.closed).count();
+        line(format!(
+            "result: {} curves ({closed} closed); {} points ({:.1} %) discarded as outliers",
+            self.curves.len(),
+            self.stats.outlier_points,
+            100.0 * self.stats.outlier_points as f64 / self.stats.input_points.max(1) as f64
+        ));
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::synth::{self, Outliers, Shape, SynthParams};
+    use crate::{Params, Pipeline};
+
+    #[test]
+    fn explain_names_every_estimate_and_parameter() {
+        let case = synth::generate(&SynthParams {
+            n: 2000,
+            noise: 0.005,
+            outliers: Outliers::Count(200),
+            ..SynthParams::new(Shape::Ellipse)
+        })
+        .unwrap();
+        let rec = Pipeline::new(Params::default()).run(&case.points).unwrap();
+        let text = rec.explain();
+        for word in [
+            "sampling spacing",
+            "widest gap",
+            "background",
+            "noise width",
+            "d = ",
+            "τ = ",
+            "ξ = ",
+            "n = ",
+            "min points per cell",
+        ] {
+            assert!(text.contains(word), "{word} missing from:\n{text}");
+        }
+        assert!(
+            text.contains(&format!("d = {} cells", rec.params.depth)),
+            "{text}"
+        );
+        assert!(rec.params.estimates.noise_width.is_some());
+        // The chosen rule is named; an explicit d says so.
+        assert!(text.contains("scales tried"), "{text}");
+        let given = Pipeline::new(Params::default().with_depth(30))
+            .run(&case.points)
+            .unwrap();
+        assert!(given.explain().contains("d = 30 cells"));
+        assert!(given.explain().contains("as given"));
+    }
+}
