@@ -358,6 +358,7 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>) -> Result<()> {
         "normalize",
         "density",
         "grid",
+        "bridge",
         "components",
         "boundary",
         "smooth",

@@ -5,6 +5,7 @@ use crate::render::{palette, Figure, Panel, Shape, Style, Xy};
 use crate::stages_io::{get, FILES};
 use anyhow::Result;
 use recurve::stages::boundary::Boundaries;
+use recurve::stages::bridge::Bridges;
 use recurve::stages::components::Components;
 use recurve::stages::medial_axis::Skeleton;
 use recurve::stages::normalize::Transform;
@@ -104,16 +105,19 @@ pub fn figure(
         let initial: InitialCurves = get(dir, FILES[8])?;
         let fin: CurveSet = get(dir, FILES[9])?;
         let refit: CurveSet = get(dir, FILES[11])?;
+        // Older stage directories have no bridges file.
+        let bridges: Bridges = get(dir, FILES[12]).unwrap_or_default();
         let cell = t.inverse_len(grid.h);
         let origin = xy(t.inverse(grid.vertex_pos(0.0, 0.0)));
 
         panels.push(Panel::new(format!("input: {} points", pts.len())).layer(s.clone(), st));
 
         let mut p = Panel::new(format!(
-            "grid d={} + segments ({} kept, {} removed)",
+            "grid d={} + segments ({} kept, {} removed), {} links",
             grid.depth,
             comps.segments.len(),
-            comps.removed_segments
+            comps.removed_segments,
+            bridges.links.len()
         ));
         let occupied: Vec<[i64; 2]> = (0..grid.counts.len())
             .filter(|&c| grid.counts[c] > 0 && comps.labels[c] == 0)
@@ -143,6 +147,15 @@ pub fn figure(
                     palette::curve_color(seg.id as usize - 1),
                     150,
                 )),
+            );
+        }
+        for &(a, b) in &bridges.links {
+            p.push(
+                Shape::Polyline {
+                    points: vec![xy(t.inverse(a)), xy(t.inverse(b))],
+                    closed: false,
+                },
+                Style::line([160, 0, 0, 255], 1.5),
             );
         }
         panels.push(p);

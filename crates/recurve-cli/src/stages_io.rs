@@ -7,7 +7,7 @@ use serde::de::DeserializeOwned;
 use std::path::Path;
 
 /// File names, in pipeline order.
-pub const FILES: [&str; 12] = [
+pub const FILES: [&str; 13] = [
     "01-normalize.json",
     "02-grid.json",
     "03-segments.json",
@@ -20,6 +20,7 @@ pub const FILES: [&str; 12] = [
     "10-final-curves.json",
     "11-curves.json",
     "09b-refit-curves.json",
+    "02b-bridges.json",
 ];
 
 fn put<T: serde::Serialize>(dir: &Path, name: &str, value: &T) -> Result<()> {
@@ -52,6 +53,7 @@ pub fn write_stages(rec: &Reconstruction, dir: &Path) -> Result<()> {
     put(dir, FILES[9], &rec.refined_curves)?;
     put(dir, FILES[10], &rec.curves)?;
     put(dir, FILES[11], &rec.refit_curves)?;
+    put(dir, FILES[12], &rec.bridges)?;
     Ok(())
 }
 

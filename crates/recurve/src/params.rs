@@ -308,6 +308,9 @@ impl Default for FeatureParams {
 pub struct Params {
     /// Stage 2.
     pub grid: GridParams,
+    /// Stage 2b (linking sampling gaps; not in the paper).
+    #[serde(default)]
+    pub bridge: crate::stages::bridge::BridgeParams,
     /// Stage 3.
     pub segment: SegmentParams,
     /// Stage 5.

@@ -6,6 +6,7 @@ use crate::geom::{Point, Polyline};
 use crate::limits::{self, ResourceEstimate};
 use crate::params::Params;
 use crate::stages::boundary::{self, Boundaries};
+use crate::stages::bridge::{self, Bridges};
 use crate::stages::components::{self, Components};
 use crate::stages::density::{self, DepthChoice, DepthRule};
 use crate::stages::estimate::{self, Estimates};
@@ -56,10 +57,13 @@ pub struct UsedParams {
 pub struct StageTimes {
     /// Stage 1.
     pub normalize: f64,
-    /// Automatic `d` (0 when `d` was given).
+    /// The estimates ([`estimate`]) and the automatic `d` (only the estimates when `d` was
+    /// given).
     pub density: f64,
     /// Stage 2.
     pub grid: f64,
+    /// Stage 2b.
+    pub bridge: f64,
     /// Stage 3.
     pub components: f64,
     /// Stage 4.
@@ -97,6 +101,8 @@ pub struct Stats {
     pub grid_ny: usize,
     /// Occupied cells.
     pub occupied_cells: usize,
+    /// Sampling gaps linked (Stage 2b).
+    pub links: usize,
     /// Segments kept.
     pub segments_kept: usize,
     /// Segments removed as outliers.
@@ -144,6 +150,8 @@ pub struct Reconstruction {
     pub normalized: Normalized,
     /// Stage 2.
     pub grid: OccupancyGrid,
+    /// Stage 2b.
+    pub bridges: Bridges,
     /// Stage 3.
     pub components: Components,
     /// Stage 4.
@@ -355,7 +363,11 @@ impl Pipeline {
         )?;
         lap(&mut t.grid);
 
-        let components = components::segment_with(&grid, p, estimates.background_density);
+        let bridges = bridge::bridge(&normalized.points, &grid, &estimates, &p.bridge);
+        lap(&mut t.bridge);
+
+        let components =
+            components::segment_with_links(&grid, p, estimates.background_density, &bridges.cells);
         let (tau, fill) = (
             components.tau,
             p.segment.fill_holes_below.unwrap_or(components.tau),
@@ -399,6 +411,7 @@ impl Pipeline {
             &index,
             grid.h,
             p.projection.refit_iterations,
+            estimates.spacing >= projection::SPARSE_SPACING_CELLS * grid.h,
         );
         lap(&mut t.refit);
         estimates.noise_width = noise_width;
@@ -425,6 +438,7 @@ impl Pipeline {
             grid_nx: grid.nx,
             grid_ny: grid.ny,
             occupied_cells: grid.occupied(),
+            links: bridges.links.len(),
             segments_kept: components.segments.len(),
             segments_removed: components.removed_segments,
             outlier_points: components.removed_points + components.sparse_points,
@@ -462,6 +476,7 @@ impl Pipeline {
             depth_choice,
             normalized,
             grid,
+            bridges,
             components,
             boundaries,
             smoothed,

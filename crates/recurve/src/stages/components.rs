@@ -109,7 +109,8 @@ impl Components {
     }
 }
 
-const N8: [(i64, i64); 8] = [
+/// The 8-neighbourhood offsets.
+pub(crate) const N8: [(i64, i64); 8] = [
     (-1, -1),
     (0, -1),
     (1, -1),
@@ -176,6 +177,17 @@ pub fn segment_with(
     params: &crate::params::Params,
     background: f64,
 ) -> Components {
+    segment_with_links(grid, params, background, &[])
+}
+
+/// [`segment_with`], with the cells of Stage 2b's links ([`crate::stages::bridge`]) valid
+/// whatever their counts.
+pub fn segment_with_links(
+    grid: &OccupancyGrid,
+    params: &crate::params::Params,
+    background: f64,
+    linked: &[u32],
+) -> Components {
     let tau = params.tau_for(grid.depth);
     let fill = params.segment.fill_holes_below.unwrap_or(tau);
     let lambda = background * grid.h * grid.h;
@@ -190,7 +202,7 @@ pub fn segment_with(
     } else {
         tau
     };
-    let mut c = segment(grid, tau, fill, m);
+    let mut c = segment_linked(grid, tau, fill, m, linked);
     c.background_rate = lambda;
     c
 }
@@ -314,9 +326,26 @@ pub fn segment(
     fill_holes_below: f64,
     min_points: u32,
 ) -> Components {
+    segment_linked(grid, tau, fill_holes_below, min_points, &[])
+}
+
+/// [`segment`], with the `linked` cells (row-major indices; Stage 2b) valid whatever their
+/// counts.
+pub fn segment_linked(
+    grid: &OccupancyGrid,
+    tau: f64,
+    fill_holes_below: f64,
+    min_points: u32,
+    linked: &[u32],
+) -> Components {
     let (nx, ny) = (grid.nx, grid.ny);
     let min_points = min_points.max(1);
     let mut valid: Vec<bool> = grid.counts.iter().map(|&c| c >= min_points).collect();
+    for &c in linked {
+        if let Some(v) = valid.get_mut(c as usize) {
+            *v = true;
+        }
+    }
     let sparse_points: usize = (0..nx * ny)
         .filter(|&c| grid.counts[c] > 0 && !valid[c])
         .map(|c| grid.counts[c] as usize)

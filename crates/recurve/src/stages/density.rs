@@ -126,7 +126,7 @@ const SCAN_MIN_CELL_CAP: usize = 1 << 16;
 const STOP_HOLE_FRACTION: f64 = 0.1;
 
 /// Chooses `d` for unit-box `points` of the given extent, from the sampling estimates `est`
-/// ([`estimate::estimate`] of the same points).
+/// ([`super::estimate::estimate`] of the same points).
 pub fn choose_depth(
     points: &[Point],
     extent: Point,

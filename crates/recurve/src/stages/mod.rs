@@ -4,6 +4,7 @@
 //! chains them and keeps every output in a [`crate::Reconstruction`].
 
 pub mod boundary;
+pub mod bridge;
 pub mod components;
 pub mod corners;
 pub mod density;

@@ -547,8 +547,14 @@ pub fn project(
 /// inscribed circle, and then, `iterations` times, moves every vertex along its normal to the
 /// mean normal offset of the points within `ρ = clamp(2.5·σ̂, 1.5h, r_i)` of it (a window that
 /// resolves features larger than the noise, never wider than the inscribed circle).
-/// Junction vertices are left to Stage 10. Updates are simultaneous. Returns the curves and
-/// `σ̂` (`None` when no vertex had 3 points around it; the curves are then unchanged).
+/// Junction vertices are left to Stage 10. Updates are simultaneous. With `sparse` samples
+/// (the pipeline sets it when the median sample spacing is at least [`SPARSE_SPACING_CELLS`]
+/// cells), a window with fewer than 3 points grows by half its radius up to 3 times (issue 4:
+/// the sparse ellipses' curves otherwise stayed on the cell centres, inside the samples; on
+/// dense noisy data the few windows that short are at open ends, where growing them bent the
+/// ends: a 2 %-noise sine went from 0.026 to 0.040).
+/// Returns the curves and `σ̂` (`None` when no vertex had 3 points in its inscribed circle:
+/// the window then starts at its floor).
 ///
 /// Measured on the shared cases: median Hausdorff of the low-noise group 0.0095 → 0.0079,
 /// corner recall 0.479 → 0.496; it costs up to 0.002 of the diagonal on some noise-free cases
@@ -560,6 +566,7 @@ pub fn refit(
     index: &PointIndex,
     h: f64,
     iterations: usize,
+    sparse: bool,
 ) -> (CurveSet, Option<f64>) {
     let mut pos = set.vertices.clone();
     if set.curves.is_empty() {
@@ -585,11 +592,11 @@ pub fn refit(
             (mo.count >= 3).then(|| (mo.along2(n) / mo.count as f64).sqrt())
         })
         .collect();
-    if rms.is_empty() {
-        return (set.clone(), None);
-    }
+    // Sparse samples (fewer than 3 points in any circle) give no noise figure: the window
+    // then starts at its floor and grows as below.
     rms.sort_by(f64::total_cmp);
-    let sigma = rms[rms.len() / 2];
+    let noise = rms.get(rms.len() / 2).copied();
+    let sigma = noise.unwrap_or(0.0);
     for _ in 0..iterations {
         // Simultaneous updates, in parallel; applied in task order (a vertex shared by two
         // curves takes the later curve's update, as a sequential sweep would).
@@ -603,10 +610,18 @@ pub fn refit(
                     return None;
                 }
                 let n = vertex_normal(&pos, &c.verts, c.closed, k)?;
-                let rho = (REFIT_SIGMAS * sigma)
+                let mut rho = (REFIT_SIGMAS * sigma)
                     .max(1.5 * h)
                     .min(radius[v].max(1.5 * h));
-                let mo = index.moments_near(pos[v], rho);
+                let mut mo = index.moments_near(pos[v], rho);
+                // Sparse samples: widen the window until it holds 3.
+                for _ in 0..if sparse { REFIT_GROWTHS } else { 0 } {
+                    if mo.count >= 3 {
+                        break;
+                    }
+                    rho *= REFIT_GROWTH;
+                    mo = index.moments_near(pos[v], rho);
+                }
                 (mo.count >= 3).then(|| (v, pos[v] + n * (mo.sum.dot(n) / mo.count as f64)))
             })
             .collect();
@@ -620,11 +635,20 @@ pub fn refit(
         vertices: pos,
         curves: set.curves.clone(),
     };
-    (curves, Some(sigma))
+    (curves, noise)
 }
+
+/// Samples at least this many cells apart (median nearest-neighbour distance) are sparse for
+/// [`refit`].
+pub const SPARSE_SPACING_CELLS: f64 = 0.5;
 
 /// Window radius of the refit, in estimated noise widths.
 const REFIT_SIGMAS: f64 = 2.5;
+/// A window with fewer than 3 points grows by [`REFIT_GROWTH`] up to this many times (to
+/// 3.4 times its radius): sparse samples, a cell or more apart.
+const REFIT_GROWTHS: usize = 3;
+/// See [`REFIT_GROWTHS`].
+const REFIT_GROWTH: f64 = 1.5;
 
 /// Smallest number of vertices a parallel task takes (a moment query costs about a
 /// microsecond; smaller tasks would cost more to schedule than to run).
