@@ -9,6 +9,10 @@
 //!   times the whole command in a child process (read + parse + every stage + JSON write),
 //!   printing time per stage, points per second, peak memory (the child's `VmHWM`) and the
 //!   growth exponent fitted over the series.
+//! - `recurve bench tune [--cases DIR]` runs `recurve tune` (see [`recurve::tune`]) on every
+//!   case folder with a truth and prints, per case, the default and the tuned Hausdorff, their
+//!   ratio and both parameter sets, then the share of cases within 1.25× of the optimum and the
+//!   median ratio (the targets of issue 4).
 
 use anyhow::{bail, Context, Result};
 use recurve::metrics::{self, CaseInfo};
@@ -33,6 +37,15 @@ enum What {
         /// `anchors.md` with other tools' Hausdorff per case, for a "best other" column.
         #[arg(long)]
         anchors: Option<PathBuf>,
+    },
+    /// Default vs tuned parameters over the benchmark case folders with a truth.
+    Tune {
+        /// Folder of case folders (each with points.xy and truth.json; the others are skipped).
+        #[arg(long)]
+        cases: Option<PathBuf>,
+        /// Rounds of coordinate descent at most, per case.
+        #[arg(long, default_value_t = recurve::tune::TuneOptions::DEFAULT_MAX_ROUNDS)]
+        rounds: usize,
     },
     /// Speed table over synthetic inputs of growing size.
     Speed {
@@ -72,6 +85,7 @@ enum What {
 pub fn run(a: BenchArgs) -> Result<()> {
     match a.what {
         What::Quality { cases, anchors } => quality(cases, anchors),
+        What::Tune { cases, rounds } => tune_bench(cases, rounds),
         What::Speed { sizes, shape } => speed(&sizes, shape),
         What::SpeedOne { input } => speed_one(&input),
         What::Parse { n } => parse_bench(n),
@@ -139,11 +153,54 @@ fn read_anchors(path: &Path) -> Result<std::collections::HashMap<String, f64>> {
     Ok(out)
 }
 
-fn quality(cases: Option<PathBuf>, anchors: Option<PathBuf>) -> Result<()> {
-    let dir = cases.unwrap_or_else(default_cases);
+/// One benchmark case folder, read.
+struct Case {
+    name: String,
+    points: Vec<recurve::Point>,
+    info: CaseInfo,
+    /// `None` without `truth.json`, or when `meta.json` says `"has_truth": false`.
+    truth: Option<metrics::Truth>,
+}
+
+/// The case folders (those with a `points.xy`) of `dir`, sorted by name.
+fn case_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
     if !dir.is_dir() {
         bail!("{}: no such folder of cases", dir.display());
     }
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot list {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("points.xy").is_file())
+        .collect();
+    dirs.sort();
+    Ok(dirs)
+}
+
+/// Reads a case folder as `shared/eval/score.py load_case` does.
+fn load_case(d: &Path) -> Result<Case> {
+    let name = d
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let points = crate::read_points(&d.join("points.xy"))?;
+    let meta = std::fs::read_to_string(d.join("meta.json")).unwrap_or_default();
+    let truth_path = d.join("truth.json");
+    let truth = if metrics::meta_has_truth(&meta) && truth_path.is_file() {
+        Some(crate::read_truth(&truth_path)?)
+    } else {
+        None
+    };
+    Ok(Case {
+        name,
+        points,
+        info: CaseInfo::from_meta_json(&meta),
+        truth,
+    })
+}
+
+fn quality(cases: Option<PathBuf>, anchors: Option<PathBuf>) -> Result<()> {
+    let dir = cases.unwrap_or_else(default_cases);
+    let dirs = case_dirs(&dir)?;
     let anchors = match anchors {
         Some(p) => read_anchors(&p)?,
         None => {
@@ -155,32 +212,14 @@ fn quality(cases: Option<PathBuf>, anchors: Option<PathBuf>) -> Result<()> {
             }
         }
     };
-    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .with_context(|| format!("cannot list {}", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("points.xy").is_file())
-        .collect();
-    dirs.sort();
     let mut rows = Vec::new();
     for d in &dirs {
-        let name = d
-            .file_name()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let pts = crate::read_points(&d.join("points.xy"))?;
-        let meta = std::fs::read_to_string(d.join("meta.json")).unwrap_or_default();
-        let info = CaseInfo::from_meta_json(&meta);
-        let truth = if metrics::meta_has_truth(&meta) {
-            match std::fs::read_to_string(d.join("truth.json")) {
-                Ok(t) => Some(
-                    metrics::load_truth_json(&t)
-                        .with_context(|| format!("{}/truth.json", d.display()))?,
-                ),
-                Err(_) => None,
-            }
-        } else {
-            None
-        };
+        let Case {
+            name,
+            points: pts,
+            info,
+            truth,
+        } = load_case(d)?;
         let t0 = Instant::now();
         let rec = Pipeline::new(Params::default()).run(&pts);
         let seconds = t0.elapsed().as_secs_f64();
@@ -305,6 +344,106 @@ fn quality(cases: Option<PathBuf>, anchors: Option<PathBuf>) -> Result<()> {
     println!("| total_time_s | {:.4} |", times.iter().sum::<f64>());
     println!("| median_time_s | {} |", fmt(median(&mut times)));
     println!("| beats the best other tool | {nb} of {na} |");
+    Ok(())
+}
+
+/// `⟨d, τ, ξ, n⟩` a run used, `-` for a failed run.
+fn paper_params(e: &recurve::tune::Evaluation) -> String {
+    e.used.map_or("-".into(), |u| {
+        format!("{}, {}, {}, {}", u.depth, u.tau, u.xi, u.iterations)
+    })
+}
+
+fn show_ratio(r: Option<f64>) -> String {
+    r.filter(|x| x.is_finite())
+        .map_or("-".into(), |x| format!("{x:.3}"))
+}
+
+/// Within this ratio of the optimum a default counts as good (issue 4: on at least 90 % of the
+/// cases).
+const GOOD_RATIO: f64 = 1.25;
+
+fn tune_bench(cases: Option<PathBuf>, rounds: usize) -> Result<()> {
+    use recurve::tune::{tune, TuneOptions};
+    let dir = cases.unwrap_or_else(default_cases);
+    let options = TuneOptions::default().with_max_rounds(rounds);
+    println!(
+        "| case | points | default H | tuned H | ratio | ratio, d alone | \
+         topology default / tuned | default ⟨d, τ, ξ, n⟩ | tuned ⟨d, τ, ξ, n⟩ | runs | rounds | \
+         time (s) |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut depth_ratios = Vec::new();
+    let (mut ratios, mut runs, mut failures, mut skipped, mut bound) = (Vec::new(), 0, 0, 0, 0);
+    let t_all = Instant::now();
+    for d in case_dirs(&dir)? {
+        let case = load_case(&d)?;
+        let Some(truth) = &case.truth else {
+            skipped += 1;
+            continue;
+        };
+        let t0 = Instant::now();
+        let r = tune(&case.points, truth, &Params::default(), &options)
+            .with_context(|| format!("tuning {}", d.display()))?;
+        let seconds = t0.elapsed().as_secs_f64();
+        tracing::info!("{}: {} runs in {seconds:.1} s", case.name, r.evaluations);
+        let depth_ratio = recurve::tune::ratio(&r.default, r.depth_only());
+        let topo = |e: &recurve::tune::Evaluation| match e.topology_ok {
+            Some(true) => "yes",
+            Some(false) => "no",
+            None => "-",
+        };
+        println!(
+            "| {} | {} | {} | {} | {} | {} | {} / {} | {} | {} | {} | {}{} | {seconds:.1} |",
+            case.name,
+            case.points.len(),
+            fmt(r.default.hausdorff),
+            fmt(r.best.hausdorff),
+            show_ratio(r.ratio),
+            show_ratio(depth_ratio),
+            topo(&r.default),
+            topo(&r.best),
+            paper_params(&r.default),
+            paper_params(&r.best),
+            r.evaluations,
+            r.rounds,
+            if r.converged { "" } else { " (bound)" },
+        );
+        ratios.push(r.ratio.unwrap_or(f64::INFINITY));
+        depth_ratios.push(depth_ratio.unwrap_or(f64::INFINITY));
+        runs += r.evaluations;
+        failures += r.failures;
+        bound += usize::from(!r.converged);
+    }
+    let good = ratios.iter().filter(|&&x| x <= GOOD_RATIO).count();
+    let n = ratios.len();
+    println!();
+    println!("| metric | value |");
+    println!("|---|---|");
+    println!("| cases tuned | {n} ({skipped} without truth skipped) |");
+    println!(
+        "| ratio ≤ {GOOD_RATIO} | {good} of {n} ({:.0} %; target ≥ 90 %) |",
+        100.0 * good as f64 / n.max(1) as f64
+    );
+    println!(
+        "| median ratio | {} (target ≤ 1.1) |",
+        show_ratio(median(&mut ratios))
+    );
+    println!(
+        "| ratio ≤ {GOOD_RATIO}, d alone | {} of {n} |",
+        depth_ratios.iter().filter(|&&x| x <= GOOD_RATIO).count()
+    );
+    println!(
+        "| median ratio, d alone | {} |",
+        show_ratio(median(&mut depth_ratios))
+    );
+    println!("| pipeline runs | {runs} ({failures} failed) |");
+    println!("| searches stopped by the round bound | {bound} of {n} |");
+    println!(
+        "| total time (s) | {:.0} on {} threads |",
+        t_all.elapsed().as_secs_f64(),
+        rayon::current_num_threads()
+    );
     Ok(())
 }
 

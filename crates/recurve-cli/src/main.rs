@@ -5,6 +5,7 @@ mod draw;
 mod formats;
 mod slice;
 mod synth_cmd;
+mod tune_cmd;
 // A small drawing toolkit; the current figures do not use every style and shape it offers.
 #[allow(dead_code)]
 mod render;
@@ -43,6 +44,9 @@ enum Command {
     Render(RenderArgs),
     /// Score a reconstruction: Hausdorff and friends against a truth, fidelity to the points.
     Eval(EvalArgs),
+    /// Search d, τ, ξ, n for the values minimizing Hausdorff against a truth; compare with the
+    /// default run.
+    Tune(tune_cmd::TuneArgs),
     /// Generate a synthetic benchmark case (points.xy, truth.json, meta.json).
     Synth(synth_cmd::SynthArgs),
     /// Print the quality or speed benchmark table.
@@ -175,6 +179,7 @@ fn main() {
         Command::Slice(a) => slice::run(a, cli.quiet),
         Command::Render(a) => render_cmd(a),
         Command::Eval(a) => eval_cmd(a),
+        Command::Tune(a) => tune_cmd::run(a),
         Command::Synth(a) => synth_cmd::run(a),
         Command::Bench(a) => bench::run(a),
     };
@@ -321,16 +326,17 @@ fn read_text(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
 }
 
+/// Reads a `truth.json`; errors name the file.
+pub(crate) fn read_truth(path: &Path) -> Result<recurve::metrics::Truth> {
+    recurve::metrics::load_truth_json(&read_text(path)?)
+        .with_context(|| format!("{}", path.display()))
+}
+
 fn eval_cmd(a: EvalArgs) -> Result<()> {
     use recurve::metrics;
     let recon = metrics::parse_recon(&read_text(&a.recon)?)
         .with_context(|| format!("{}", a.recon.display()))?;
-    let truth = match &a.truth {
-        Some(p) => Some(
-            metrics::load_truth_json(&read_text(p)?).with_context(|| format!("{}", p.display()))?,
-        ),
-        None => None,
-    };
+    let truth = a.truth.as_deref().map(read_truth).transpose()?;
     let points = match &a.points {
         Some(p) => read_points(p)?,
         None => Vec::new(),

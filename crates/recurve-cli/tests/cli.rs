@@ -3,15 +3,8 @@
 
 mod common;
 
-use common::bin;
-use std::path::{Path, PathBuf};
-
-fn case(name: &str, file: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../recurve/tests/data/cases")
-        .join(name)
-        .join(file)
-}
+use common::{bin, case};
+use std::path::PathBuf;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("recurve-cli-test-{}", std::process::id()));

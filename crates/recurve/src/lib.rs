@@ -28,7 +28,8 @@
 //!
 //! Layout: [`geom`] (points, polylines, graphs), [`stages`] (one module per pipeline stage),
 //! [`Pipeline`] and [`Reconstruction`], [`limits`] (resource bounds), [`metrics`] (the reference scorer's metrics), [`io`]
-//! (file formats), [`synth`] (synthetic benchmark cases).
+//! (file formats), [`synth`] (synthetic benchmark cases), [`tune`] (the parameter search
+//! against a truth behind `recurve tune`).
 //!
 //! Cargo features (all off by default; the `recurve` CLI turns them all on) add the readers
 //! and writers with heavy dependencies: `ply` (PLY clouds), `las` (LAS and LAZ clouds),
@@ -48,6 +49,7 @@ pub mod stages;
 pub mod synth;
 #[cfg(test)]
 mod test_util;
+pub mod tune;
 
 pub use error::{Error, InvariantError, Result};
 pub use geom::{BBox, Graph, Point, Polyline};

@@ -50,3 +50,11 @@ pub fn write_csv(points: &[[f64; 3]], path: &std::path::Path) {
     }
     std::fs::write(path, s).unwrap();
 }
+
+/// A file of a bundled benchmark case (`crates/recurve/tests/data/cases/NAME/FILE`).
+pub fn case(name: &str, file: &str) -> PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../recurve/tests/data/cases")
+        .join(name)
+        .join(file)
+}
