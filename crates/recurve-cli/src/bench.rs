@@ -405,7 +405,11 @@ fn tune_bench(cases: Option<PathBuf>, rounds: usize) -> Result<()> {
             topo(&r.best),
             paper_params(&r.default),
             paper_params(&r.best),
-            r.evaluations,
+            if r.failures > 0 {
+                format!("{} ({} failed)", r.evaluations, r.failures)
+            } else {
+                r.evaluations.to_string()
+            },
             r.rounds,
             if r.converged { "" } else { " (bound)" },
         );
