@@ -303,7 +303,7 @@ impl Default for FeatureParams {
 }
 
 /// All parameters of the pipeline, one sub-struct per stage.
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[non_exhaustive]
 pub struct Params {
     /// Stage 2.
@@ -327,6 +327,32 @@ pub struct Params {
     pub feature: FeatureParams,
     /// Stage 10b (corner restoration and end extension; not in the paper).
     pub corners: crate::stages::corners::CornerParams,
+    /// Stage 10c: run the curves through the samples when they are clean (not in the paper;
+    /// see [`crate::stages::interpolate`]). Default `true`.
+    #[serde(default = "default_true")]
+    pub interpolate_clean: bool,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            grid: Default::default(),
+            bridge: Default::default(),
+            segment: Default::default(),
+            smooth: Default::default(),
+            skeleton: Default::default(),
+            prune: Default::default(),
+            partition: Default::default(),
+            projection: Default::default(),
+            feature: Default::default(),
+            corners: Default::default(),
+            interpolate_clean: true,
+        }
+    }
 }
 
 impl Params {

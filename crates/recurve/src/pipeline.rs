@@ -11,6 +11,7 @@ use crate::stages::components::{self, Components};
 use crate::stages::density::{self, DepthChoice, DepthRule};
 use crate::stages::estimate::{self, Estimates};
 use crate::stages::grid::{self, OccupancyGrid};
+use crate::stages::interpolate::{self, InterpolationReport};
 use crate::stages::medial_axis::{self, Skeleton};
 use crate::stages::normalize::{self, Normalized};
 use crate::stages::partition::{self, Paths};
@@ -84,6 +85,8 @@ pub struct StageTimes {
     pub feature: f64,
     /// Stage 10b.
     pub corners: f64,
+    /// Stage 10c.
+    pub interpolate: f64,
     /// Stage 11.
     pub output: f64,
     /// All stages.
@@ -130,6 +133,8 @@ pub struct Stats {
     pub ends_linked: usize,
     /// Short spurs removed (Stage 10b).
     pub spurs_dropped: usize,
+    /// Stage 10c: whether the samples were clean and the curves run through them.
+    pub interpolation: InterpolationReport,
     /// Output curves.
     pub curves: usize,
     /// Time and memory estimate made before the grid was built (see [`crate::limits`]).
@@ -172,6 +177,11 @@ pub struct Reconstruction {
     pub smoothed_curves: CurveSet,
     /// Stage 10b: corners restored, open ends extended (unit-box coordinates).
     pub refined_curves: CurveSet,
+    /// Stage 10c: through the samples when they are clean (unit-box coordinates; a copy of
+    /// `refined_curves` otherwise).
+    pub final_curves: CurveSet,
+    /// What Stage 10c measured and did.
+    pub interpolation: InterpolationReport,
     /// Stage 11: the result, in input coordinates.
     pub curves: Vec<Polyline>,
     /// Counts and timings.
@@ -193,6 +203,7 @@ impl Reconstruction {
         self.refit_curves.validate("refit")?;
         self.smoothed_curves.validate("feature")?;
         self.refined_curves.validate("corners")?;
+        self.final_curves.validate("interpolate")?;
         for c in &self.curves {
             if c.points.iter().any(|p| !p.is_finite()) {
                 return Err(crate::InvariantError::new(
@@ -429,7 +440,14 @@ impl Pipeline {
         );
         lap(&mut t.corners);
 
-        let curves = to_output(&refined_curves, &normalized);
+        let (final_curves, interpolation) = if p.interpolate_clean {
+            interpolate::interpolate(&refined_curves, &normalized.points, &grid, &components)
+        } else {
+            (refined_curves.clone(), Default::default())
+        };
+        lap(&mut t.interpolate);
+
+        let curves = to_output(&final_curves, &normalized);
         lap(&mut t.output);
         t.total = t0.elapsed().as_secs_f64();
 
@@ -452,6 +470,7 @@ impl Pipeline {
             ends_extended: corner_report.ends_extended,
             ends_linked: corner_report.ends_linked,
             spurs_dropped: corner_report.spurs_dropped,
+            interpolation: interpolation.clone(),
             curves: curves.len(),
             estimate,
             seconds: t,
@@ -487,6 +506,8 @@ impl Pipeline {
             refit_curves,
             smoothed_curves,
             refined_curves,
+            final_curves,
+            interpolation,
             curves,
             stats,
         })

@@ -10,6 +10,7 @@ pub mod corners;
 pub mod density;
 pub mod estimate;
 pub mod grid;
+pub mod interpolate;
 pub mod medial_axis;
 pub mod normalize;
 pub mod normals;

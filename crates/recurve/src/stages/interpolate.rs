@@ -1,0 +1,273 @@
+//! Stage 10c — through the samples when they are clean (not in the paper; issue 4).
+//!
+//! Every earlier stage assumes noise: the band, the medial axis, the projections and the
+//! filters average points, and each average costs a little accuracy that noise-free samples
+//! never needed (a fraction of a cell on the shared noise-free cases, where an interpolating
+//! tool scores near zero). When the samples lie on the curve, the best curve runs through them.
+//!
+//! **Clean test.** For a deterministic subsample of at most [`SAMPLE`] kept points, the
+//! *bend* of a point is its distance from the chord of its two neighbours along the curve (the
+//! nearest, and the nearest on the other side among its [`K`] nearest), as a fraction of the
+//! chord. Samples `s` apart with noise `σ` bend by about `0.6 σ/s`, a clean curve of curvature
+//! `κ` by `s·κ/4` (a few percent even for 19 samples on an ellipse), a noisy band by a large
+//! fraction. The samples are clean when the median bend is below [`CLEAN_RATIO`]
+//! (`σ ≲ s/6`).
+//!
+//! **Interpolation.** Each kept point within [`TOLERANCE_CELLS`] of a curve, and either clean
+//! itself (its own bend below [`POINT_RATIO`]) or within a quarter cell of the curve (outliers
+//! and points where two strokes meet have mixed neighbourhoods), is assigned to its nearest
+//! curve and given the arc-length parameter of its projection. In parameter order, samples
+//! that stick out of the chord of their neighbours (more than [`SPIKE_CELLS`] cells and
+//! [`POINT_RATIO`] of the chord: a locally noisy stretch, which the test over the whole input
+//! does not see) are dropped, a few passes. Each curve is then the polyline of its samples in
+//! parameter order, with its own vertices kept where no sample lies within a cell of them and
+//! at the ends of an open curve (its junctions and traced ends). A curve with fewer than 3
+//! samples is kept as it was.
+//!
+//! Cost: a k-NN pass over the subsample and one nearest-curve query per kept point (a k-d tree
+//! over the curves resampled at a quarter cell); nothing when the data is not clean.
+
+use rayon::prelude::*;
+
+use crate::geom::kdtree::KdTree;
+use crate::geom::Point;
+use crate::stages::components::Components;
+use crate::stages::grid::OccupancyGrid;
+use crate::stages::projection::{CurveRef, CurveSet};
+
+/// Neighbours per point in the clean test.
+pub const K: usize = 8;
+/// Points measured for the clean test at most.
+pub const SAMPLE: usize = 20_000;
+/// The samples are clean when the median bend is below this.
+pub const CLEAN_RATIO: f64 = 0.1;
+/// A point is clean itself with a bend below this.
+pub const POINT_RATIO: f64 = 0.2;
+/// Points farther than this many cells from every curve are not assigned.
+pub const TOLERANCE_CELLS: f64 = 1.0;
+
+/// What Stage 10c measured and did.
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct InterpolationReport {
+    /// Median bend of the subsample (`None` with fewer than `K + 1` points).
+    pub median_ratio: Option<f64>,
+    /// `true` when the samples were found clean and the curves run through them.
+    pub applied: bool,
+    /// Points assigned to curves.
+    pub points_used: usize,
+}
+
+/// How far `p` is from the chord of its two neighbours along the curve, as a fraction of the
+/// chord: `buf` holds `p`'s nearest points (`p` first), `q₁` is the nearest other one and `q₂`
+/// the nearest on the other side of `p` (`(q₂ − p)·(q₁ − p) < 0`). 1 without such a `q₂` (an
+/// end, an outlier beside a curve).
+fn bend(p: Point, near: impl Iterator<Item = Point>) -> f64 {
+    let mut near = near.skip(1);
+    let Some(q1) = near.next() else { return 1.0 };
+    let u = q1 - p;
+    let Some(q2) = near.find(|&q| (q - p).dot(u) < 0.0) else {
+        return 1.0;
+    };
+    let chord = q2 - q1;
+    let len2 = chord.dot(chord);
+    if !(len2 > 0.0) {
+        return 1.0;
+    }
+    let w = p - q1;
+    (chord.x * w.y - chord.y * w.x).abs() / len2
+}
+
+/// A sample farther than this many cells from the chord of its neighbours in curve order
+/// (and farther than [`POINT_RATIO`] of the chord) is a spike and is dropped.
+pub const SPIKE_CELLS: f64 = 0.1;
+/// Passes of [`despike`].
+const DESPIKE_PASSES: usize = 4;
+
+/// Drops the samples (in curve order) that stick out of the chord of their neighbours: locally
+/// noisy stretches, which the clean test over the whole input does not see.
+///
+/// Only samples off the curve (the `bool`: more than a quarter cell away) can be dropped: a
+/// corner sample sticks out of its neighbours' chord too, but the restored corner runs
+/// through it.
+fn despike(pts: &mut Vec<(f64, Point, bool)>, closed: bool, h: f64) {
+    for _ in 0..DESPIKE_PASSES {
+        let n = pts.len();
+        if n < 3 {
+            return;
+        }
+        let keep: Vec<bool> = (0..n)
+            .map(|k| {
+                if !pts[k].2 {
+                    return true;
+                }
+                let (prev, next) = if closed {
+                    ((k + n - 1) % n, (k + 1) % n)
+                } else if k == 0 || k + 1 == n {
+                    return true;
+                } else {
+                    (k - 1, k + 1)
+                };
+                let (a, b, p) = (pts[prev].1, pts[next].1, pts[k].1);
+                let chord = b - a;
+                let len = chord.norm();
+                let w = p - a;
+                let dev = if len > 0.0 {
+                    (chord.x * w.y - chord.y * w.x).abs() / len
+                } else {
+                    w.norm()
+                };
+                !(dev > SPIKE_CELLS * h && dev > POINT_RATIO * len)
+            })
+            .collect();
+        if keep.iter().all(|&k| k) {
+            return;
+        }
+        let mut it = keep.iter();
+        pts.retain(|_| *it.next().unwrap_or(&true));
+    }
+}
+
+/// Stage 10c: the curves of `set` through the kept samples when they are clean (module doc).
+pub fn interpolate(
+    set: &CurveSet,
+    points: &[Point],
+    grid: &OccupancyGrid,
+    comps: &Components,
+) -> (CurveSet, InterpolationReport) {
+    let mut report = InterpolationReport::default();
+    let kept: Vec<Point> = points
+        .iter()
+        .copied()
+        .filter(|&p| {
+            let (i, j) = grid.cell_of(p);
+            comps.labels[grid.index(i, j)] != 0
+        })
+        .collect();
+    if kept.len() <= K || set.curves.is_empty() {
+        return (set.clone(), report);
+    }
+    let tree = KdTree::new(kept.iter().map(|p| (p.x, p.y)));
+    let local = |p: Point| {
+        let mut buf = [(0.0f64, 0usize); K + 1];
+        let got = tree.nearest(p.x, p.y, &mut buf);
+        bend(p, buf[..got].iter().map(|&(_, q)| kept[q]))
+    };
+    let step = kept.len().div_ceil(SAMPLE).max(1);
+    let mut ratios: Vec<f64> = (0..kept.len())
+        .into_par_iter()
+        .step_by(step)
+        .with_min_len(256)
+        .map(|i| local(kept[i]))
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    let median = ratios[ratios.len() / 2];
+    report.median_ratio = Some(median);
+    if median >= CLEAN_RATIO {
+        return (set.clone(), report);
+    }
+    report.applied = true;
+
+    // The curves resampled at a quarter cell: (curve, arc parameter) per sample.
+    let h = grid.h;
+    let mut samples: Vec<(Point, u32, f64)> = Vec::new();
+    for (ci, c) in set.curves.iter().enumerate() {
+        let n = c.verts.len();
+        let edges = if c.closed { n } else { n.saturating_sub(1) };
+        let mut t = 0.0;
+        for k in 0..edges {
+            let a = set.vertices[c.verts[k] as usize];
+            let b = set.vertices[c.verts[(k + 1) % n] as usize];
+            let len = a.dist(b);
+            let m = (len / (0.25 * h)).ceil().max(1.0) as usize;
+            for s in 0..m {
+                let f = s as f64 / m as f64;
+                samples.push((a + (b - a) * f, ci as u32, t + len * f));
+            }
+            t += len;
+        }
+        if !c.closed && n > 0 {
+            samples.push((set.vertices[c.verts[n - 1] as usize], ci as u32, t));
+        }
+    }
+    if samples.is_empty() {
+        return (set.clone(), report);
+    }
+    let curve_tree = KdTree::new(samples.iter().map(|s| (s.0.x, s.0.y)));
+    let tol2 = (TOLERANCE_CELLS * h).powi(2);
+    let near2 = (0.25 * h).powi(2);
+    let assigned: Vec<Option<(u32, f64, Point, bool)>> = kept
+        .par_iter()
+        .with_min_len(256)
+        .map(|&p| {
+            let mut buf = [(0.0f64, 0usize); 1];
+            if curve_tree.nearest(p.x, p.y, &mut buf) == 0 {
+                return None;
+            }
+            let (d2, s) = buf[0];
+            if d2 > tol2 || (d2 > near2 && local(p) >= POINT_RATIO) {
+                return None;
+            }
+            Some((samples[s].1, samples[s].2, p, d2 > near2))
+        })
+        .collect();
+    let mut per_curve: Vec<Vec<(f64, Point, bool)>> = vec![Vec::new(); set.curves.len()];
+    for (c, t, p, off) in assigned.into_iter().flatten() {
+        per_curve[c as usize].push((t, p, off));
+    }
+    let mut vertices: Vec<Point> = Vec::new();
+    let mut curves = Vec::new();
+    for (c, mut pts) in set.curves.iter().zip(per_curve) {
+        let original: Vec<Point> = c.verts.iter().map(|&v| set.vertices[v as usize]).collect();
+        let mut seq: Vec<Point> = Vec::new();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.x.total_cmp(&b.1.x)));
+        despike(&mut pts, c.closed, h);
+        if pts.len() >= 3 {
+            // The curve's own vertices stay where no sample was kept within a cell of them
+            // (a locally noisy stretch) and at the ends of an open curve.
+            let mut t = 0.0;
+            let mut items: Vec<(f64, Point)> = Vec::with_capacity(pts.len() + 2);
+            for (k, &v) in original.iter().enumerate() {
+                if k > 0 {
+                    t += original[k - 1].dist(v);
+                }
+                let end = !c.closed && (k == 0 || k + 1 == original.len());
+                let from = pts.partition_point(|q| q.0 < t - h);
+                let covered = pts.get(from).is_some_and(|q| q.0 <= t + h);
+                if end || !covered {
+                    items.push((t, v));
+                }
+            }
+            items.extend(pts.iter().map(|&(t, p, _)| (t, p)));
+            // Stable: an end vertex stays before (or after) the samples at its parameter.
+            items.sort_by(|a, b| a.0.total_cmp(&b.0));
+            if !c.closed {
+                // The ends first and last whatever the samples' parameters.
+                let (first, last) = (original[0], original[original.len() - 1]);
+                items.retain(|&(_, p)| p != first && p != last);
+                seq.push(first);
+                seq.extend(items.iter().map(|&(_, p)| p));
+                seq.push(last);
+            } else {
+                seq.extend(items.iter().map(|&(_, p)| p));
+            }
+            seq.dedup();
+            if c.closed && seq.len() > 1 && seq.first() == seq.last() {
+                seq.pop();
+            }
+        }
+        if seq.len() < if c.closed { 3 } else { 2 } {
+            seq = original;
+        } else {
+            report.points_used += pts.len();
+        }
+        let first = vertices.len() as u32;
+        let verts = (first..first + seq.len() as u32).collect();
+        vertices.extend(seq);
+        curves.push(CurveRef {
+            segment: c.segment,
+            verts,
+            closed: c.closed,
+        });
+    }
+    (CurveSet { vertices, curves }, report)
+}
