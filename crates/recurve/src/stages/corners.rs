@@ -161,6 +161,23 @@ fn dist2_polyline(p: Point, poly: &[Point]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// Relative slack of the per-cell edge filter of the corner model test: far above the
+/// relative rounding of a squared distance (~1e-16), far below any change of which edges
+/// matter.
+const CELL_EDGE_SLACK: f64 = 1e-6;
+/// Absolute slack of that filter, in unit-box units: covers the rounding of the closest point
+/// on a segment (~1e-16 of coordinates of order one).
+const CELL_EDGE_SLACK_ABS: f64 = 1e-12;
+
+/// Squared distance between the box `[lo, hi]` and the bounding box of the segment `a`–`b`: a
+/// lower bound of the squared distance from any point of the box to the segment.
+#[inline]
+fn box_gap2(lo: Point, hi: Point, a: Point, b: Point) -> f64 {
+    let dx = (a.x.min(b.x) - hi.x).max(lo.x - a.x.max(b.x)).max(0.0);
+    let dy = (a.y.min(b.y) - hi.y).max(lo.y - a.y.max(b.y)).max(0.0);
+    dx * dx + dy * dy
+}
+
 /// Squared distance from `p` to the nearest of `segs`.
 fn dist2_segments(p: Point, segs: &[(Point, Point)]) -> f64 {
     segs.iter()
@@ -834,12 +851,33 @@ fn restore(
             .filter(|&(a, b)| centre.dist2_to_segment(a, b) <= 4.0 * cap)
             .collect();
         let (mut e_curve, mut e_corner, mut m) = (0.0, 0.0, 0usize);
-        index.for_each_near(centre, eps, |q| {
-            let (a, b) = (dist2_segments(q, &near), dist2_polyline(q, &corner_model));
-            if a < cap || b < cap {
-                e_curve += a.min(cap);
-                e_corner += b.min(cap);
-                m += 1;
+        // Per grid cell, only the edges that can come within the cap of the cell's points are
+        // measured: an edge whose bounding box is farther than `eps` (plus a slack far above
+        // rounding) from the box of the cell's points gives every one of them a squared distance
+        // of at least `cap`, which neither the capped sums nor the `< cap` test can see. The
+        // sums are the same as over all of `near`, in the same order. Measured on the 4M-point
+        // glyph (one thread): the corner stage spent 80 % of its time here, with ~30 edges per
+        // point; a cell keeps a few.
+        let reach = eps * (1.0 + CELL_EDGE_SLACK) + CELL_EDGE_SLACK_ABS;
+        let reach2 = reach * reach;
+        let mut cell_edges: Vec<(Point, Point)> = Vec::with_capacity(near.len());
+        index.for_each_cell_near(centre, eps, |cell| {
+            cell_edges.clear();
+            cell_edges.extend(
+                near.iter()
+                    .copied()
+                    .filter(|&(a, b)| box_gap2(cell.lo, cell.hi, a, b) <= reach2),
+            );
+            for q in cell.points() {
+                let (a, b) = (
+                    dist2_segments(q, &cell_edges),
+                    dist2_polyline(q, &corner_model),
+                );
+                if a < cap || b < cap {
+                    e_curve += a.min(cap);
+                    e_corner += b.min(cap);
+                    m += 1;
+                }
             }
         });
         // The apex must lie on the data: a disc around it holds about as many input points as
