@@ -2,6 +2,7 @@
 //!
 //! This module depends on nothing else in the crate. All coordinates are `f64`.
 
+pub(crate) mod bucket_grid;
 mod graph;
 pub(crate) mod kdtree;
 mod point;

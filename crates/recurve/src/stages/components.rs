@@ -31,6 +31,9 @@ use crate::error::InvariantError;
 use crate::geom::Point;
 use crate::stages::grid::OccupancyGrid;
 
+mod summary;
+pub use summary::{summarize, SegmentSize, SegmentSummary};
+
 /// One 8-connected segment of valid cells.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Segment {
@@ -176,23 +179,57 @@ pub fn segment_with(
     params: &crate::params::Params,
     background: f64,
 ) -> Components {
-    let tau = params.tau_for(grid.depth);
-    let fill = params.segment.fill_holes_below.unwrap_or(tau);
-    let lambda = background * grid.h * grid.h;
-    let m = params
-        .segment
-        .min_points
-        .unwrap_or_else(|| min_points_for(lambda, params.segment.background_tail));
-    // With background present, raise τ until background alone is unlikely to make a segment
-    // that large anywhere in the grid (unless τ was given explicitly).
-    let tau = if params.segment.min_cells.is_none() {
-        tau.max(background_cluster_size(lambda, m, grid.nx * grid.ny))
-    } else {
-        tau
-    };
-    let mut c = segment(grid, tau, fill, m);
-    c.background_rate = lambda;
+    let t = Thresholds::new(grid, params, background);
+    let mut c = segment(grid, t.tau, t.fill, t.min_points);
+    c.background_rate = t.lambda;
     c
+}
+
+/// Like [`segment_with`] but returns only the sizes and point counts of the segments
+/// ([`summarize`]): what the density scan measures at every scale.
+pub fn summarize_with(
+    grid: &OccupancyGrid,
+    params: &crate::params::Params,
+    background: f64,
+) -> SegmentSummary {
+    let t = Thresholds::new(grid, params, background);
+    let mut c = summarize(grid, t.tau, t.fill, t.min_points);
+    c.background_rate = t.lambda;
+    c
+}
+
+/// The τ, hole-filling bound, cell threshold and background rate that `params` gives for a
+/// grid's resolution (the derived defaults where unset).
+struct Thresholds {
+    tau: f64,
+    fill: f64,
+    min_points: u32,
+    lambda: f64,
+}
+
+impl Thresholds {
+    fn new(grid: &OccupancyGrid, params: &crate::params::Params, background: f64) -> Self {
+        let tau = params.tau_for(grid.depth);
+        let fill = params.segment.fill_holes_below.unwrap_or(tau);
+        let lambda = background * grid.h * grid.h;
+        let m = params
+            .segment
+            .min_points
+            .unwrap_or_else(|| min_points_for(lambda, params.segment.background_tail));
+        // With background present, raise τ until background alone is unlikely to make a
+        // segment that large anywhere in the grid (unless τ was given explicitly).
+        let tau = if params.segment.min_cells.is_none() {
+            tau.max(background_cluster_size(lambda, m, grid.nx * grid.ny))
+        } else {
+            tau
+        };
+        Thresholds {
+            tau,
+            fill,
+            min_points: m,
+            lambda,
+        }
+    }
 }
 
 /// The smallest segment size that pure background (Poisson(λ) counts, cells valid with

@@ -851,17 +851,29 @@ fn restore(
             .filter(|&(a, b)| centre.dist2_to_segment(a, b) <= 4.0 * cap)
             .collect();
         let (mut e_curve, mut e_corner, mut m) = (0.0, 0.0, 0usize);
-        // Per grid cell, only the edges that can come within the cap of the cell's points are
-        // measured: an edge whose bounding box is farther than `eps` (plus a slack far above
-        // rounding) from the box of the cell's points gives every one of them a squared distance
-        // of at least `cap`, which neither the capped sums nor the `< cap` test can see. The
-        // sums are the same as over all of `near`, in the same order. Measured on the 4M-point
-        // glyph (one thread): the corner stage spent 80 % of its time here, with ~30 edges per
-        // point; a cell keeps a few.
-        let reach = eps * (1.0 + CELL_EDGE_SLACK) + CELL_EDGE_SLACK_ABS;
-        let reach2 = reach * reach;
+        // Per grid cell, only the edges that can be nearest to one of the cell's points, and
+        // within the cap, are measured (the same capped sums, in the same order, as over all
+        // of `near`). An edge is skipped when the gap between its bounding box and the box of
+        // the cell's points exceeds, by a slack far above rounding, either `eps` (then every
+        // point of the cell is at least `cap` from it, which neither the capped sums nor the
+        // `< cap` test can see) or the distance within which every point of the cell has some
+        // edge (from the box's centre to the nearest edge plus half the box's diagonal; then
+        // it is nowhere the nearest). Measured on the 4M-point glyph (one thread): discs of
+        // ~45 cells radius, ~1.8M points tested against ~170 edges each, 80 % of the corner
+        // stage; with the filter (and the contiguous points of `PointIndex`) the stage took
+        // 0.33 s against 4.9 s before, in one run.
         let mut cell_edges: Vec<(Point, Point)> = Vec::with_capacity(near.len());
         index.for_each_cell_near(centre, eps, |cell| {
+            let mid = cell.lo.mid(cell.hi);
+            let half_diag = 0.5 * cell.lo.dist(cell.hi);
+            let nearest = near
+                .iter()
+                .map(|&(a, b)| mid.dist2_to_segment(a, b))
+                .fold(f64::INFINITY, f64::min)
+                .sqrt()
+                + half_diag;
+            let reach = eps.min(nearest) * (1.0 + CELL_EDGE_SLACK) + CELL_EDGE_SLACK_ABS;
+            let reach2 = reach * reach;
             cell_edges.clear();
             cell_edges.extend(
                 near.iter()

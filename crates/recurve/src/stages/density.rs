@@ -39,6 +39,7 @@
 
 use rayon::prelude::*;
 
+use crate::geom::bucket_grid::BucketGrid;
 use crate::geom::kdtree::{KdTree, K_MAX};
 use crate::geom::Point;
 use crate::params::Params;
@@ -100,34 +101,66 @@ const STOP_HOLE_FRACTION: f64 = 0.1;
 
 /// Median distance to the `k`-th nearest neighbour over a deterministic subsample.
 pub fn knn_median(points: &[Point], k: usize) -> f64 {
+    knn_median_in(&BucketGrid::new(points), points, k)
+}
+
+/// [`knn_median`] with the points already sorted into `buckets`.
+///
+/// The neighbours are found by ring searches in `buckets` (exact: the same distances as the
+/// k-d tree gave), unless the points are so clustered that the searches would read more
+/// than [`KNN_GRID_MAX_READS`] points per query on average; then by the k-d tree. Measured on
+/// the 4M-point glyph (one thread): tree build + queries 0.9 s, bucket sort + queries 0.1 s.
+fn knn_median_in(buckets: &BucketGrid, points: &[Point], k: usize) -> f64 {
     let n = points.len();
     if n <= k {
         return 0.0;
     }
-    let tree = KdTree::new(points.iter().map(|p| (p.x, p.y)));
     let step = n.div_ceil(KNN_SAMPLE).max(1);
-    let mut d: Vec<f64> = (0..n)
-        .into_par_iter()
-        .step_by(step)
-        .with_min_len(256)
-        .map(|i| {
-            let p = points[i];
-            let mut buf = [(0.0f64, 0usize); K_MAX];
-            let got = tree.nearest(p.x, p.y, &mut buf[..(k + 1).min(K_MAX)]);
-            if got == 0 {
-                0.0
-            } else {
-                buf[got - 1].0.sqrt()
-            }
-        })
-        .collect();
+    let want = (k + 1).min(K_MAX);
+    let queries = n.div_ceil(step) as u64;
+    let cost = buckets.knn_cost((0..n).step_by(step).map(|i| points[i]));
+    let mut d: Vec<f64> = if cost <= KNN_GRID_MAX_READS * queries {
+        (0..n)
+            .into_par_iter()
+            .step_by(step)
+            .with_min_len(256)
+            .map(|i| buckets.kth_dist2(points[i], want).map_or(0.0, f64::sqrt))
+            .collect()
+    } else {
+        let tree = KdTree::new(points.iter().map(|p| (p.x, p.y)));
+        (0..n)
+            .into_par_iter()
+            .step_by(step)
+            .with_min_len(256)
+            .map(|i| {
+                let p = points[i];
+                let mut buf = [(0.0f64, 0usize); K_MAX];
+                let got = tree.nearest(p.x, p.y, &mut buf[..want]);
+                if got == 0 {
+                    0.0
+                } else {
+                    buf[got - 1].0.sqrt()
+                }
+            })
+            .collect()
+    };
     d.sort_by(f64::total_cmp);
     d[d.len() / 2]
 }
 
+/// Average points per query (over the 3 × 3 cells around it) above which [`knn_median_in`]
+/// uses the k-d tree instead of ring searches: on well-spread data a query reads ~50, on a
+/// few tight clusters (the degenerate-input tests) thousands.
+const KNN_GRID_MAX_READS: u64 = 512;
+
 /// Chooses `d` for unit-box `points` of the given extent.
 pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthChoice {
-    let med = knn_median(points, 6);
+    // The points sorted by cell of a fine grid: the k-NN searches run on it, and each scale's
+    // count pass reads the points in row order, so it touches a few rows of its grid at a
+    // time instead of the whole grid at random (same counts: counting does not depend on the
+    // order).
+    let buckets = BucketGrid::new(points);
+    let med = knn_median_in(&buckets, points, 6);
     let clamp = |d: f64| (d.round() as usize).clamp(DEPTH_RANGE.0, DEPTH_RANGE.1);
     let d0 = if med > 0.0 {
         clamp(1.0 / med)
@@ -136,16 +169,16 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
     };
     let background = components::background_density(points, extent);
     let measure = |d: usize| -> Option<ScanEntry> {
-        let g = grid::build_counts(points, extent, d, params.grid.max_cells).ok()?;
-        let c = components::segment_with(&g, params, background);
+        let g = grid::build_counts(buckets.points(), extent, d, params.grid.max_cells).ok()?;
+        let c = components::summarize_with(&g, params, background);
         // Segments of a few τ are typical of background clusters: the stability test of step 3
         // counts only the larger ones.
         let large = c
             .segments
             .iter()
-            .filter(|s| s.cells.len() as f64 >= LARGE_SEGMENT_TAUS * c.tau)
+            .filter(|s| s.cells as f64 >= LARGE_SEGMENT_TAUS * c.tau)
             .count();
-        let cells: usize = c.segments.iter().map(|s| s.cells.len()).sum();
+        let cells: usize = c.segments.iter().map(|s| s.cells).sum();
         let holes = if cells > 0 {
             c.filled_cells as f64 / cells as f64
         } else {
