@@ -13,10 +13,15 @@
 //! [`BucketGrid::knn_cost`] estimates the cost first so that a caller can fall back to the k-d
 //! tree.
 
+use rayon::prelude::*;
+
 use super::Point;
 
 /// Target points per cell (over the bounding box; denser parts of the data hold more).
 const POINTS_PER_CELL: f64 = 2.0;
+/// Points per band of rows in the two-pass sort of [`BucketGrid::new`] (a band's points and
+/// cells stay in the cache).
+const BAND_POINTS: usize = 1 << 14;
 /// At most this many cells per side.
 const MAX_SIDE: usize = 1 << 13;
 /// A ring search stops once the k-th distance is below the distance to the unsearched cells
@@ -84,21 +89,70 @@ impl BucketGrid {
             start: Vec::new(),
             points: Vec::new(),
         };
-        let cell: Vec<u32> = points.iter().map(|&p| g.cell_of(p) as u32).collect();
-        let mut start = vec![0u32; nx * ny + 1];
-        for &c in &cell {
-            start[c as usize + 1] += 1;
+        // A counting sort scattered straight into the final array writes all over it (a cache
+        // miss per point at 4M points); instead the points go first into bands of rows (a
+        // few hundred write streams), then each band, small enough for the cache, is sorted
+        // by cell in place (bands in parallel; each band's slice of the arrays is its own,
+        // so the result does not depend on the thread count). Stable: each cell's points stay
+        // in input order. Cells are recomputed rather than stored (cheaper than the memory).
+        // Measured (4M points, one thread, CPU time): 0.24–0.29 s scattered directly, 0.14 s
+        // through the bands.
+        let bands = (points.len() / BAND_POINTS).clamp(1, ny);
+        let rows_per_band = ny.div_ceil(bands);
+        let bands = ny.div_ceil(rows_per_band);
+        let band_cells = rows_per_band * nx;
+        let mut band_start = vec![0usize; bands + 1];
+        for &p in points {
+            band_start[g.cell_of(p) / band_cells + 1] += 1;
         }
-        for c in 0..nx * ny {
-            start[c + 1] += start[c];
+        for b in 0..bands {
+            band_start[b + 1] += band_start[b];
         }
-        let mut next = start.clone();
+        let mut next = band_start.clone();
         let mut sorted = vec![Point::ZERO; points.len()];
-        for (&c, &p) in cell.iter().zip(points) {
-            let slot = &mut next[c as usize];
-            sorted[*slot as usize] = p;
+        for &p in points {
+            let slot = &mut next[g.cell_of(p) / band_cells];
+            sorted[*slot] = p;
             *slot += 1;
         }
+        let mut start = vec![0u32; nx * ny + 1];
+        // Each band's own slices of `start` (its cells) and `sorted` (its points).
+        let mut jobs = Vec::with_capacity(bands);
+        let (mut start_rest, mut sorted_rest) = (&mut start[..nx * ny], &mut sorted[..]);
+        for b in 0..bands {
+            let cells = band_cells.min(start_rest.len());
+            let (s, rest) = start_rest.split_at_mut(cells);
+            start_rest = rest;
+            let (o, rest) = sorted_rest.split_at_mut(band_start[b + 1] - band_start[b]);
+            sorted_rest = rest;
+            jobs.push((b, s, o));
+        }
+        let grid = &g;
+        jobs.into_par_iter().for_each(|(b, starts, band)| {
+            let first_cell = b * band_cells;
+            for &p in band.iter() {
+                starts[grid.cell_of(p) - first_cell] += 1;
+            }
+            // Exclusive prefix sums.
+            let mut acc = 0u32;
+            for s in starts.iter_mut() {
+                let n = *s;
+                *s = acc;
+                acc += n;
+            }
+            let mut fill: Vec<u32> = starts.to_vec();
+            let items = band.to_vec();
+            for p in items {
+                let slot = &mut fill[grid.cell_of(p) - first_cell];
+                band[*slot as usize] = p;
+                *slot += 1;
+            }
+            let base = band_start[b] as u32;
+            for s in starts.iter_mut() {
+                *s += base;
+            }
+        });
+        start[nx * ny] = points.len() as u32;
         g.start = start;
         g.points = sorted;
         g
@@ -112,8 +166,10 @@ impl BucketGrid {
         (i, j)
     }
 
+    /// Row-major index of the cell holding `p` (clamped into the grid): sorting queries by
+    /// it makes consecutive ring searches read neighbouring memory.
     #[inline]
-    fn cell_of(&self, p: Point) -> usize {
+    pub fn cell_of(&self, p: Point) -> usize {
         let (i, j) = self.cell_ij(p);
         j * self.nx + i
     }

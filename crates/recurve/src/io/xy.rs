@@ -109,9 +109,71 @@ enum Line {
 /// Parses delimited text into the selected columns. Errors are [`Error::Parse`] with the
 /// 1-based line number: a missing column, a field that is not a number, a NaN or infinity.
 pub fn parse_table(bytes: &[u8], opts: &TextOptions) -> Result<Table> {
+    if bytes.len() >= PAR_PARSE_MIN_BYTES && rayon::current_num_threads() > 1 {
+        if let Some(t) = parse_table_parallel(bytes, opts)? {
+            return Ok(t);
+        }
+    }
     let mut parser = TableParser::new(opts, opts.max_rows, bytes.len() / 16)?;
     parser.feed(bytes)?;
     Ok(parser.table)
+}
+
+/// Inputs from this size on are parsed in parallel chunks by [`parse_table`].
+const PAR_PARSE_MIN_BYTES: usize = 1 << 20;
+
+/// [`parse_table`] on chunks of whole lines in parallel, the rows concatenated in order: each
+/// line is parsed by the same code, so the table is the same. Only the plain case is handled
+/// here: `None` (and then the caller parses sequentially, which gives the exact result or
+/// error, with its line number) when a chunk fails (the first one) or holds a non-numeric line
+/// (a later one: it might be the header), or when there are more rows than allowed.
+fn parse_table_parallel(bytes: &[u8], opts: &TextOptions) -> Result<Option<Table>> {
+    use rayon::prelude::*;
+    let parts = 4 * rayon::current_num_threads();
+    let target = bytes.len().div_ceil(parts).max(1);
+    let mut chunks = Vec::with_capacity(parts);
+    let mut start = 0;
+    while start < bytes.len() {
+        let want = (start + target).min(bytes.len());
+        let end = memchr::memchr(b'\n', &bytes[want..]).map_or(bytes.len(), |k| want + k + 1);
+        chunks.push(&bytes[start..end]);
+        start = end;
+    }
+    let parsed: Vec<Option<Table>> = chunks
+        .par_iter()
+        .enumerate()
+        .map(|(k, chunk)| -> Result<Option<Table>> {
+            let mut parser = TableParser::new(opts, usize::MAX, chunk.len() / 16)?;
+            // After the first chunk a non-numeric line is an error here, never a header.
+            parser.seen_data = k > 0;
+            Ok(parser.feed(chunk).ok().map(|()| parser.table))
+        })
+        .collect::<Result<_>>()?;
+    let mut tables = Vec::with_capacity(parsed.len());
+    for t in parsed {
+        match t {
+            Some(t) => tables.push(t),
+            None => return Ok(None),
+        }
+    }
+    let Some(first) = tables.first_mut() else {
+        return Ok(None);
+    };
+    let (width, header) = (first.width, first.header.take());
+    let values: usize = tables.iter().map(|t| t.values.len()).sum();
+    if values / width.max(1) > opts.max_rows {
+        return Ok(None);
+    }
+    let mut out = Table {
+        values: Vec::with_capacity(values),
+        width,
+        skipped_lines: tables.iter().map(|t| t.skipped_lines).sum(),
+        header,
+    };
+    for t in &tables {
+        out.values.extend_from_slice(&t.values);
+    }
+    Ok(Some(out))
 }
 
 /// The incremental parser behind [`parse_table`] and [`read_points`]: fed whole lines, in
@@ -410,6 +472,49 @@ mod tests {
             read_points(Trickle(b"1 2\n\n\nx y\n"), usize::MAX),
             Err(Error::Parse { line: 4, .. })
         ));
+    }
+
+    #[test]
+    fn parallel_parse_equals_the_sequential_one() {
+        // Over 1 MB (the parallel path), with comments, blank lines, CRLF and a header.
+        let mut text = String::from("# made by a test\n\nx,y\n");
+        for k in 0..120_000 {
+            text.push_str(&format!("{}.5 -{}.25\n", k, k % 977));
+            if k % 1000 == 7 {
+                text.push_str("\n# note\r\n");
+            }
+        }
+        let sequential = |bytes: &[u8], opts: &TextOptions| -> Result<Table> {
+            let mut parser = TableParser::new(opts, opts.max_rows, 0)?;
+            parser.feed(bytes)?;
+            Ok(parser.table)
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let opts = TextOptions::default();
+        pool.install(|| {
+            let t = parse_table(text.as_bytes(), &opts).unwrap();
+            assert_eq!(t, sequential(text.as_bytes(), &opts).unwrap());
+            assert_eq!(t.rows(), 120_000);
+            assert_eq!(t.header.as_deref(), Some("x,y"));
+            // A bad number, a second header-like line, too many rows: the sequential errors,
+            // with their line numbers.
+            let limited = TextOptions {
+                max_rows: 100_000,
+                ..TextOptions::default()
+            };
+            for (bytes, opts) in [
+                (text.replacen("90000.5", "90000.5x", 1), &opts),
+                (text.replacen("100000.5 ", "u v\n1 ", 1), &opts),
+                (text.clone(), &limited),
+            ] {
+                let got = parse_table(bytes.as_bytes(), opts).unwrap_err().to_string();
+                let want = sequential(bytes.as_bytes(), opts).unwrap_err().to_string();
+                assert_eq!(got, want);
+            }
+        });
     }
 
     #[test]

@@ -37,12 +37,15 @@
 //!
 //! Cost: the k-NN pass plus one O(N + G) count per scale (no point buckets).
 
+use std::cell::RefCell;
+
 use rayon::prelude::*;
 
 use crate::geom::bucket_grid::BucketGrid;
 use crate::geom::kdtree::{KdTree, K_MAX};
 use crate::geom::Point;
 use crate::params::Params;
+use crate::stages::components::SegmentSummary;
 use crate::stages::{components, grid};
 
 /// What the density scan measured and chose.
@@ -88,6 +91,8 @@ pub const DEPTH_RANGE: (usize, usize) = (4, 4096);
 const KNN_SAMPLE: usize = 100_000;
 /// Scales tried below and above `d0` (factor 1.25 each).
 const SCAN_STEPS: (i32, i32) = (-8, 4);
+/// Scales below the fixed range whose counts are made ahead (see `choose_depth`).
+const AHEAD_COARSER: i32 = 2;
 /// Hole criterion of step 3 (ALGORITHM.md §2).
 const MAX_HOLE_FRACTION: f64 = 0.01;
 /// Scales with more than this many cells per point (and more than [`SCAN_MIN_CELL_CAP`]
@@ -117,14 +122,20 @@ fn knn_median_in(buckets: &BucketGrid, points: &[Point], k: usize) -> f64 {
     }
     let step = n.div_ceil(KNN_SAMPLE).max(1);
     let want = (k + 1).min(K_MAX);
-    let queries = n.div_ceil(step) as u64;
-    let cost = buckets.knn_cost((0..n).step_by(step).map(|i| points[i]));
-    let mut d: Vec<f64> = if cost <= KNN_GRID_MAX_READS * queries {
-        (0..n)
-            .into_par_iter()
-            .step_by(step)
+    // The queries in cell order (the median does not depend on the order): in input order
+    // each search read cold memory (measured, 4M points, one thread, CPU time: 100k queries
+    // 0.17–0.26 s in input order, 0.02 s in cell order).
+    let mut queries: Vec<(usize, Point)> = (0..n)
+        .step_by(step)
+        .map(|i| (buckets.cell_of(points[i]), points[i]))
+        .collect();
+    queries.sort_unstable_by_key(|q| q.0);
+    let cost = buckets.knn_cost(queries.iter().map(|q| q.1));
+    let mut d: Vec<f64> = if cost <= KNN_GRID_MAX_READS * queries.len() as u64 {
+        queries
+            .par_iter()
             .with_min_len(256)
-            .map(|i| buckets.kth_dist2(points[i], want).map_or(0.0, f64::sqrt))
+            .map(|&(_, p)| buckets.kth_dist2(p, want).map_or(0.0, f64::sqrt))
             .collect()
     } else {
         let tree = KdTree::new(points.iter().map(|p| (p.x, p.y)));
@@ -168,9 +179,22 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
         DEPTH_RANGE.1 / 4
     };
     let background = components::background_density(points, extent);
+    // Segmentations made ahead of the scan (see `ahead` below), taken out as measured.
+    let precounted: RefCell<Vec<(usize, SegmentSummary)>> = RefCell::new(Vec::new());
     let measure = |d: usize| -> Option<ScanEntry> {
-        let g = grid::build_counts(buckets.points(), extent, d, params.grid.max_cells).ok()?;
-        let c = components::summarize_with(&g, params, background);
+        let cached = {
+            let mut pre = precounted.borrow_mut();
+            let at = pre.iter().position(|e| e.0 == d);
+            at.map(|k| pre.swap_remove(k).1)
+        };
+        let c = match cached {
+            Some(c) => c,
+            None => {
+                let g =
+                    grid::build_counts(buckets.points(), extent, d, params.grid.max_cells).ok()?;
+                components::summarize_with(&g, params, background)
+            }
+        };
         // Segments of a few τ are typical of background clusters: the stability test of step 3
         // counts only the larger ones.
         let large = c
@@ -204,6 +228,28 @@ pub fn choose_depth(points: &[Point], extent: Point, params: &Params) -> DepthCh
     // but cost their cells: a few dozen nearly coincident points put d0 at 4096 (found by the
     // `pipeline` fuzz target, seconds per input). Scales with more cells than this are skipped.
     let cell_cap = (SCAN_CELLS_PER_POINT * points.len()).max(SCAN_MIN_CELL_CAP);
+    // The scales from the coarse end of the range to one step above d0 are measured whatever
+    // the data (the first stop is tested after that step), and dense noisy data also takes
+    // the two next coarser ones (the extension below): their counts are made in one pass over
+    // the points (`grid::build_counts_many`: one pass read the points once instead of a dozen
+    // times) and segmented in parallel. This only caches results: a scale the loops below do
+    // not ask for costs time but changes nothing, one they ask for and is not here is
+    // measured then. Measured on the 4M-point glyph (one thread, CPU time): counting 0.33 s →
+    // 0.12 s for nine scales.
+    let mut ahead: Vec<usize> = (SCAN_STEPS.0 - AHEAD_COARSER..=SCAN_STEPS.1.min(1))
+        .map(scale)
+        .filter(|&d| (d as f64 * extent.x).ceil() * (d as f64 * extent.y).ceil() <= cell_cap as f64)
+        .collect();
+    ahead.dedup();
+    *precounted.borrow_mut() =
+        grid::build_counts_many(buckets.points(), extent, &ahead, params.grid.max_cells)
+            .into_par_iter()
+            .zip(ahead)
+            .filter_map(|(g, d)| {
+                g.ok()
+                    .map(|g| (d, components::summarize_with(&g, params, background)))
+            })
+            .collect();
     for k in SCAN_STEPS.0..=SCAN_STEPS.1 {
         let d = scale(k);
         if d == last {

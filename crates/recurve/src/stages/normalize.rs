@@ -5,6 +5,8 @@
 //! height)`, so the longer side becomes 1 and the aspect ratio is kept (ALGORITHM.md, Stage 1).
 //! Cost O(N).
 
+use rayon::prelude::*;
+
 use crate::error::{Error, Result};
 use crate::geom::{BBox, Point};
 
@@ -101,8 +103,10 @@ pub fn normalize(points: &[Point]) -> Result<Normalized> {
         offset: bbox.min,
         scale,
     };
+    // In parallel (collected in order: the same points for any thread count).
     let points = points
-        .iter()
+        .par_iter()
+        .with_min_len(1 << 14)
         .map(|&p| {
             let q = transform.forward(p);
             // Rounding can put a coordinate a hair outside [0, 1]; clamp so binning is exact.

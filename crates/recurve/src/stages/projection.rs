@@ -343,7 +343,7 @@ impl<'a> PointIndex<'a> {
         // Rows are gathered in parallel bands (each band's cells and points in row-major
         // order, the bands concatenated in order: the same arrays for any thread count).
         let rows_per_band = INDEX_BAND_CELLS.div_ceil(grid.nx.max(1)).max(1);
-        let bands: Vec<(Vec<(usize, CellAggregate)>, Vec<Point>)> = (0..grid.ny)
+        let bands: Vec<IndexBand> = (0..grid.ny)
             .step_by(rows_per_band)
             .collect::<Vec<_>>()
             .into_par_iter()
@@ -523,9 +523,19 @@ impl<'a> PointIndex<'a> {
                 if within {
                     out.add_shifted(&a.moments, a.lo - q);
                 } else if meets {
-                    for &p in &self.points[a.start as usize..a.end as usize] {
-                        if inside(p) {
-                            out.add(p - q);
+                    let pts = &self.points[a.start as usize..a.end as usize];
+                    if let [(c, r)] = *circles {
+                        let r2 = r * r;
+                        for &p in pts {
+                            if p.dist2(c) < r2 {
+                                out.add(p - q);
+                            }
+                        }
+                    } else {
+                        for &p in pts {
+                            if inside(p) {
+                                out.add(p - q);
+                            }
                         }
                     }
                 }
@@ -554,6 +564,10 @@ impl NearCell<'_> {
         self.points.iter().copied().filter(move |p| p.dist2(q) < r2)
     }
 }
+
+/// One band of rows gathered by [`PointIndex::new`]: its cells' aggregates (with their row-major
+/// cell index) and their points.
+type IndexBand = (Vec<(usize, CellAggregate)>, Vec<Point>);
 
 /// Cells per parallel band when [`PointIndex::new`] gathers the points.
 const INDEX_BAND_CELLS: usize = 1 << 14;
