@@ -35,7 +35,10 @@
 //! picked merged curves whenever the merged run was longest (e.g. a glyph 'R' with 1 % noise
 //! merged at d ≤ 33 and separated at 41–64); the signal rule does not depend on counts.
 //!
-//! Cost: the k-NN pass plus one O(N + G) count per scale (no point buckets).
+//! Cost: one bucket sort of the points (O(N), [`crate::geom`]'s bucket grid), 10⁵ exact
+//! ring-search k-NN queries, one O(N) counting pass for the dozen scales measured in every
+//! scan (more passes only for scales beyond them) and an O(G + runs) segmentation per scale
+//! on runs of cells (`components::summarize`); no point buckets per scale.
 
 use std::cell::RefCell;
 
