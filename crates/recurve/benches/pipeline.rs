@@ -3,6 +3,7 @@
 //! points, peak memory and the growth exponent is `recurve bench speed` (see BENCHMARKS.md).
 
 use divan::Bencher;
+use recurve::geom::bucket_grid::BucketGrid;
 use recurve::stages::{
     boundary, components, density, estimate, grid, medial_axis, normalize, partition, prune, smooth,
 };
@@ -51,8 +52,9 @@ fn density_scan(b: Bencher, n: usize) {
     let norm = normalize::normalize(&pts).expect("normalizes");
     let p = Params::default();
     b.bench(|| {
-        let est = estimate::estimate(&norm.points, norm.extent);
-        density::choose_depth(&norm.points, norm.extent, &p, &est)
+        let buckets = BucketGrid::new(&norm.points);
+        let est = estimate::estimate_in(&buckets, &norm.points, norm.extent);
+        density::choose_depth(&buckets, norm.extent, &p, &est)
     });
 }
 
@@ -62,8 +64,9 @@ fn grid_to_partition(b: Bencher, n: usize) {
     let pts = input(n);
     let norm = normalize::normalize(&pts).expect("normalizes");
     let p = Params::default();
-    let est = estimate::estimate(&norm.points, norm.extent);
-    let d = density::choose_depth(&norm.points, norm.extent, &p, &est).depth;
+    let buckets = BucketGrid::new(&norm.points);
+    let est = estimate::estimate_in(&buckets, &norm.points, norm.extent);
+    let d = density::choose_depth(&buckets, norm.extent, &p, &est).depth;
     let bg = est.background_density;
     b.bench(|| {
         let g = grid::build(&norm.points, norm.extent, d, p.grid.max_cells).expect("grid");

@@ -50,6 +50,11 @@ impl Reconstruction {
             )),
             None => line("  noise width       unknown (no curve had 3 points around it)".into()),
         }
+        line(format!(
+            "  bend              {:.3}  median distance of a sample from its neighbours' chord, per \
+             chord length (about 0.6·noise/spacing)",
+            e.bend
+        ));
         line("parameters:".into());
         let depth_why = match (&self.depth_choice, p.depth_rule) {
             (Some(c), Some(rule)) => {
@@ -109,6 +114,18 @@ impl Reconstruction {
             p.iterations,
             default(p.iterations == FeatureParams::DEFAULT_NORMAL_ITERATIONS)
         ));
+        let clean = crate::stages::interpolate::CLEAN_RATIO;
+        line(if self.interpolation.applied {
+            format!(
+                "  clean samples (bend {:.3} < {clean}): the curves run through {} samples",
+                e.bend, self.interpolation.points_used
+            )
+        } else {
+            format!(
+                "  noisy samples (bend {:.3} ≥ {clean}, or switched off): the curves are fitted",
+                e.bend
+            )
+        });
         let closed = self.curves.iter().filter(|c| c.closed).count();
         line(format!(
             "result: {} curves ({closed} closed); {} points ({:.1} %) discarded as outliers",

@@ -2,6 +2,7 @@
 //! [`Reconstruction`].
 
 use crate::error::{Error, InvariantError, Result};
+use crate::geom::bucket_grid::BucketGrid;
 use crate::geom::{Point, Polyline};
 use crate::limits::{self, ResourceEstimate};
 use crate::params::Params;
@@ -346,13 +347,23 @@ impl Pipeline {
         let normalized = normalize::normalize(points)?;
         lap(&mut t.normalize);
 
-        let mut estimates = estimate::estimate(&normalized.points, normalized.extent);
-        let (depth, depth_choice) = match p.grid.depth {
-            Some(d) => (d, None),
-            None => {
-                let c = density::choose_depth(&normalized.points, normalized.extent, p, &estimates);
-                (c.depth, Some(c))
-            }
+        // The points sorted by cell of a fine grid, for the k-NN searches of the estimates and
+        // the count passes of the density scan; dropped once d is chosen.
+        let (mut estimates, depth_choice) = {
+            let buckets = BucketGrid::new(&normalized.points);
+            let est = estimate::estimate_in(&buckets, &normalized.points, normalized.extent);
+            let choice = p
+                .grid
+                .depth
+                .is_none()
+                .then(|| density::choose_depth(&buckets, normalized.extent, p, &est));
+            (est, choice)
+        };
+        let depth = match (&depth_choice, p.grid.depth) {
+            (Some(c), _) => c.depth,
+            (None, Some(d)) => d,
+            // choose_depth ran exactly when no d was given.
+            (None, None) => density::DEPTH_RANGE.0,
         };
         lap(&mut t.density);
 
@@ -441,7 +452,13 @@ impl Pipeline {
         lap(&mut t.corners);
 
         let (final_curves, interpolation) = if p.interpolate_clean {
-            interpolate::interpolate(&refined_curves, &normalized.points, &grid, &components)
+            interpolate::interpolate(
+                &refined_curves,
+                &normalized.points,
+                &grid,
+                &components,
+                estimates.bend,
+            )
         } else {
             (refined_curves.clone(), Default::default())
         };

@@ -35,8 +35,8 @@
 //! 6. the cells along the kept links become valid in Stage 3, whatever their counts.
 //!
 //! Nothing changes where the cells are well filled (dense data, the usual case): their
-//! points are never queried. Cost: one tree over all points, `K` neighbours per point in a
-//! sparse cell.
+//! points are never queried. Cost: one tree over the points within a few cells of the loose
+//! ends, `K` neighbours per loose-end point.
 
 use rayon::prelude::*;
 
@@ -180,7 +180,30 @@ pub fn bridge(
     if candidates.is_empty() || points.len() < 3 {
         return Bridges::default();
     }
-    let tree = KdTree::new(points.iter().map(|p| (p.x, p.y)));
+    // The tree holds only the points of the cells within `reach` cells of a candidate: the
+    // neighbours that decide anything (links of at most `max_cells`, the dense test at
+    // `dense_cells`) are all there, and a full tree cost 0.25 s at 1M points for a handful
+    // of candidates. Beyond the reach the k-th distances are upper bounds; the isolation test
+    // then reads them as they are.
+    let reach = params.max_cells.max(params.dense_cells).ceil() as usize + 1;
+    let mut near_cell = vec![false; grid.nx * grid.ny];
+    for &i in &candidates {
+        let (ci, cj) = grid.cell_of(points[i]);
+        for j in cj.saturating_sub(reach)..=(cj + reach).min(grid.ny - 1) {
+            for c in ci.saturating_sub(reach)..=(ci + reach).min(grid.nx - 1) {
+                near_cell[grid.index(c, j)] = true;
+            }
+        }
+    }
+    let subset: Vec<u32> = (0..grid.nx * grid.ny)
+        .filter(|&c| near_cell[c])
+        .flat_map(|c| grid.points_in(c).iter().copied())
+        .collect();
+    let tree = KdTree::new(
+        subset
+            .iter()
+            .map(|&i| (points[i as usize].x, points[i as usize].y)),
+    );
     let r6 = if est.background_density > 0.0 {
         (6.0 / (std::f64::consts::PI * est.background_density)).sqrt()
     } else {
@@ -198,6 +221,9 @@ pub fn bridge(
             let p = points[i];
             let mut buf = [(0.0f64, 0usize); K + 1];
             let got = tree.nearest(p.x, p.y, &mut buf);
+            for b in &mut buf[..got] {
+                b.1 = subset[b.1] as usize;
+            }
             let mut out = [None, None];
             // buf[0] is p itself (or a duplicate of it).
             if got < 3 || (got > 6 && (buf[6].0 > isolated2 || buf[6].0 <= dense2)) {

@@ -35,10 +35,19 @@
 //! picked merged curves whenever the merged run was longest (e.g. a glyph 'R' with 1 % noise
 //! merged at d ≤ 33 and separated at 41–64); the signal rule does not depend on counts.
 //!
-//! Cost: one O(N + G) count per scale (no point buckets); the k-NN pass is [`super::estimate`]'s.
+//! Cost: one bucket sort of the points (O(N), [`crate::geom`]'s bucket grid), 10⁵ exact
+//! ring-search k-NN queries, one O(N) counting pass for the dozen scales measured in every
+//! scan (more passes only for scales beyond them) and an O(G + runs) segmentation per scale
+//! on runs of cells (`components::summarize`); no point buckets per scale.
 
+use std::cell::RefCell;
+
+use rayon::prelude::*;
+
+use crate::geom::bucket_grid::BucketGrid;
 use crate::geom::Point;
 use crate::params::Params;
+use crate::stages::components::SegmentSummary;
 use crate::stages::estimate::Estimates;
 use crate::stages::{components, grid};
 
@@ -114,6 +123,8 @@ const MIN_SIGNAL_RETAINED: f64 = 0.9;
 pub const DEPTH_RANGE: (usize, usize) = (4, 4096);
 /// Scales tried below and above `d0` (factor 1.25 each).
 const SCAN_STEPS: (i32, i32) = (-8, 4);
+/// Scales below the fixed range whose counts are made ahead (see `choose_depth`).
+const AHEAD_COARSER: i32 = 2;
 /// Hole criterion of step 3 (ALGORITHM.md §2).
 const MAX_HOLE_FRACTION: f64 = 0.01;
 /// Scales with more than this many cells per point (and more than [`SCAN_MIN_CELL_CAP`]
@@ -125,10 +136,13 @@ const SCAN_MIN_CELL_CAP: usize = 1 << 16;
 /// pin-hole cells (ten times the acceptance bound).
 const STOP_HOLE_FRACTION: f64 = 0.1;
 
-/// Chooses `d` for unit-box `points` of the given extent, from the sampling estimates `est`
-/// ([`super::estimate::estimate`] of the same points).
+/// Chooses `d` for the unit-box points in `buckets`, of the given extent, from the sampling estimates `est`
+/// ([`super::estimate::estimate_in`] of the same points) and the points sorted by cell of a
+/// fine grid, `buckets`: each scale's count pass reads the points in row order, so it touches
+/// a few rows of its grid at a time instead of the whole grid at random (same counts:
+/// counting does not depend on the order).
 pub fn choose_depth(
-    points: &[Point],
+    buckets: &BucketGrid,
     extent: Point,
     params: &Params,
     est: &Estimates,
@@ -141,17 +155,30 @@ pub fn choose_depth(
         DEPTH_RANGE.1 / 4
     };
     let background = est.background_density;
+    // Segmentations made ahead of the scan (see `ahead` below), taken out as measured.
+    let precounted: RefCell<Vec<(usize, SegmentSummary)>> = RefCell::new(Vec::new());
     let measure = |d: usize| -> Option<ScanEntry> {
-        let g = grid::build_counts(points, extent, d, params.grid.max_cells).ok()?;
-        let c = components::segment_with(&g, params, background);
+        let cached = {
+            let mut pre = precounted.borrow_mut();
+            let at = pre.iter().position(|e| e.0 == d);
+            at.map(|k| pre.swap_remove(k).1)
+        };
+        let c = match cached {
+            Some(c) => c,
+            None => {
+                let g =
+                    grid::build_counts(buckets.points(), extent, d, params.grid.max_cells).ok()?;
+                components::summarize_with(&g, params, background)
+            }
+        };
         // Segments of a few τ are typical of background clusters: the stability test of step 3
         // counts only the larger ones.
         let large = c
             .segments
             .iter()
-            .filter(|s| s.cells.len() as f64 >= LARGE_SEGMENT_TAUS * c.tau)
+            .filter(|s| s.cells as f64 >= LARGE_SEGMENT_TAUS * c.tau)
             .count();
-        let cells: usize = c.segments.iter().map(|s| s.cells.len()).sum();
+        let cells: usize = c.segments.iter().map(|s| s.cells).sum();
         let holes = if cells > 0 {
             c.filled_cells as f64 / cells as f64
         } else {
@@ -176,7 +203,29 @@ pub fn choose_depth(
     // Grids far finer than the points can fill are never chosen (nearly every cell is empty)
     // but cost their cells: a few dozen nearly coincident points put d0 at 4096 (found by the
     // `pipeline` fuzz target, seconds per input). Scales with more cells than this are skipped.
-    let cell_cap = (SCAN_CELLS_PER_POINT * points.len()).max(SCAN_MIN_CELL_CAP);
+    let cell_cap = (SCAN_CELLS_PER_POINT * buckets.points().len()).max(SCAN_MIN_CELL_CAP);
+    // The scales from the coarse end of the range to one step above d0 are measured whatever
+    // the data (the first stop is tested after that step), and dense noisy data also takes
+    // the two next coarser ones (the extension below): their counts are made in one pass over
+    // the points (`grid::build_counts_many`: one pass read the points once instead of a dozen
+    // times) and segmented in parallel. This only caches results: a scale the loops below do
+    // not ask for costs time but changes nothing, one they ask for and is not here is
+    // measured then. Measured on the 4M-point glyph (one thread, CPU time): counting 0.33 s →
+    // 0.12 s for nine scales.
+    let mut ahead: Vec<usize> = (SCAN_STEPS.0 - AHEAD_COARSER..=SCAN_STEPS.1.min(1))
+        .map(scale)
+        .filter(|&d| (d as f64 * extent.x).ceil() * (d as f64 * extent.y).ceil() <= cell_cap as f64)
+        .collect();
+    ahead.dedup();
+    *precounted.borrow_mut() =
+        grid::build_counts_many(buckets.points(), extent, &ahead, params.grid.max_cells)
+            .into_par_iter()
+            .zip(ahead)
+            .filter_map(|(g, d)| {
+                g.ok()
+                    .map(|g| (d, components::summarize_with(&g, params, background)))
+            })
+            .collect();
     for k in SCAN_STEPS.0..=SCAN_STEPS.1 {
         let d = scale(k);
         if d == last {
@@ -279,8 +328,9 @@ mod tests {
     /// [`choose_depth`] with default parameters for points in the unit square.
     fn choose_in_unit_box(pts: &[Point]) -> DepthChoice {
         let ext = Point::new(1.0, 1.0);
-        let est = crate::stages::estimate::estimate(pts, ext);
-        choose_depth(pts, ext, &Params::default(), &est)
+        let buckets = BucketGrid::new(pts);
+        let est = crate::stages::estimate::estimate_in(&buckets, pts, ext);
+        choose_depth(&buckets, ext, &Params::default(), &est)
     }
 
     #[test]

@@ -3,8 +3,8 @@
 //! width. The automatic `d` ([`super::density`]) starts from these figures, `--explain` prints
 //! them, and they go into the output's `params.estimates`.
 //!
-//! **Method.** One k-nearest-neighbour pass (the crate's k-d tree over all points, queries from
-//! a deterministic subsample of at most [`KNN_SAMPLE`] points) gives each sampled point its
+//! **Method.** One k-nearest-neighbour pass (ring searches in a bucket grid of all points,
+//! queries from a deterministic subsample of at most [`KNN_SAMPLE`] points) gives each sampled point its
 //! distances to the 1st, 2nd and 6th neighbours. The background density `ρ` comes from block
 //! counts ([`components::background_density`], a low quantile of 32×32 block counts, so the
 //! curves themselves do not raise it). A sampled point is *isolated* — background, not curve —
@@ -22,10 +22,12 @@
 //! ([`super::projection::refit`]), the median over curve vertices of the RMS normal offset of
 //! the points in the vertex's inscribed circle.
 //!
-//! Cost: a tree over all points (O(N log N)) and at most 10⁵ queries.
+//! Cost: a bucket sort of all points (O(N), shared with the density scan) and at most 10⁵
+//! queries.
 
 use rayon::prelude::*;
 
+use crate::geom::bucket_grid::BucketGrid;
 use crate::geom::kdtree::KdTree;
 use crate::geom::Point;
 use crate::stages::components;
@@ -34,6 +36,10 @@ use crate::stages::components;
 pub const KNN_SAMPLE: usize = 100_000;
 /// Quantile of the 2nd-neighbour distance reported as the widest gap.
 pub const GAP_QUANTILE: f64 = 0.9;
+/// Average points per query (over the 3 × 3 cells around it) above which [`estimate_in`]
+/// uses the k-d tree instead of ring searches: on well-spread data a query reads ~50, on a
+/// few tight clusters (the degenerate-input tests) thousands.
+pub const KNN_GRID_MAX_READS: u64 = 512;
 /// A point is isolated when its 6th neighbour is farther than this fraction of `r₆`.
 pub const ISOLATION_FRACTION: f64 = 0.5;
 
@@ -57,6 +63,11 @@ pub struct Estimates {
     pub expected_outliers: f64,
     /// Fraction of the sampled points found isolated.
     pub isolated_fraction: f64,
+    /// Median [`bend`] of the same points: about `0.6 σ/s` for samples `s` apart with noise
+    /// `σ`, near 0 on clean samples (Stage 10c runs the curves through them below
+    /// [`crate::stages::interpolate::CLEAN_RATIO`]); 1 when no point has neighbours on both
+    /// sides.
+    pub bend: f64,
     /// RMS distance of the points from the curve (set after the projection; `None` when no
     /// curve had enough points around it).
     pub noise_width: Option<f64>,
@@ -64,6 +75,17 @@ pub struct Estimates {
 
 /// Estimates the sampling figures of unit-box `points` with the given `extent`.
 pub fn estimate(points: &[Point], extent: Point) -> Estimates {
+    estimate_in(&BucketGrid::new(points), points, extent)
+}
+
+/// [`estimate`] with the points already sorted into `buckets` (the pipeline shares them with
+/// the density scan).
+///
+/// The neighbours are found by ring searches in `buckets` (exact: the same distances as the
+/// k-d tree gives), unless the points are so clustered that the searches would read more than
+/// [`KNN_GRID_MAX_READS`] points per query on average; then by the k-d tree. Measured on the
+/// 4M-point glyph (one thread): tree build + queries 0.9 s, bucket sort + queries 0.1 s.
+pub fn estimate_in(buckets: &BucketGrid, points: &[Point], extent: Point) -> Estimates {
     let n = points.len();
     let background = components::background_density(points, extent);
     let mut est = Estimates {
@@ -75,23 +97,48 @@ pub fn estimate(points: &[Point], extent: Point) -> Estimates {
     if n < 2 {
         return est;
     }
-    let tree = KdTree::new(points.iter().map(|p| (p.x, p.y)));
     let step = n.div_ceil(KNN_SAMPLE).max(1);
-    // (1st, 2nd, 6th) neighbour distances; a neighbour that does not exist counts as 0 for the
-    // 6th (too few points to say) and is skipped for the others.
-    let knn: Vec<[f64; 3]> = (0..n)
-        .into_par_iter()
+    // (1st, 2nd, 6th) neighbour distances and the bend (see [`bend`]); a neighbour that does
+    // not exist counts as 0 for the 6th (too few points to say) and is skipped for the others.
+    // Index 0 is the point itself.
+    let pick = |p: Point, best: &[f64], near: &[Point], got: usize| {
+        let at = |k: usize| if got > k { best[k].sqrt() } else { f64::NAN };
+        let k6 = if got > 6 { best[6].sqrt() } else { 0.0 };
+        [at(1), at(2), k6, bend(p, near[..got].iter().copied())]
+    };
+    let want = (BEND_NEIGHBOURS + 1).min(n);
+    // The queries in cell order (the statistics do not depend on the order): in input order
+    // each search read cold memory (measured, 4M points, one thread, CPU time: 100k queries
+    // 0.17–0.26 s in input order, 0.02 s in cell order).
+    let mut queries: Vec<(usize, Point)> = (0..n)
         .step_by(step)
-        .with_min_len(256)
-        .map(|i| {
-            let p = points[i];
-            let mut buf = [(0.0f64, 0usize); 7];
-            let got = tree.nearest(p.x, p.y, &mut buf);
-            let at = |k: usize| if got > k { buf[k].0.sqrt() } else { f64::NAN };
-            let k6 = if got > 6 { buf[6].0.sqrt() } else { 0.0 };
-            [at(1), at(2), k6]
-        })
+        .map(|i| (buckets.cell_of(points[i]), points[i]))
         .collect();
+    queries.sort_unstable_by_key(|q| q.0);
+    let cost = buckets.knn_cost(queries.iter().map(|q| q.1));
+    let knn: Vec<[f64; 4]> = if cost <= KNN_GRID_MAX_READS * queries.len() as u64 {
+        queries
+            .par_iter()
+            .with_min_len(256)
+            .map(|&(_, p)| match buckets.nearest(p, want) {
+                Some((best, near)) => pick(p, &best, &near, want),
+                None => [f64::NAN, f64::NAN, 0.0, 1.0],
+            })
+            .collect()
+    } else {
+        let tree = KdTree::new(points.iter().map(|p| (p.x, p.y)));
+        queries
+            .par_iter()
+            .with_min_len(256)
+            .map(|&(_, p)| {
+                let mut buf = [(0.0f64, 0usize); BEND_NEIGHBOURS + 1];
+                let got = tree.nearest(p.x, p.y, &mut buf[..want]);
+                let d2: Vec<f64> = buf[..got].iter().map(|b| b.0).collect();
+                let near: Vec<Point> = buf[..got].iter().map(|b| points[b.1]).collect();
+                pick(p, &d2, &near, got)
+            })
+            .collect()
+    };
     est.sampled = knn.len();
     let mut k6: Vec<f64> = knn.iter().map(|d| d[2]).collect();
     est.knn6_median = median(&mut k6);
@@ -101,7 +148,7 @@ pub fn estimate(points: &[Point], extent: Point) -> Estimates {
         f64::INFINITY
     };
     let limit = ISOLATION_FRACTION * r6;
-    let kept: Vec<&[f64; 3]> = knn.iter().filter(|d| d[2] <= limit).collect();
+    let kept: Vec<&[f64; 4]> = knn.iter().filter(|d| d[2] <= limit).collect();
     est.isolated_fraction = 1.0 - kept.len() as f64 / knn.len() as f64;
     let mut nn: Vec<f64> = kept
         .iter()
@@ -114,8 +161,35 @@ pub fn estimate(points: &[Point], extent: Point) -> Estimates {
         .filter(|x| x.is_finite())
         .collect();
     est.spacing = median(&mut nn);
+    let mut bends: Vec<f64> = kept.iter().map(|d| d[3]).collect();
+    est.bend = median(&mut bends);
     est.gap = quantile(&mut nn2, GAP_QUANTILE);
     est
+}
+
+/// Neighbours among which [`bend`] looks for the two along the curve.
+pub const BEND_NEIGHBOURS: usize = 8;
+
+/// How far `p` is from the chord of its two neighbours along the curve, as a fraction of the
+/// chord: `near` holds `p`'s nearest points, ascending (`p` itself first), `q₁` is the nearest
+/// other one and `q₂` the nearest on the other side of `p` (`(q₂ − p)·(q₁ − p) < 0`). Samples
+/// `s` apart with noise `σ` bend by about `0.6 σ/s`, a clean curve of curvature `κ` by `s·κ/4`
+/// (a few percent even for 19 samples on an ellipse), a noisy band by a large fraction. 1
+/// without such a `q₂` (an end, an outlier beside a curve).
+pub fn bend(p: Point, near: impl Iterator<Item = Point>) -> f64 {
+    let mut near = near.skip(1);
+    let Some(q1) = near.next() else { return 1.0 };
+    let u = q1 - p;
+    let Some(q2) = near.find(|&q| (q - p).dot(u) < 0.0) else {
+        return 1.0;
+    };
+    let chord = q2 - q1;
+    let len2 = chord.dot(chord);
+    if !(len2 > 0.0) {
+        return 1.0;
+    }
+    let w = p - q1;
+    (chord.x * w.y - chord.y * w.x).abs() / len2
 }
 
 /// The median, the upper one of an even count (0 for no values).

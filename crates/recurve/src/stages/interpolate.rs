@@ -5,12 +5,11 @@
 //! never needed (a fraction of a cell on the shared noise-free cases, where an interpolating
 //! tool scores near zero). When the samples lie on the curve, the best curve runs through them.
 //!
-//! **Clean test.** For a deterministic subsample of at most [`SAMPLE`] kept points, the
-//! *bend* of a point is its distance from the chord of its two neighbours along the curve (the
-//! nearest, and the nearest on the other side among its [`K`] nearest), as a fraction of the
-//! chord. Samples `s` apart with noise `σ` bend by about `0.6 σ/s`, a clean curve of curvature
-//! `κ` by `s·κ/4` (a few percent even for 19 samples on an ellipse), a noisy band by a large
-//! fraction. The samples are clean when the median bend is below [`CLEAN_RATIO`]
+//! **Clean test.** The *bend* of a sample is its distance from the chord of its two
+//! neighbours along the curve, as a fraction of the chord ([`estimate::bend`]): about
+//! `0.6 σ/s` for samples `s` apart with noise `σ`, `s·κ/4` on a clean curve of curvature `κ`,
+//! a large fraction in a noisy band. The samples are clean when their median bend (measured
+//! with the other estimates, [`estimate::Estimates::bend`]) is below [`CLEAN_RATIO`]
 //! (`σ ≲ s/6`).
 //!
 //! **Interpolation.** Each kept point within [`TOLERANCE_CELLS`] of a curve, and either clean
@@ -24,21 +23,21 @@
 //! at the ends of an open curve (its junctions and traced ends). A curve with fewer than 3
 //! samples is kept as it was.
 //!
-//! Cost: a k-NN pass over the subsample and one nearest-curve query per kept point (a k-d tree
-//! over the curves resampled at a quarter cell); nothing when the data is not clean.
+//! Cost: nothing when the samples are not clean; otherwise a k-d tree over the kept points,
+//! one nearest-curve query per kept point (a k-d tree over the curves resampled at a quarter
+//! cell) and a k-NN query for those more than a quarter cell from the curve.
 
 use rayon::prelude::*;
 
 use crate::geom::kdtree::KdTree;
 use crate::geom::Point;
 use crate::stages::components::Components;
+use crate::stages::estimate;
 use crate::stages::grid::OccupancyGrid;
 use crate::stages::projection::{CurveRef, CurveSet};
 
-/// Neighbours per point in the clean test.
-pub const K: usize = 8;
-/// Points measured for the clean test at most.
-pub const SAMPLE: usize = 20_000;
+/// Neighbours per point in the per-point test.
+const K: usize = estimate::BEND_NEIGHBOURS;
 /// The samples are clean when the median bend is below this.
 pub const CLEAN_RATIO: f64 = 0.1;
 /// A point is clean itself with a bend below this.
@@ -49,32 +48,12 @@ pub const TOLERANCE_CELLS: f64 = 1.0;
 /// What Stage 10c measured and did.
 #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct InterpolationReport {
-    /// Median bend of the subsample (`None` with fewer than `K + 1` points).
+    /// Median bend of the samples ([`estimate::Estimates::bend`]).
     pub median_ratio: Option<f64>,
     /// `true` when the samples were found clean and the curves run through them.
     pub applied: bool,
     /// Points assigned to curves.
     pub points_used: usize,
-}
-
-/// How far `p` is from the chord of its two neighbours along the curve, as a fraction of the
-/// chord: `buf` holds `p`'s nearest points (`p` first), `q₁` is the nearest other one and `q₂`
-/// the nearest on the other side of `p` (`(q₂ − p)·(q₁ − p) < 0`). 1 without such a `q₂` (an
-/// end, an outlier beside a curve).
-fn bend(p: Point, near: impl Iterator<Item = Point>) -> f64 {
-    let mut near = near.skip(1);
-    let Some(q1) = near.next() else { return 1.0 };
-    let u = q1 - p;
-    let Some(q2) = near.find(|&q| (q - p).dot(u) < 0.0) else {
-        return 1.0;
-    };
-    let chord = q2 - q1;
-    let len2 = chord.dot(chord);
-    if !(len2 > 0.0) {
-        return 1.0;
-    }
-    let w = p - q1;
-    (chord.x * w.y - chord.y * w.x).abs() / len2
 }
 
 /// A sample farther than this many cells from the chord of its neighbours in curve order
@@ -127,14 +106,22 @@ fn despike(pts: &mut Vec<(f64, Point, bool)>, closed: bool, h: f64) {
     }
 }
 
-/// Stage 10c: the curves of `set` through the kept samples when they are clean (module doc).
+/// Stage 10c: the curves of `set` through the kept samples when they are clean (module doc);
+/// `bend` is the median bend of the samples ([`Estimates::bend`](super::estimate::Estimates)).
 pub fn interpolate(
     set: &CurveSet,
     points: &[Point],
     grid: &OccupancyGrid,
     comps: &Components,
+    bend: f64,
 ) -> (CurveSet, InterpolationReport) {
-    let mut report = InterpolationReport::default();
+    let mut report = InterpolationReport {
+        median_ratio: Some(bend),
+        ..InterpolationReport::default()
+    };
+    if !(bend < CLEAN_RATIO) {
+        return (set.clone(), report);
+    }
     let kept: Vec<Point> = points
         .iter()
         .copied()
@@ -150,21 +137,8 @@ pub fn interpolate(
     let local = |p: Point| {
         let mut buf = [(0.0f64, 0usize); K + 1];
         let got = tree.nearest(p.x, p.y, &mut buf);
-        bend(p, buf[..got].iter().map(|&(_, q)| kept[q]))
+        estimate::bend(p, buf[..got].iter().map(|&(_, q)| kept[q]))
     };
-    let step = kept.len().div_ceil(SAMPLE).max(1);
-    let mut ratios: Vec<f64> = (0..kept.len())
-        .into_par_iter()
-        .step_by(step)
-        .with_min_len(256)
-        .map(|i| local(kept[i]))
-        .collect();
-    ratios.sort_by(f64::total_cmp);
-    let median = ratios[ratios.len() / 2];
-    report.median_ratio = Some(median);
-    if median >= CLEAN_RATIO {
-        return (set.clone(), report);
-    }
     report.applied = true;
 
     // The curves resampled at a quarter cell: (curve, arc parameter) per sample.
@@ -270,4 +244,46 @@ pub fn interpolate(
         });
     }
     (CurveSet { vertices, curves }, report)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::synth::{self, Shape, SynthParams};
+    use crate::{Params, Pipeline, Point};
+
+    fn run(noise: f64, n: usize) -> (crate::Reconstruction, Vec<Point>) {
+        let case = synth::generate(&SynthParams {
+            n,
+            noise,
+            ..SynthParams::new(Shape::Ellipse)
+        })
+        .unwrap();
+        let rec = Pipeline::new(Params::default()).run(&case.points).unwrap();
+        (rec, case.points)
+    }
+
+    #[test]
+    fn clean_samples_become_the_vertices() {
+        let (rec, pts) = run(0.0, 300);
+        assert!(rec.interpolation.applied, "{:?}", rec.interpolation);
+        assert_eq!(rec.curves.len(), 1);
+        let c = &rec.curves[0];
+        assert!(c.closed);
+        // Every vertex is an input sample (up to the round trip through the unit box).
+        let scale = rec.params.unit;
+        for q in &c.points {
+            let d = pts.iter().map(|p| p.dist(*q)).fold(f64::INFINITY, f64::min);
+            assert!(d < 1e-9 * scale.max(1.0), "{q:?} is {d} from every sample");
+        }
+        assert_eq!(rec.interpolation.points_used, 300);
+        assert!(c.points.len() >= 290, "{}", c.points.len());
+    }
+
+    #[test]
+    fn noisy_samples_are_left_to_the_fit() {
+        let (rec, _) = run(0.01, 3000);
+        assert!(!rec.interpolation.applied, "{:?}", rec.interpolation);
+        assert!(rec.params.estimates.bend > super::CLEAN_RATIO);
+        assert_eq!(rec.final_curves.vertices, rec.refined_curves.vertices);
+    }
 }
