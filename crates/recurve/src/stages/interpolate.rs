@@ -229,7 +229,14 @@ pub fn interpolate(
                 seq.pop();
             }
         }
-        if seq.len() < if c.closed { 3 } else { 2 } {
+        // A closed curve needs 3 distinct vertices (repeated samples can leave fewer).
+        let distinct = || {
+            let mut d = seq.clone();
+            d.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+            d.dedup();
+            d.len()
+        };
+        if seq.len() < if c.closed { 3 } else { 2 } || (c.closed && distinct() < 3) {
             seq = original;
         } else {
             report.points_used += pts.len();
@@ -277,6 +284,25 @@ mod tests {
         }
         assert_eq!(rec.interpolation.points_used, 300);
         assert!(c.points.len() >= 290, "{}", c.points.len());
+    }
+
+    #[test]
+    fn repeated_clean_samples_keep_valid_curves() {
+        // Every sample five times over (exact duplicates): still valid output.
+        let case = synth::generate(&SynthParams {
+            n: 120,
+            noise: 0.0,
+            ..SynthParams::new(Shape::Ellipse)
+        })
+        .unwrap();
+        let pts: Vec<Point> = case.points.iter().flat_map(|&p| [p; 5]).collect();
+        let rec = Pipeline::new(Params::default()).run(&pts).unwrap();
+        rec.validate().unwrap();
+        rec.check_output(&pts).unwrap();
+        assert_eq!(rec.curves.len(), 1);
+        // A sample's nearest neighbour is its own copy, so no sample has neighbours on two
+        // sides: the bend reads 1 and the samples count as noisy (a known limitation).
+        assert!(!rec.interpolation.applied);
     }
 
     #[test]
