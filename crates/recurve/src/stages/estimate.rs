@@ -175,9 +175,11 @@ pub const BEND_NEIGHBOURS: usize = 8;
 /// other one and `q₂` the nearest on the other side of `p` (`(q₂ − p)·(q₁ − p) < 0`). Samples
 /// `s` apart with noise `σ` bend by about `0.6 σ/s`, a clean curve of curvature `κ` by `s·κ/4`
 /// (a few percent even for 19 samples on an ellipse), a noisy band by a large fraction. 1
-/// without such a `q₂` (an end, an outlier beside a curve).
+/// without such a `q₂` (an end, an outlier beside a curve). Copies of `p` are skipped; with
+/// more than [`BEND_NEIGHBOURS`] copies of every sample the bend reads 1.
 pub fn bend(p: Point, near: impl Iterator<Item = Point>) -> f64 {
-    let mut near = near.skip(1);
+    // Copies of p (repeated samples) are not neighbours.
+    let mut near = near.skip(1).filter(|&q| q != p);
     let Some(q1) = near.next() else { return 1.0 };
     let u = q1 - p;
     let Some(q2) = near.find(|&q| (q - p).dot(u) < 0.0) else {

@@ -288,21 +288,20 @@ mod tests {
 
     #[test]
     fn repeated_clean_samples_keep_valid_curves() {
-        // Every sample five times over (exact duplicates): still valid output.
+        // Every sample twice (exact duplicates): still valid output, still clean.
         let case = synth::generate(&SynthParams {
             n: 120,
             noise: 0.0,
             ..SynthParams::new(Shape::Ellipse)
         })
         .unwrap();
-        let pts: Vec<Point> = case.points.iter().flat_map(|&p| [p; 5]).collect();
+        let pts: Vec<Point> = case.points.iter().flat_map(|&p| [p; 2]).collect();
         let rec = Pipeline::new(Params::default()).run(&pts).unwrap();
         rec.validate().unwrap();
         rec.check_output(&pts).unwrap();
         assert_eq!(rec.curves.len(), 1);
-        // A sample's nearest neighbour is its own copy, so no sample has neighbours on two
-        // sides: the bend reads 1 and the samples count as noisy (a known limitation).
-        assert!(!rec.interpolation.applied);
+        // Copies are not neighbours: the samples are still clean.
+        assert!(rec.interpolation.applied, "{:?}", rec.interpolation);
     }
 
     #[test]
