@@ -512,6 +512,7 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>) -> Result<()> {
         "refit",
         "feature",
         "corners",
+        "interpolate",
         "output",
     ];
     println!(
