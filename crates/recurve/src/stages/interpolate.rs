@@ -20,8 +20,8 @@
 //! [`POINT_RATIO`] of the chord: a locally noisy stretch, which the test over the whole input
 //! does not see) are dropped, a few passes. Each curve is then the polyline of its samples in
 //! parameter order, with its own vertices kept where no sample lies within a cell of them and
-//! at the ends of an open curve (its junctions and traced ends). A curve with fewer than 3
-//! samples is kept as it was.
+//! at the ends of an open curve that meet other curves (junctions); a free end is the last
+//! sample. A curve with fewer than 3 samples is kept as it was.
 //!
 //! Cost: nothing when the samples are not clean; otherwise a k-d tree over the kept points,
 //! one nearest-curve query per kept point (a k-d tree over the curves resampled at a quarter
@@ -188,6 +188,7 @@ pub fn interpolate(
     for (c, t, p, off) in assigned.into_iter().flatten() {
         per_curve[c as usize].push((t, p, off));
     }
+    let incidence = set.incidence();
     let mut vertices: Vec<Point> = Vec::new();
     let mut curves = Vec::new();
     for (c, mut pts) in set.curves.iter().zip(per_curve) {
@@ -197,14 +198,17 @@ pub fn interpolate(
         despike(&mut pts, c.closed, h);
         if pts.len() >= 3 {
             // The curve's own vertices stay where no sample was kept within a cell of them
-            // (a locally noisy stretch) and at the ends of an open curve.
+            // (a locally noisy stretch) and at the ends of an open curve that meet other
+            // curves (junctions); a free end is the last sample.
             let mut t = 0.0;
             let mut items: Vec<(f64, Point)> = Vec::with_capacity(pts.len() + 2);
             for (k, &v) in original.iter().enumerate() {
                 if k > 0 {
                     t += original[k - 1].dist(v);
                 }
-                let end = !c.closed && (k == 0 || k + 1 == original.len());
+                let end = !c.closed
+                    && (k == 0 || k + 1 == original.len())
+                    && incidence[c.verts[k] as usize] >= 2;
                 let from = pts.partition_point(|q| q.0 < t - h);
                 let covered = pts.get(from).is_some_and(|q| q.0 <= t + h);
                 if end || !covered {
@@ -215,12 +219,18 @@ pub fn interpolate(
             // Stable: an end vertex stays before (or after) the samples at its parameter.
             items.sort_by(|a, b| a.0.total_cmp(&b.0));
             if !c.closed {
-                // The ends first and last whatever the samples' parameters.
+                // Junction ends first and last whatever the samples' parameters.
+                let at_junction = |k: usize| incidence[c.verts[k] as usize] >= 2;
                 let (first, last) = (original[0], original[original.len() - 1]);
-                items.retain(|&(_, p)| p != first && p != last);
-                seq.push(first);
+                let (keep_first, keep_last) = (at_junction(0), at_junction(original.len() - 1));
+                items.retain(|&(_, p)| !(keep_first && p == first || keep_last && p == last));
+                if keep_first {
+                    seq.push(first);
+                }
                 seq.extend(items.iter().map(|&(_, p)| p));
-                seq.push(last);
+                if keep_last {
+                    seq.push(last);
+                }
             } else {
                 seq.extend(items.iter().map(|&(_, p)| p));
             }
