@@ -349,21 +349,16 @@ impl Pipeline {
 
         // The points sorted by cell of a fine grid, for the k-NN searches of the estimates and
         // the count passes of the density scan; dropped once d is chosen.
-        let (mut estimates, depth_choice) = {
+        let (mut estimates, depth, depth_choice) = {
             let buckets = BucketGrid::new(&normalized.points);
             let est = estimate::estimate_in(&buckets, &normalized.points, normalized.extent);
-            let choice = p
-                .grid
-                .depth
-                .is_none()
-                .then(|| density::choose_depth(&buckets, normalized.extent, p, &est));
-            (est, choice)
-        };
-        let depth = match (&depth_choice, p.grid.depth) {
-            (Some(c), _) => c.depth,
-            (None, Some(d)) => d,
-            // choose_depth ran exactly when no d was given.
-            (None, None) => density::DEPTH_RANGE.0,
+            match p.grid.depth {
+                Some(d) => (est, d, None),
+                None => {
+                    let c = density::choose_depth(&buckets, normalized.extent, p, &est);
+                    (est, c.depth, Some(c))
+                }
+            }
         };
         lap(&mut t.density);
 

@@ -81,12 +81,14 @@ impl InputFormat {
 
     /// The format named `name` (one of [`InputFormat::NAMES`]).
     pub fn from_name(name: &str) -> Option<InputFormat> {
-        let name = name.to_ascii_lowercase();
-        Self::NAMES
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|&(_, f)| f)
+        by_name(&Self::NAMES, name)
     }
+}
+
+/// The entry of `names` called `name`, ignoring case.
+fn by_name<F: Copy>(names: &[(&str, F)], name: &str) -> Option<F> {
+    let name = name.to_ascii_lowercase();
+    names.iter().find(|(n, _)| *n == name).map(|&(_, f)| f)
 }
 
 /// Options of the readers that have any.
@@ -336,11 +338,7 @@ impl OutputFormat {
 
     /// The format named `name` (one of [`OutputFormat::NAMES`]).
     pub fn from_name(name: &str) -> Option<OutputFormat> {
-        let name = name.to_ascii_lowercase();
-        Self::NAMES
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|&(_, f)| f)
+        by_name(&Self::NAMES, name)
     }
 }
 

@@ -151,32 +151,28 @@ pub fn bridge(
     params: &BridgeParams,
 ) -> Bridges {
     let h = grid.h;
-    let occupied = |i: usize, j: usize| grid.counts[grid.index(i, j)] > 0;
-    let loose_end = |(i, j): (usize, usize)| {
-        // cell_of keeps a one-cell border, so the neighbours exist.
-        grid.counts[grid.index(i, j)] <= params.max_cell_count
-            && [
-                (0, 0),
-                (1, 0),
-                (2, 0),
-                (0, 1),
-                (2, 1),
-                (0, 2),
-                (1, 2),
-                (2, 2),
-            ]
-            .iter()
-            .filter(|&&(a, b)| occupied(i + a - 1, j + b - 1))
-            .count() as u32
+    // Loose ends are a property of cells: test each occupied cell once, then take its points.
+    let occupied = |c: usize| grid.counts[c] > 0;
+    let loose_end = |c: usize| {
+        let (i, j) = ((c % grid.nx) as i64, (c / grid.nx) as i64);
+        // Points never fall in the one-cell border (`cell_of`), so the neighbours exist.
+        occupied(c)
+            && grid.counts[c] <= params.max_cell_count
+            && N8
+                .iter()
+                .filter(|&&(a, b)| occupied(grid.index((i + a) as usize, (j + b) as usize)))
+                .count() as u32
                 <= params.max_neighbours
     };
-    let candidates: Vec<usize> = if params.enabled {
-        (0..points.len())
-            .filter(|&i| loose_end(grid.cell_of(points[i])))
-            .collect()
+    let loose: Vec<usize> = if params.enabled {
+        (0..grid.nx * grid.ny).filter(|&c| loose_end(c)).collect()
     } else {
         Vec::new()
     };
+    let candidates: Vec<usize> = loose
+        .iter()
+        .flat_map(|&c| grid.points_in(c).iter().map(|&i| i as usize))
+        .collect();
     if candidates.is_empty() || points.len() < 3 {
         return Bridges::default();
     }
@@ -187,11 +183,11 @@ pub fn bridge(
     // then reads them as they are.
     let reach = params.max_cells.max(params.dense_cells).ceil() as usize + 1;
     let mut near_cell = vec![false; grid.nx * grid.ny];
-    for &i in &candidates {
-        let (ci, cj) = grid.cell_of(points[i]);
+    for &c in &loose {
+        let (ci, cj) = (c % grid.nx, c / grid.nx);
         for j in cj.saturating_sub(reach)..=(cj + reach).min(grid.ny - 1) {
-            for c in ci.saturating_sub(reach)..=(ci + reach).min(grid.nx - 1) {
-                near_cell[grid.index(c, j)] = true;
+            for i in ci.saturating_sub(reach)..=(ci + reach).min(grid.nx - 1) {
+                near_cell[grid.index(i, j)] = true;
             }
         }
     }

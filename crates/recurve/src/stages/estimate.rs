@@ -133,8 +133,8 @@ pub fn estimate_in(buckets: &BucketGrid, points: &[Point], extent: Point) -> Est
             .map(|&(_, p)| {
                 let mut buf = [(0.0f64, 0usize); BEND_NEIGHBOURS + 1];
                 let got = tree.nearest(p.x, p.y, &mut buf[..want]);
-                let d2: Vec<f64> = buf[..got].iter().map(|b| b.0).collect();
-                let near: Vec<Point> = buf[..got].iter().map(|b| points[b.1]).collect();
+                let d2 = buf.map(|b| b.0);
+                let near = buf.map(|b| points[b.1]);
                 pick(p, &d2, &near, got)
             })
             .collect()
@@ -191,7 +191,7 @@ pub fn bend(p: Point, near: impl Iterator<Item = Point>) -> f64 {
         return 1.0;
     }
     let w = p - q1;
-    (chord.x * w.y - chord.y * w.x).abs() / len2
+    chord.cross(w).abs() / len2
 }
 
 /// The median, the upper one of an even count (0 for no values).

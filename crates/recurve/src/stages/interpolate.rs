@@ -91,7 +91,7 @@ fn despike(pts: &mut Vec<(f64, Point, bool)>, closed: bool, h: f64) {
                 let len = chord.norm();
                 let w = p - a;
                 let dev = if len > 0.0 {
-                    (chord.x * w.y - chord.y * w.x).abs() / len
+                    chord.cross(w).abs() / len
                 } else {
                     w.norm()
                 };
