@@ -130,6 +130,8 @@ pub struct Stats {
     pub corners_restored: usize,
     /// Open ends extended (Stage 10b).
     pub ends_extended: usize,
+    /// Noisy open ends moved back to where the sample counts put them (Stage 10b).
+    pub ends_trimmed: usize,
     /// Pairs of open ends joined across small gaps (Stage 10b).
     pub ends_linked: usize,
     /// Short spurs removed (Stage 10b).
@@ -480,6 +482,7 @@ impl Pipeline {
             empty_neighbourhoods: initial.empty_neighbourhoods,
             corners_restored: corner_report.corners,
             ends_extended: corner_report.ends_extended,
+            ends_trimmed: corner_report.ends_trimmed,
             ends_linked: corner_report.ends_linked,
             spurs_dropped: corner_report.spurs_dropped,
             interpolation: interpolation.clone(),

@@ -107,3 +107,69 @@ fn dense_glyph_does_not_fragment() {
     assert!(r.n_curves_rec <= 4, "{} curves", r.n_curves_rec);
     assert!(r.hausdorff.unwrap() < 0.02, "{:?}", r.hausdorff);
 }
+
+#[test]
+fn noisy_open_ends_are_trimmed_to_where_the_samples_end() {
+    // A 2 %-noise sine: the march of Stage 10b stops in the noise tail beyond each end; the
+    // count balance moves the ends back. Over several seeds the reconstructed ends must come
+    // closer to the true ends (measured when written: mean 0.0198 → 0.0106 of the diagonal).
+    let (mut with, mut without, mut ends) = (0.0, 0.0, 0);
+    for seed in 1..=6 {
+        let c = synth::generate(&SynthParams {
+            shape: Shape::Sine,
+            n: 2000,
+            noise: 0.02,
+            outliers: Outliers::Count(0),
+            sampling: Sampling::Uniform,
+            seed,
+        })
+        .unwrap();
+        let truth_ends: Vec<_> = c
+            .truth
+            .iter()
+            .flat_map(|t| [t.points[0], t.points[t.points.len() - 1]])
+            .collect();
+        let all = c.truth.iter().flat_map(|t| t.points.iter());
+        let (lo, hi) = all.fold(
+            (
+                recurve::Point::new(f64::MAX, f64::MAX),
+                recurve::Point::new(f64::MIN, f64::MIN),
+            ),
+            |(lo, hi), p| {
+                (
+                    recurve::Point::new(lo.x.min(p.x), lo.y.min(p.y)),
+                    recurve::Point::new(hi.x.max(p.x), hi.y.max(p.y)),
+                )
+            },
+        );
+        let diag = lo.dist(hi);
+        let end_error = |trim: bool| {
+            let mut p = Params::default();
+            p.corners.trim_noisy_ends = trim;
+            let rec = Pipeline::new(p).run(&c.points).unwrap();
+            rec.validate().unwrap();
+            let mut sum = 0.0;
+            for e in rec
+                .curves
+                .iter()
+                .filter(|c| !c.closed)
+                .flat_map(|c| [c.points[0], c.points[c.points.len() - 1]])
+            {
+                sum += truth_ends
+                    .iter()
+                    .map(|t| t.dist(e))
+                    .fold(f64::INFINITY, f64::min)
+                    / diag;
+            }
+            sum
+        };
+        with += end_error(true);
+        without += end_error(false);
+        ends += 2;
+    }
+    let (with, without) = (with / ends as f64, without / ends as f64);
+    assert!(
+        with < 0.75 * without,
+        "mean end error {with:.4} with trimming, {without:.4} without"
+    );
+}

@@ -31,8 +31,14 @@
 //!
 //! **Open ends.** The last `max(3h, 2r)` of an open curve is where the medial axis forks
 //! towards the corners of the band's end (pruning case (c) keeps one fork, which bends the
-//! end). It is cut off and the curve continued from the cut along the tangent of the next piece
-//! of arc, to the 90th percentile of the projections of the input points near that line.
+//! end). It is cut off and the curve traced on from the cut through the input points (steps
+//! of ½ cell, each re-centred on the points across the curve) until no points lie ahead; on
+//! clean ends a last step reaches the end of the points. On noisy ends the march stops in the
+//! noise tail, about one noise width past the true end; the end is then moved back to where
+//! the sample counts put it: a uniform density blurred by symmetric noise keeps its mass, so
+//! `e = q0 + N/λ` (`N` samples beyond a reference `q0` inside, `λ` the density measured
+//! inside), moved back only by what the counts establish beyond one standard error
+//! ([`CornerParams::trim_noisy_ends`]; 2 %-noise sine 0.0256 → 0.0140 of the diagonal).
 //!
 //! Cost O(V·w + points near candidates), `w` the window size in vertices.
 
@@ -55,11 +61,22 @@ pub struct CornerParams {
     /// Join open ends that face each other across a small gap (ALGORITHM.md §5.1c). Default
     /// `true`.
     pub link_ends: bool,
+    /// On noisy open ends, move the end back to where the sample counts put it (see
+    /// `noisy_end` in the module docs). Default `true`: on the shared cases the 2 %-noise
+    /// sine went from 0.0256 to 0.0140 of the diagonal and the 2 %-noise X from 0.0250 to
+    /// 0.0138, while a sparse 1 %-noise T went from 0.0072 to 0.0084.
+    #[serde(default = "yes")]
+    pub trim_noisy_ends: bool,
     /// Remove open curves from a junction to a free end shorter than `ξ + 2r`. Default `false`:
     /// measured on the shared cases it fixed one topology (a glyph's extra piece) but such a
     /// "spur" is often the tip of a real sharp notch, and removing it raised the Hausdorff
     /// distance there and on two outlier cases (outlier-case median 0.042 → 0.055).
     pub drop_spurs: bool,
+}
+
+/// `true`, the serde default of fields added after a format was published.
+fn yes() -> bool {
+    true
 }
 
 impl CornerParams {
@@ -74,6 +91,7 @@ impl Default for CornerParams {
             min_angle_deg: Self::DEFAULT_MIN_ANGLE_DEG,
             extend_ends: true,
             link_ends: true,
+            trim_noisy_ends: true,
             drop_spurs: false,
         }
     }
@@ -88,6 +106,8 @@ pub struct CornerReport {
     pub rejected: usize,
     /// Open ends extended.
     pub ends_extended: usize,
+    /// Noisy open ends moved back (see [`CornerParams::trim_noisy_ends`]).
+    pub ends_trimmed: usize,
     /// Pairs of open ends joined.
     pub ends_linked: usize,
     /// Short spurs removed.
@@ -503,7 +523,7 @@ pub fn refine(
         close_gapped_curves(&mut work, radius, h, &mut report);
     }
     if p.extend_ends {
-        extend_ends(&mut work, radius, index, h, &mut report);
+        extend_ends(&mut work, radius, index, h, p.trim_noisy_ends, &mut report);
     }
     if !p.restore_corners {
         return (work, report);
@@ -546,6 +566,7 @@ fn extend_ends(
     radius: &[f64],
     index: &PointIndex,
     h: f64,
+    trim_noisy: bool,
     report: &mut CornerReport,
 ) {
     let inc = set.incidence();
@@ -634,14 +655,23 @@ fn extend_ends(
                 }
             });
             let clean = k >= 5 && (lat2 / k as f64).sqrt() < rho / 5.0;
-            let tip = if clean {
-                last + t * (2.0 * sum / k as f64).min(rho)
-            } else {
-                last
-            };
-            if tip != last {
-                path.push(tip);
+            if clean {
+                let tip = last + t * (2.0 * sum / k as f64).min(rho);
+                if tip != last {
+                    path.push(tip);
+                }
+            } else if trim_noisy {
+                // Noisy end: the march ran into the noise tail beyond the end.
+                let inward: Vec<Point> = order[cut..]
+                    .iter()
+                    .map(|&w| set.vertices[w as usize])
+                    .collect();
+                if let Some(cut_path) = noisy_end(&inward, &path, t, rho, index) {
+                    path = cut_path;
+                    report.ends_trimmed += 1;
+                }
             }
+            let tip = *path.last().unwrap_or(&last);
             // Keep the end vertex (its id may be referenced), drop the vertices between it and
             // the cut, and place it on the tangent line.
             // The marched points become new vertices; the end vertex takes the tip.
@@ -661,6 +691,117 @@ fn extend_ends(
         }
     }
 }
+
+/// Where a noisy open end really ends, by balancing counts: the samples of a curve that stops
+/// at `e` are (along the curve) a uniform density `λ` up to `e`, blurred by symmetric noise.
+/// Blurring moves as many samples outwards across any point well inside the end as inwards,
+/// so the number `N` of samples beyond a reference `q0` a few noise widths inside is
+/// `λ·(e − q0)` whatever the noise: `e = q0 + N/λ`. The march instead stops where fewer than
+/// two samples lie ahead, deep in the noise tail (on a 2 %-noise sine about one noise width
+/// past the end).
+///
+/// `inward` are the curve's vertices from the cut inwards, `path` the marched points from
+/// the cut outwards (last = the march's end), `t` the outward tangent there and `rho` the
+/// march's disc radius. Positions are arc lengths along the polyline inward → path →
+/// straight on along `t`; a sample counts when it lies within `rho` of it. `λ` is measured
+/// over `[q0 − 3ρ, q0)` with `q0` = the march's end − 2ρ.
+///
+/// The end only moves back, by the estimate plus one standard error of the counts: with a
+/// few dozen samples per window the estimate scatters by about half a march radius, and on
+/// sparse samples a fluctuation cut a 1 %-noise T's stroke short (0.0072 → 0.0123 of the
+/// diagonal with the bare estimate, 0.0084 with the standard error). It never extends the
+/// end: an estimate allowed to go past the march ran beyond the sparse end of a
+/// non-uniformly sampled spiral (0.0079 → 0.0219). Returns the marched points up to the
+/// estimated end, then the end itself; `None` when too few samples measure `λ` or the end
+/// stays where the march stopped.
+fn noisy_end(
+    inward: &[Point],
+    path: &[Point],
+    t: Point,
+    rho: f64,
+    index: &PointIndex,
+) -> Option<Vec<Point>> {
+    let last = *path.last()?;
+    // The polyline, outwards, from 4ρ of arc inside the march's end to 4ρ beyond it.
+    let mut line: Vec<Point> = Vec::new();
+    let cut = *inward.first()?;
+    let mut back = cut.dist(path[0]);
+    let mut prev = cut;
+    for w in path.windows(2) {
+        back += w[0].dist(w[1]);
+    }
+    let mut inner: Vec<Point> = Vec::new();
+    for &q in inward.iter().skip(1) {
+        if back >= (2.0 + END_WINDOW_RHOS) * rho {
+            break;
+        }
+        back += q.dist(prev);
+        inner.push(q);
+        prev = q;
+    }
+    line.extend(inner.iter().rev());
+    line.push(cut);
+    line.extend_from_slice(path);
+    line.push(last + t * (4.0 * rho));
+    let mut arc = vec![0.0; line.len()];
+    for k in 1..line.len() {
+        arc[k] = arc[k - 1] + line[k].dist(line[k - 1]);
+    }
+    let at_last = arc[line.len() - 2];
+    let q0 = -2.0 * rho;
+    let (mut interior, mut beyond) = (0usize, 0usize);
+    let reach = arc[line.len() - 1] - arc[0];
+    index.for_each_near(last, reach, |x| {
+        let mut best = (f64::INFINITY, 0.0);
+        for k in 1..line.len() {
+            let (a, b) = (line[k - 1], line[k]);
+            let c = x.closest_on_segment(a, b);
+            let d2 = x.dist2(c);
+            if d2 < best.0 {
+                best = (d2, arc[k - 1] + a.dist(c) - at_last);
+            }
+        }
+        if best.0 > rho * rho {
+            return;
+        }
+        let q = best.1;
+        if q >= q0 {
+            beyond += 1;
+        } else if q >= q0 - END_WINDOW_RHOS * rho && q > arc[0] - at_last {
+            interior += 1;
+        }
+    });
+    if interior < END_MIN_INTERIOR {
+        return None;
+    }
+    let lambda = interior as f64 / (END_WINDOW_RHOS * rho);
+    // The end is moved back only by what the counts establish: the estimate plus one
+    // standard error (Poisson counts in both windows), never past the march's end.
+    let ahead = beyond as f64 / lambda;
+    let stderr = ahead * (1.0 / beyond.max(1) as f64 + 1.0 / interior as f64).sqrt();
+    let e = (q0 + ahead + stderr).clamp(arc[inner.len()] - at_last, 0.0);
+    if e >= 0.0 {
+        return None;
+    }
+    // The marched points before the end, then the end.
+    let mut out: Vec<Point> = Vec::new();
+    for (k, &q) in line.iter().enumerate().skip(inner.len() + 1) {
+        let qa = arc[k] - at_last;
+        if qa >= e {
+            let (a, la) = (line[k - 1], arc[k - 1] - at_last);
+            let f = if qa > la { (e - la) / (qa - la) } else { 0.0 };
+            out.push(a + (q - a) * f);
+            return Some(out);
+        }
+        out.push(q);
+    }
+    Some(out)
+}
+
+/// Length of the window that measures the density inside a noisy end, in march radii.
+const END_WINDOW_RHOS: f64 = 3.0;
+/// Fewest samples in that window for the estimate to be used.
+const END_MIN_INTERIOR: usize = 20;
 
 #[allow(clippy::too_many_arguments)]
 fn restore(
