@@ -444,6 +444,7 @@ impl Pipeline {
             &index,
             grid.h,
             p.prune.branch_length * grid.h,
+            noise_width,
             &p.corners,
         );
         lap(&mut t.corners);

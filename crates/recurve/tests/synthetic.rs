@@ -173,3 +173,67 @@ fn noisy_open_ends_are_trimmed_to_where_the_samples_end() {
         "mean end error {with:.4} with trimming, {without:.4} without"
     );
 }
+
+#[test]
+fn corners_refitted_to_the_points_come_closer_and_bends_stay_smooth() {
+    // Corner candidates rejected with arms fitted to the curve's vertices are tried again
+    // with arms refitted to the points (Stage 10b). Over seeds, on noisy stars and glyph-like
+    // rectangles, the mean Hausdorff distance must not grow and the corners must not move
+    // away; on a 2 %-noise sine (crests that look like corners at the window's scale) no
+    // corner may appear. Measured when written (sums over the 8 runs): Hausdorff 0.0889 →
+    // 0.0858, corner error 0.0285 → 0.0219.
+    let run = |shape: Shape, noise: f64, seed: u64, refit: bool| {
+        let c = synth::generate(&SynthParams {
+            shape,
+            n: 3000,
+            noise,
+            outliers: Outliers::Count(0),
+            sampling: Sampling::Uniform,
+            seed,
+        })
+        .unwrap();
+        let mut p = Params::default();
+        p.corners.refit_arms = refit;
+        let rec = Pipeline::new(p).run(&c.points).unwrap();
+        rec.validate().unwrap();
+        let truth = Truth {
+            curves: c.truth.clone(),
+            corners: c.corners.clone(),
+        };
+        let r =
+            metrics::evaluate(&rec.curves, Some(&truth), &c.points, &CaseInfo::default()).unwrap();
+        (
+            r.hausdorff.unwrap(),
+            r.corner_err_mean.unwrap_or(0.0),
+            rec.stats.corners_restored,
+        )
+    };
+    let (mut h_on, mut h_off, mut e_on, mut e_off) = (0.0, 0.0, 0.0, 0.0);
+    for shape in [Shape::Star, Shape::Rectangle] {
+        for seed in 1..=4 {
+            let on = run(shape.clone(), 0.005, seed, true);
+            let off = run(shape.clone(), 0.005, seed, false);
+            h_on += on.0;
+            h_off += off.0;
+            e_on += on.1;
+            e_off += off.1;
+        }
+    }
+    assert!(
+        h_on <= h_off * 1.02,
+        "mean Hausdorff {h_on:.4} with refitted arms, {h_off:.4} without"
+    );
+    assert!(
+        e_on <= e_off * 0.9,
+        "corner error {e_on:.4} with refitted arms, {e_off:.4} without"
+    );
+    for seed in 1..=4 {
+        let on = run(Shape::Sine, 0.02, seed, true);
+        let off = run(Shape::Sine, 0.02, seed, false);
+        assert_eq!(
+            on.2, off.2,
+            "sine seed {seed}: corners {} vs {}",
+            on.2, off.2
+        );
+    }
+}

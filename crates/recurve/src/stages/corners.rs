@@ -15,7 +15,13 @@
 //! distance), and only if the angle between the arms measured further out, over `[L, 2L − ε]`,
 //! is about the same (straight arms; on a circular arc it grows ≈ 1.8×), and only if a disc
 //! at the apex holds at least 30 % of the input points of discs on the arms (two corners closer than the window, as at the end of a
-//! narrow bar, make the arms meet far outside the points). Both reject smooth bends of high curvature. An accepted corner replaces the vertices within `ε` of it by the
+//! narrow bar, make the arms meet far outside the points). Both reject smooth bends of high curvature.
+//! A candidate that fails the point test is tried once more with its arms refitted to the
+//! input points (k-lines within 3 noise widths of each arm, see `refitted_corner`): on short
+//! glyph strokes the vertex arms run into the rounding of the next corner and tilt, which
+//! moves the apex off (a glyph R's counter corner landed 1.7 % of the diagonal low). A
+//! refitted corner must keep its angle at twice the reach and have its apex on the points,
+//! which tells it from a noisy bend seen at the window's scale. An accepted corner replaces the vertices within `ε` of it by the
 //! intersection. `ε = max(2h, 1.5·r)` and `L = ε + max(3h, 2·r)`, with `r` the inscribed
 //! radius at the vertex and `h` the cell side.
 //!
@@ -61,6 +67,13 @@ pub struct CornerParams {
     /// Join open ends that face each other across a small gap (ALGORITHM.md §5.1c). Default
     /// `true`.
     pub link_ends: bool,
+    /// When a corner candidate fails the point test with arms fitted to the curve's vertices,
+    /// refit the arms to the input points and test again (see `refitted_corner`). Default
+    /// `true`: the vertex arms run into the rounding of nearby corners on short glyph
+    /// strokes and tilt. On the shared cases the low-noise median went from 0.0071 to
+    /// 0.0057, corner recall from 0.542 to 0.556; no case got worse.
+    #[serde(default = "yes")]
+    pub refit_arms: bool,
     /// On noisy open ends, move the end back to where the sample counts put it (see
     /// `noisy_end` in the module docs). Default `true`: on the shared cases the 2 %-noise
     /// sine went from 0.0256 to 0.0140 of the diagonal and the 2 %-noise X from 0.0250 to
@@ -91,6 +104,7 @@ impl Default for CornerParams {
             min_angle_deg: Self::DEFAULT_MIN_ANGLE_DEG,
             extend_ends: true,
             link_ends: true,
+            refit_arms: true,
             trim_noisy_ends: true,
             drop_spurs: false,
         }
@@ -173,6 +187,112 @@ fn intersect(a: (Point, Point), b: (Point, Point)) -> Option<Point> {
     let t = (b.0 - a.0).cross(b.1) / den;
     Some(a.0 + a.1 * t)
 }
+
+/// Refits a corner's two arm lines to the input points (k-lines: each point within `reach`
+/// of the apex `x` goes to the nearer arm line, within `band` of it and on its side of the
+/// apex; each line is refitted to its points by total least squares; three rounds; written
+/// here because it is a dozen lines over the grid's disc queries). `arm_a` and `arm_b` are
+/// points on the arms. Returns the new apex, the arms' centroids and the unit directions
+/// from the apex into each arm, or `None` when an arm keeps fewer than 8 points or the
+/// lines become parallel.
+fn fit_arms(
+    index: &PointIndex,
+    x: Point,
+    arm_a: Point,
+    arm_b: Point,
+    reach: f64,
+    band: f64,
+) -> Option<(Point, Point, Point, Point, Point)> {
+    use crate::stages::projection::Moments;
+    let mut x = x;
+    // Unit directions from the apex into each arm.
+    let mut da = (arm_a - x).normalized()?;
+    let mut db = (arm_b - x).normalized()?;
+    let (mut ca, mut cb) = (arm_a, arm_b);
+    for _ in 0..3 {
+        let (mut ma, mut mb) = (Moments::default(), Moments::default());
+        index.for_each_near(x, reach, |p| {
+            let d = p - x;
+            let (ea, eb) = (d.cross(da).abs(), d.cross(db).abs());
+            if ea <= eb && ea < band && d.dot(da) >= 0.0 {
+                ma.push(d);
+            } else if eb < ea && eb < band && d.dot(db) >= 0.0 {
+                mb.push(d);
+            }
+        });
+        if ma.count < 8 || mb.count < 8 {
+            return None;
+        }
+        let (la, lb) = (ma.line()?, mb.line()?);
+        let (pa, pb) = (x + la.0, x + lb.0);
+        let ua = la.1.perp();
+        let ub = lb.1.perp();
+        let ua = if ua.dot(da) >= 0.0 { ua } else { -ua };
+        let ub = if ub.dot(db) >= 0.0 { ub } else { -ub };
+        x = intersect((pa, ua), (pb, ub))?;
+        da = ua;
+        db = ub;
+        ca = pa;
+        cb = pb;
+    }
+    Some((x, ca, cb, da, db))
+}
+
+/// A corner candidate re-placed on arms refitted to the input points ([`fit_arms`] over
+/// `len` of the apex, points within [`ARM_BAND_SIGMAS`] noise widths of a line), or `None`
+/// when the refitted corner fails either test that tells a corner from a bend at this
+/// scale:
+/// - *same angle at twice the reach*: arms refitted over `2·len` turn by the same angle,
+///   within [`ARM_SCALE_TOLERANCE`] of it plus [`SCALE_SLACK_DEG`] (straight arms);
+/// - *apex on the points*: a disc of one noise width at the apex holds at least
+///   [`APEX_ON_POINTS`] of the points of such discs at the arms' centroids. Simulated
+///   (uniform samples on two half-lines, Gaussian noise σ, discs of radius σ), a true apex
+///   holds 0.97–1.03 of the arms' count whatever the angle (30°–160° of turn), an apex half a
+///   noise width off the points 0.68–0.79, one noise width off 0.39–0.52. Two lines fitted
+///   to a rounded bend (a noisy sine's crest, seen at a window of several radii of curvature)
+///   meet 0.5–1 noise width outside the points, and there both tests of the vertex arms
+///   pass.
+///
+/// The apex may move at most `eps` from the vertex arms' apex.
+#[allow(clippy::too_many_arguments)]
+fn refitted_corner(
+    index: &PointIndex,
+    x: Point,
+    arm_a: Point,
+    arm_b: Point,
+    len: f64,
+    eps: f64,
+    noise: Option<f64>,
+    h: f64,
+) -> Option<(Point, Point, Point)> {
+    let sigma = noise.unwrap_or(0.0).max(0.5 * h);
+    let band = ARM_BAND_SIGMAS * sigma;
+    let near = fit_arms(index, x, arm_a, arm_b, len, band)?;
+    let far = fit_arms(index, x, arm_a, arm_b, 2.0 * len, band)?;
+    if near.0.dist(x) > eps {
+        return None;
+    }
+    let turn = |r: &(Point, Point, Point, Point, Point)| (-r.3.dot(r.4)).clamp(-1.0, 1.0).acos();
+    let (a1, a2) = (turn(&near), turn(&far));
+    if (a2 - a1).abs() > ARM_SCALE_TOLERANCE * a1 + SCALE_SLACK_DEG.to_radians() {
+        return None;
+    }
+    let count = |q: Point| index.moments_near(q, sigma).count as f64;
+    let arms = 0.5 * (count(near.1) + count(near.2));
+    if count(near.0) < APEX_ON_POINTS * arms.max(1.0) {
+        return None;
+    }
+    Some((near.0, near.1, near.2))
+}
+
+/// Half-width of the band around an arm line within which [`fit_arms`] takes points, in
+/// noise widths (a Gaussian's 99.7 %).
+const ARM_BAND_SIGMAS: f64 = 3.0;
+/// Relative change of the refitted arms' angle allowed between reaches `len` and `2·len`.
+const ARM_SCALE_TOLERANCE: f64 = 0.25;
+/// Smallest ratio of the point count at a refitted apex to that at its arms (see
+/// [`refitted_corner`]).
+const APEX_ON_POINTS: f64 = 0.7;
 
 /// Squared distance from `p` to the polyline `poly` (open).
 fn dist2_polyline(p: Point, poly: &[Point]) -> f64 {
@@ -508,6 +628,7 @@ pub fn refine(
     index: &PointIndex,
     h: f64,
     spur_length: f64,
+    noise: Option<f64>,
     p: &CornerParams,
 ) -> (CurveSet, CornerReport) {
     let mut report = CornerReport::default();
@@ -542,6 +663,7 @@ pub fn refine(
             &inc,
             index,
             h,
+            noise,
             p,
             &mut report,
         );
@@ -812,6 +934,7 @@ fn restore(
     inc: &[u32],
     index: &PointIndex,
     h: f64,
+    noise: Option<f64>,
     p: &CornerParams,
     report: &mut CornerReport,
 ) -> Vec<u32> {
@@ -975,77 +1098,88 @@ fn restore(
             .collect();
         let first = ordered[0];
         let last = ordered[ordered.len() - 1];
-        let corner_model = [first, x, last];
-        // Squared distances are capped at eps²: points of other parts of the shape that fall
-        // in the disc (the far side of a narrow bar) are far from both models and must not
-        // decide between them.
-        // The points compared are those near the corner region, within eps of the midpoint of
-        // the apex and the vertex: there the two models differ; along the arms they agree and
-        // only add noise to both sums.
-        let cap = eps * eps;
-        let centre = x.mid(pos[verts[k] as usize]);
-        // Only the curve's edges within 2·eps of the centre can come within the cap of a point
-        // of the disc (radius eps): the others would be capped anyway.
-        let near: Vec<(Point, Point)> = ordered
-            .windows(2)
-            .map(|w| (w[0], w[1]))
-            .filter(|&(a, b)| centre.dist2_to_segment(a, b) <= 4.0 * cap)
-            .collect();
-        let (mut e_curve, mut e_corner, mut m) = (0.0, 0.0, 0usize);
-        // Per grid cell, only the edges that can be nearest to one of the cell's points, and
-        // within the cap, are measured (the same capped sums, in the same order, as over all
-        // of `near`). An edge is skipped when the gap between its bounding box and the box of
-        // the cell's points exceeds, by a slack far above rounding, either `eps` (then every
-        // point of the cell is at least `cap` from it, which neither the capped sums nor the
-        // `< cap` test can see) or the distance within which every point of the cell has some
-        // edge (from the box's centre to the nearest edge plus half the box's diagonal; then
-        // it is nowhere the nearest). Measured on the 4M-point glyph (one thread): discs of
-        // ~45 cells radius, ~1.8M points tested against ~170 edges each, 80 % of the corner
-        // stage; with the filter (and the contiguous points of `PointIndex`) the stage took
-        // 0.33 s against 4.9 s before, in one run.
-        let mut cell_edges: Vec<(Point, Point)> = Vec::with_capacity(near.len());
-        index.for_each_cell_near(centre, eps, |cell| {
-            let mid = cell.lo.mid(cell.hi);
-            let half_diag = 0.5 * cell.lo.dist(cell.hi);
-            let nearest = near
-                .iter()
-                .map(|&(a, b)| mid.dist2_to_segment(a, b))
-                .fold(f64::INFINITY, f64::min)
-                .sqrt()
-                + half_diag;
-            let reach = eps.min(nearest) * (1.0 + CELL_EDGE_SLACK) + CELL_EDGE_SLACK_ABS;
-            let reach2 = reach * reach;
-            cell_edges.clear();
-            cell_edges.extend(
-                near.iter()
-                    .copied()
-                    .filter(|&(a, b)| box_gap2(cell.lo, cell.hi, a, b) <= reach2),
-            );
-            for q in cell.points() {
-                let (a, b) = (
-                    dist2_segments(q, &cell_edges),
-                    dist2_polyline(q, &corner_model),
+        let passes = |x: Point, arm_a: Point, arm_b: Point| -> bool {
+            let corner_model = [first, x, last];
+            // Squared distances are capped at eps²: points of other parts of the shape that fall
+            // in the disc (the far side of a narrow bar) are far from both models and must not
+            // decide between them.
+            // The points compared are those near the corner region, within eps of the midpoint of
+            // the apex and the vertex: there the two models differ; along the arms they agree and
+            // only add noise to both sums.
+            let cap = eps * eps;
+            let centre = x.mid(pos[verts[k] as usize]);
+            // Only the curve's edges within 2·eps of the centre can come within the cap of a point
+            // of the disc (radius eps): the others would be capped anyway.
+            let near: Vec<(Point, Point)> = ordered
+                .windows(2)
+                .map(|w| (w[0], w[1]))
+                .filter(|&(a, b)| centre.dist2_to_segment(a, b) <= 4.0 * cap)
+                .collect();
+            let (mut e_curve, mut e_corner, mut m) = (0.0, 0.0, 0usize);
+            // Per grid cell, only the edges that can be nearest to one of the cell's points, and
+            // within the cap, are measured (the same capped sums, in the same order, as over all
+            // of `near`). An edge is skipped when the gap between its bounding box and the box of
+            // the cell's points exceeds, by a slack far above rounding, either `eps` (then every
+            // point of the cell is at least `cap` from it, which neither the capped sums nor the
+            // `< cap` test can see) or the distance within which every point of the cell has some
+            // edge (from the box's centre to the nearest edge plus half the box's diagonal; then
+            // it is nowhere the nearest). Measured on the 4M-point glyph (one thread): discs of
+            // ~45 cells radius, ~1.8M points tested against ~170 edges each, 80 % of the corner
+            // stage; with the filter (and the contiguous points of `PointIndex`) the stage took
+            // 0.33 s against 4.9 s before, in one run.
+            let mut cell_edges: Vec<(Point, Point)> = Vec::with_capacity(near.len());
+            index.for_each_cell_near(centre, eps, |cell| {
+                let mid = cell.lo.mid(cell.hi);
+                let half_diag = 0.5 * cell.lo.dist(cell.hi);
+                let nearest = near
+                    .iter()
+                    .map(|&(a, b)| mid.dist2_to_segment(a, b))
+                    .fold(f64::INFINITY, f64::min)
+                    .sqrt()
+                    + half_diag;
+                let reach = eps.min(nearest) * (1.0 + CELL_EDGE_SLACK) + CELL_EDGE_SLACK_ABS;
+                let reach2 = reach * reach;
+                cell_edges.clear();
+                cell_edges.extend(
+                    near.iter()
+                        .copied()
+                        .filter(|&(a, b)| box_gap2(cell.lo, cell.hi, a, b) <= reach2),
                 );
-                if a < cap || b < cap {
-                    e_curve += a.min(cap);
-                    e_corner += b.min(cap);
-                    m += 1;
+                for q in cell.points() {
+                    let (a, b) = (
+                        dist2_segments(q, &cell_edges),
+                        dist2_polyline(q, &corner_model),
+                    );
+                    if a < cap || b < cap {
+                        e_curve += a.min(cap);
+                        e_corner += b.min(cap);
+                        m += 1;
+                    }
+                }
+            });
+            // The apex must lie on the data: a disc around it holds about as many input points as
+            // discs on the arms (both cover about two radii of curve), not just a noise tail. Two
+            // corners closer than the arm window (the end of a narrow bar) make the fitted arms
+            // meet far outside the points.
+            let rms = (e_curve.min(e_corner) / m.max(1) as f64).sqrt();
+            let rho = (APEX_REACH_CELLS * h).max(2.0 * rms);
+            let count = |q: Point| index.moments_near(q, rho).count as f64;
+            let (cx, ca, cb) = (count(x), count(arm_a), count(arm_b));
+            let near_apex = cx >= APEX_DENSITY * 0.5 * (ca + cb);
+            !(m < 5 || e_corner >= MODEL_GAIN * e_curve || !near_apex)
+        };
+        if passes(x, arm_a, arm_b) {
+            return Some(Some((k, x, arm_a, arm_b, eps, len)));
+        }
+        // Rejected with the arms of the curve's vertices: try arms refitted to the points.
+        if p.refit_arms {
+            if let Some(r) = refitted_corner(index, x, arm_a, arm_b, len, eps, noise, h) {
+                if passes(r.0, r.1, r.2) {
+                    return Some(Some((k, r.0, r.1, r.2, eps, len)));
                 }
             }
-        });
-        // The apex must lie on the data: a disc around it holds about as many input points as
-        // discs on the arms (both cover about two radii of curve), not just a noise tail. Two
-        // corners closer than the arm window (the end of a narrow bar) make the fitted arms
-        // meet far outside the points.
-        let rms = (e_curve.min(e_corner) / m.max(1) as f64).sqrt();
-        let rho = (APEX_REACH_CELLS * h).max(2.0 * rms);
-        let count = |q: Point| index.moments_near(q, rho).count as f64;
-        let (cx, ca, cb) = (count(x), count(arm_a), count(arm_b));
-        let near_apex = cx >= APEX_DENSITY * 0.5 * (ca + cb);
-        if m < 5 || e_corner >= MODEL_GAIN * e_curve || !near_apex {
-            return Some(None);
         }
-        Some(Some((k, x, arm_a, arm_b, eps, len)))
+        Some(None)
     };
     let tested: Vec<Option<Option<Accepted>>> = (0..n)
         .into_par_iter()

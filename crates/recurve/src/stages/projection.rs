@@ -310,6 +310,12 @@ pub struct Moments {
 impl Moments {
     /// Adds one point at offset `d = p − q`.
     #[inline]
+    pub fn push(&mut self, d: Point) {
+        self.add(d)
+    }
+
+    /// Adds one point at offset `d = p − q`.
+    #[inline]
     fn add(&mut self, d: Point) {
         self.count += 1;
         self.sum += d;
@@ -328,6 +334,24 @@ impl Moments {
         self.sxx += m.sxx + 2.0 * shift.x * m.sum.x + c * shift.x * shift.x;
         self.sxy += m.sxy + shift.x * m.sum.y + shift.y * m.sum.x + c * shift.x * shift.y;
         self.syy += m.syy + 2.0 * shift.y * m.sum.y + c * shift.y * shift.y;
+    }
+
+    /// Total-least-squares line of the points: (centroid offset from `q`, unit normal, variance
+    /// of the points across the line), or `None` for fewer than 3 points.
+    pub fn line(&self) -> Option<(Point, Point, f64)> {
+        if self.count < 3 {
+            return None;
+        }
+        let n = self.count as f64;
+        let m = self.sum / n;
+        let cxx = self.sxx / n - m.x * m.x;
+        let cxy = self.sxy / n - m.x * m.y;
+        let cyy = self.syy / n - m.y * m.y;
+        // The direction of largest spread is at angle θ; the normal is perpendicular to it.
+        let theta = 0.5 * (2.0 * cxy).atan2(cxx - cyy);
+        let normal = Point::new(-theta.sin(), theta.cos());
+        let across = (cxx + cyy) * 0.5 - (((cxx - cyy) * 0.5).powi(2) + cxy * cxy).sqrt();
+        Some((m, normal, across.max(0.0)))
     }
 
     /// `Σ ((p − q)·n)²` for a direction `n`.
