@@ -19,9 +19,10 @@
 //! A candidate that fails the point test is tried once more with its arms refitted to the
 //! input points (k-lines within 3 noise widths of each arm, see `refitted_corner`): on short
 //! glyph strokes the vertex arms run into the rounding of the next corner and tilt, which
-//! moves the apex off (a glyph R's counter corner landed 1.7 % of the diagonal low). A
-//! refitted corner must keep its angle at twice the reach and have its apex on the points,
-//! which tells it from a noisy bend seen at the window's scale. An accepted corner replaces the vertices within `ε` of it by the
+//! moves the apex off (a glyph R's counter corner landed 1.7 % of the diagonal low). So is
+//! an accepted corner whose apex lies off the points. A refitted corner must keep its angle
+//! at twice the reach and have its apex on the points, which tells it from a noisy bend seen
+//! at the window's scale. An accepted corner replaces the vertices within `ε` of it by the
 //! intersection. `ε = max(2h, 1.5·r)` and `L = ε + max(3h, 2·r)`, with `r` the inscribed
 //! radius at the vertex and `h` the cell side.
 //!
@@ -68,10 +69,13 @@ pub struct CornerParams {
     /// `true`.
     pub link_ends: bool,
     /// When a corner candidate fails the point test with arms fitted to the curve's vertices,
-    /// refit the arms to the input points and test again (see `refitted_corner`). Default
-    /// `true`: the vertex arms run into the rounding of nearby corners on short glyph
-    /// strokes and tilt. On the shared cases the low-noise median went from 0.0071 to
-    /// 0.0057, corner recall from 0.542 to 0.556; no case got worse.
+    /// or passes it with its apex off the points, refit the arms to the input points and
+    /// test again (see `refitted_corner`). Default `true`: the vertex arms run into the
+    /// rounding of nearby corners on short glyph strokes and tilt. On the shared cases the
+    /// low-noise median went from 0.0071 to 0.0057, the glyph corner cases' median from
+    /// 0.0213 to 0.0144 and their corner recall from 0.542 to 0.574; one corner of the
+    /// 2 %-noise rectangle was lost (recall 0.75 → 0.5: at that noise the apex of short
+    /// refitted arms scatters by about half a noise width).
     #[serde(default = "yes")]
     pub refit_arms: bool,
     /// On noisy open ends, move the end back to where the sample counts put it (see
@@ -238,7 +242,7 @@ fn fit_arms(
     Some((x, ca, cb, da, db))
 }
 
-/// A corner candidate re-placed on arms refitted to the input points ([`fit_arms`] over
+/// A corner re-placed on arms refitted to the input points ([`fit_arms`] over
 /// `len` of the apex, points within [`ARM_BAND_SIGMAS`] noise widths of a line), or `None`
 /// when the refitted corner fails either test that tells a corner from a bend at this
 /// scale:
@@ -277,12 +281,26 @@ fn refitted_corner(
     if (a2 - a1).abs() > ARM_SCALE_TOLERANCE * a1 + SCALE_SLACK_DEG.to_radians() {
         return None;
     }
-    let count = |q: Point| index.moments_near(q, sigma).count as f64;
-    let arms = 0.5 * (count(near.1) + count(near.2));
-    if count(near.0) < APEX_ON_POINTS * arms.max(1.0) {
+    if apex_support(index, near.0, near.1, near.2, noise, h) < APEX_ON_POINTS {
         return None;
     }
     Some((near.0, near.1, near.2))
+}
+
+/// Points within one noise width (at least half a cell) of the apex `x`, per point within
+/// as much of the arms' centroids `a` and `b` (mean of the two): about 1 at a true corner
+/// (see [`refitted_corner`]).
+fn apex_support(
+    index: &PointIndex,
+    x: Point,
+    a: Point,
+    b: Point,
+    noise: Option<f64>,
+    h: f64,
+) -> f64 {
+    let sigma = noise.unwrap_or(0.0).max(0.5 * h);
+    let count = |q: Point| index.moments_near(q, sigma).count as f64;
+    count(x) / (0.5 * (count(a) + count(b))).max(1.0)
 }
 
 /// Half-width of the band around an arm line within which [`fit_arms`] takes points, in
@@ -1169,6 +1187,14 @@ fn restore(
             !(m < 5 || e_corner >= MODEL_GAIN * e_curve || !near_apex)
         };
         if passes(x, arm_a, arm_b) {
+            // Accepted, but with its apex off the points: the refitted corner, if it is on them.
+            if p.refit_arms && apex_support(index, x, arm_a, arm_b, noise, h) < APEX_ON_POINTS {
+                if let Some(r) = refitted_corner(index, x, arm_a, arm_b, len, eps, noise, h) {
+                    if passes(r.0, r.1, r.2) {
+                        return Some(Some((k, r.0, r.1, r.2, eps, len)));
+                    }
+                }
+            }
             return Some(Some((k, x, arm_a, arm_b, eps, len)));
         }
         // Rejected with the arms of the curve's vertices: try arms refitted to the points.
