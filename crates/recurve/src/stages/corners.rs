@@ -213,9 +213,12 @@ fn fit_arms(
     let mut da = (arm_a - x).normalized()?;
     let mut db = (arm_b - x).normalized()?;
     let (mut ca, mut cb) = (arm_a, arm_b);
+    // On dense data every `stride`-th point of each cell is enough (the disc's count comes
+    // from the per-cell aggregates).
+    let stride = (index.moments_near(x, reach).count / FIT_ARMS_MAX_POINTS).max(1);
     for _ in 0..3 {
         let (mut ma, mut mb) = (Moments::default(), Moments::default());
-        index.for_each_near(x, reach, |p| {
+        index.for_each_near_thinned(x, reach, stride, |p| {
             let d = p - x;
             let (ea, eb) = (d.cross(da).abs(), d.cross(db).abs());
             if ea <= eb && ea < band && d.dot(da) >= 0.0 {
@@ -302,6 +305,10 @@ fn apex_support(
     let count = |q: Point| index.moments_near(q, sigma).count as f64;
     count(x) / (0.5 * (count(a) + count(b))).max(1.0)
 }
+
+/// At most about this many points of a disc take part in [`fit_arms`] (a line through 1000
+/// points is placed to 3 % of the noise width).
+const FIT_ARMS_MAX_POINTS: usize = 2000;
 
 /// Half-width of the band around an arm line within which [`fit_arms`] takes points, in
 /// noise widths (a Gaussian's 99.7 %).
@@ -891,7 +898,10 @@ fn noisy_end(
     let q0 = -2.0 * rho;
     let (mut interior, mut beyond) = (0usize, 0usize);
     let reach = arc[line.len() - 1] - arc[0];
-    index.for_each_near(last, reach, |x| {
+    // On dense data every `stride`-th point is enough: both counts shrink alike, and the
+    // standard error below is computed from the counts actually made.
+    let stride = (index.moments_near(last, reach).count / END_MAX_POINTS).max(1);
+    index.for_each_near_thinned(last, reach, stride, |x| {
         let mut best = (f64::INFINITY, 0.0);
         for k in 1..line.len() {
             let (a, b) = (line[k - 1], line[k]);
@@ -940,6 +950,8 @@ fn noisy_end(
 
 /// Length of the window that measures the density inside a noisy end, in march radii.
 const END_WINDOW_RHOS: f64 = 3.0;
+/// At most about this many points of the disc around a noisy end are projected on the curve.
+const END_MAX_POINTS: usize = 4000;
 /// Fewest samples in that window for the estimate to be used.
 const END_MIN_INTERIOR: usize = 20;
 

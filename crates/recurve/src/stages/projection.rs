@@ -452,6 +452,23 @@ impl<'a> PointIndex<'a> {
         self.for_each_cell_near(q, r, |cell| cell.points().for_each(&mut f));
     }
 
+    /// Like [`for_each_near`](Self::for_each_near), but takes only every `stride`-th point of
+    /// each cell (the first, the `stride + 1`-th, …, in the cell's order) before the disc
+    /// test: a thinned sample for fits on dense data that need not visit every point.
+    /// `stride` 1 visits the same points in the same order as `for_each_near`.
+    pub fn for_each_near_thinned(&self, q: Point, r: f64, stride: usize, mut f: impl FnMut(Point)) {
+        let stride = stride.max(1);
+        self.for_each_cell_near(q, r, |cell| {
+            let (q, r2) = (cell.q, cell.r2);
+            cell.points
+                .iter()
+                .step_by(stride)
+                .copied()
+                .filter(|p| p.dist2(q) < r2)
+                .for_each(&mut f)
+        });
+    }
+
     /// Calls `f` once for every cell holding kept points strictly within `r` of `q`, in the
     /// order in which [`for_each_near`](Self::for_each_near) visits them; the cell gives the
     /// bounding box of its points and iterates over those within the disc. A caller whose
