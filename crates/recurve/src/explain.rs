@@ -126,6 +126,14 @@ impl Reconstruction {
                 e.bend
             )
         });
+        if let Some(r) = &self.stats.ridge {
+            line(format!(
+                "  ridge split: the noise spans {:.1} cells, so a second pass emptied {} cells \
+                 ({} points) holding under {} of the largest count within {} cells, to \
+                 separate curves whose noise bands overlap",
+                r.noise_cells, r.cells, r.points, p.all.ridge.threshold, r.radius
+            ));
+        }
         let closed = self.curves.iter().filter(|c| c.closed).count();
         line(format!(
             "result: {} curves ({closed} closed); {} points ({:.1} %) discarded as outliers",

@@ -311,6 +311,9 @@ pub struct Params {
     /// Stage 2b (linking sampling gaps; not in the paper).
     #[serde(default)]
     pub bridge: crate::stages::bridge::BridgeParams,
+    /// Stage 2c (ridge split of thick bands, second pass; not in the paper).
+    #[serde(default)]
+    pub ridge: crate::stages::ridge::RidgeParams,
     /// Stage 3.
     pub segment: SegmentParams,
     /// Stage 5.
@@ -342,6 +345,7 @@ impl Default for Params {
         Params {
             grid: Default::default(),
             bridge: Default::default(),
+            ridge: Default::default(),
             segment: Default::default(),
             smooth: Default::default(),
             skeleton: Default::default(),
@@ -421,6 +425,13 @@ impl Params {
         let tail = self.segment.background_tail;
         if !(tail > 0.0 && tail < 1.0) {
             return bad("segment.background_tail", "must be in (0, 1)");
+        }
+        let rg = &self.ridge;
+        if !(rg.threshold.is_finite() && (0.0..1.0).contains(&rg.threshold)) {
+            return bad("ridge.threshold", "must be in [0, 1)");
+        }
+        if !(rg.min_noise_cells.is_finite() && rg.min_noise_cells > 0.0) {
+            return bad("ridge.min_noise_cells", "must be > 0");
         }
         let xi = self.prune.branch_length;
         if !(xi.is_finite() && xi >= 0.0) {

@@ -18,6 +18,7 @@ use crate::stages::normalize::{self, Normalized};
 use crate::stages::partition::{self, Paths};
 use crate::stages::projection::{self, CurveSet, InitialCurves};
 use crate::stages::prune::{self, PrunedSkeleton};
+use crate::stages::ridge::{self, RidgeSplit};
 use crate::stages::smooth::{self, SmoothedBoundaries};
 use crate::stages::{corners, normals};
 use std::time::Instant;
@@ -90,7 +91,10 @@ pub struct StageTimes {
     pub interpolate: f64,
     /// Stage 11.
     pub output: f64,
-    /// All stages.
+    /// The first pass, when Stage 2c ran a second one (the other fields are the second's).
+    #[serde(default)]
+    pub first_pass: f64,
+    /// All stages (both passes).
     pub total: f64,
 }
 
@@ -136,6 +140,9 @@ pub struct Stats {
     pub ends_linked: usize,
     /// Short spurs removed (Stage 10b).
     pub spurs_dropped: usize,
+    /// Stage 2c: the ridge split of the second pass, if one ran (its points are in
+    /// `outlier_points` too).
+    pub ridge: Option<RidgeSplit>,
     /// Stage 10c: whether the samples were clean and the curves run through them.
     pub interpolation: InterpolationReport,
     /// Output curves.
@@ -298,6 +305,15 @@ impl Reconstruction {
     }
 }
 
+/// What the first pass hands to the second pass of the ridge split.
+struct FirstPass {
+    depth: usize,
+    depth_choice: Option<DepthChoice>,
+    noise_cells: f64,
+    radius: usize,
+    seconds: f64,
+}
+
 /// The reconstruction pipeline with fixed parameters.
 #[derive(Clone, Debug, Default)]
 pub struct Pipeline {
@@ -323,6 +339,12 @@ impl Pipeline {
     /// (both before anything of that size is allocated), and the errors of
     /// [`normalize::normalize`] for unusable points. Never panics on any input.
     pub fn run(&self, points: &[Point]) -> Result<Reconstruction> {
+        self.run_pass(points, None)
+    }
+
+    /// One pass of the pipeline; `first` is set on the second pass of the ridge split
+    /// ([`ridge`]), with what the first pass chose.
+    fn run_pass(&self, points: &[Point], first: Option<&FirstPass>) -> Result<Reconstruction> {
         let p = &self.params;
         p.validate()?;
         limits::check_points(points.len(), &p.grid)?;
@@ -354,9 +376,10 @@ impl Pipeline {
         let (mut estimates, depth, depth_choice) = {
             let buckets = BucketGrid::new(&normalized.points);
             let est = estimate::estimate_in(&buckets, &normalized.points, normalized.extent);
-            match p.grid.depth {
-                Some(d) => (est, d, None),
-                None => {
+            match (first, p.grid.depth) {
+                (Some(f), _) => (est, f.depth, f.depth_choice.clone()),
+                (None, Some(d)) => (est, d, None),
+                (None, None) => {
                     let c = density::choose_depth(&buckets, normalized.extent, p, &est);
                     (est, c.depth, Some(c))
                 }
@@ -380,6 +403,14 @@ impl Pipeline {
             depth,
             p.grid.max_cells,
         )?;
+        let (grid, ridge_split) = match first {
+            Some(f) => {
+                let (g, mut r) = ridge::split(&grid, f.radius, p.ridge.threshold);
+                r.noise_cells = f.noise_cells;
+                (g, Some(r))
+            }
+            None => (grid, None),
+        };
         lap(&mut t.grid);
 
         let bridges = bridge::bridge(&normalized.points, &grid, &estimates, &p.bridge);
@@ -434,6 +465,21 @@ impl Pipeline {
         );
         lap(&mut t.refit);
         estimates.noise_width = noise_width;
+        // Stage 2c: a band many cells wide may be two curves whose noise overlaps; split it
+        // along the valleys of the counts and run again.
+        if let (None, Some(sigma)) = (first, noise_width) {
+            let noise_cells = sigma / grid.h;
+            if p.ridge.enabled && noise_cells >= p.ridge.min_noise_cells {
+                let pass = FirstPass {
+                    depth,
+                    depth_choice,
+                    noise_cells,
+                    radius: (2.0 * noise_cells).ceil() as usize,
+                    seconds: t0.elapsed().as_secs_f64(),
+                };
+                return self.run_pass(points, Some(&pass));
+            }
+        }
 
         let smoothed_curves = normals::smooth_features(&refit_curves, grid.h, &p.feature);
         lap(&mut t.feature);
@@ -464,7 +510,8 @@ impl Pipeline {
 
         let curves = to_output(&final_curves, &normalized);
         lap(&mut t.output);
-        t.total = t0.elapsed().as_secs_f64();
+        t.first_pass = first.map_or(0.0, |f| f.seconds);
+        t.total = t0.elapsed().as_secs_f64() + t.first_pass;
 
         let stats = Stats {
             input_points: points.len(),
@@ -474,7 +521,9 @@ impl Pipeline {
             links: bridges.links.len(),
             segments_kept: components.segments.len(),
             segments_removed: components.removed_segments,
-            outlier_points: components.removed_points + components.sparse_points,
+            outlier_points: components.removed_points
+                + components.sparse_points
+                + ridge_split.as_ref().map_or(0, |r| r.points),
             filled_hole_cells: components.filled_cells,
             contours: boundaries.segments.iter().map(|s| 1 + s.holes.len()).sum(),
             skeleton_vertices: skeleton.vertex_count(),
@@ -486,6 +535,7 @@ impl Pipeline {
             ends_trimmed: corner_report.ends_trimmed,
             ends_linked: corner_report.ends_linked,
             spurs_dropped: corner_report.spurs_dropped,
+            ridge: ridge_split,
             interpolation: interpolation.clone(),
             curves: curves.len(),
             estimate,

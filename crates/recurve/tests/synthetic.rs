@@ -194,6 +194,9 @@ fn corners_refitted_to_the_points_come_closer_and_bends_stay_smooth() {
         .unwrap();
         let mut p = Params::default();
         p.corners.refit_arms = refit;
+        // Stage 10b alone: the ridge split's second pass (Stage 2c) would change the grid
+        // of the noisier runs.
+        p.ridge.enabled = false;
         let rec = Pipeline::new(p).run(&c.points).unwrap();
         rec.validate().unwrap();
         let truth = Truth {

@@ -17,4 +17,5 @@ pub mod normals;
 pub mod partition;
 pub mod projection;
 pub mod prune;
+pub mod ridge;
 pub mod smooth;
