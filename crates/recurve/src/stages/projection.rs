@@ -330,6 +330,36 @@ impl Moments {
         self.syy += m.syy + 2.0 * shift.y * m.sum.y + c * shift.y * shift.y;
     }
 
+    /// Adds the points of `pts` strictly inside the circle of centre `c` and squared radius
+    /// `r2`, at offsets `p − q`, in order.
+    #[inline]
+    fn add_in_disc(&mut self, pts: &[Point], q: Point, c: Point, r2: f64) {
+        // A local copy keeps the count in a register (in place it went through memory).
+        let mut m = *self;
+        if c == q {
+            // Centred at the reference point (every disc query): the offset and its squares
+            // serve both the test and the sums (the same operations as `dist2` and `add`).
+            for &p in pts {
+                let d = p - q;
+                let (xx, yy) = (d.x * d.x, d.y * d.y);
+                if xx + yy < r2 {
+                    m.count += 1;
+                    m.sum += d;
+                    m.sxx += xx;
+                    m.sxy += d.x * d.y;
+                    m.syy += yy;
+                }
+            }
+        } else {
+            for &p in pts {
+                if p.dist2(c) < r2 {
+                    m.add(p - q);
+                }
+            }
+        }
+        *self = m;
+    }
+
     /// `Σ ((p − q)·n)²` for a direction `n`.
     #[inline]
     pub fn along2(&self, n: Point) -> f64 {
@@ -410,7 +440,7 @@ impl<'a> PointIndex<'a> {
     }
 
     /// The range of cells overlapping the square of half-side `r` around `q`.
-    fn cell_range(&self, q: Point, r: f64) -> (usize, usize, usize, usize) {
+    fn cell_range(&self, q: Point, r: f64) -> CellRange {
         let g = self.grid;
         let lo = g.to_grid(Point::new(q.x - r, q.y - r));
         let hi = g.to_grid(Point::new(q.x + r, q.y + r));
@@ -434,32 +464,44 @@ impl<'a> PointIndex<'a> {
     /// per-point work depends on what lies near the cell (the corner test's nearby curve
     /// edges) can narrow it once per cell.
     pub fn for_each_cell_near(&self, q: Point, r: f64, mut f: impl FnMut(NearCell<'_>)) {
-        let g = self.grid;
-        let (i0, i1, j0, j1) = self.cell_range(q, r);
         let r2 = r * r;
+        self.for_each_cell_in(self.cell_range(q, r), |_, _, a| {
+            // A cell whose points' box lies outside the disc has no point inside it (the
+            // clamped distance is a lower bound of every point's distance, also in floating
+            // point: rounding is monotonic), so skipping it visits the same points.
+            let near = Point::new(q.x.clamp(a.lo.x, a.hi.x), q.y.clamp(a.lo.y, a.hi.y));
+            if near.dist2(q) >= r2 {
+                return;
+            }
+            f(NearCell {
+                lo: a.lo,
+                hi: a.hi,
+                points: self.cell_points(a),
+                q,
+                r2,
+            });
+        });
+    }
+
+    /// Calls `f(i, j, aggregate)` for every cell of `range` holding kept points, in row-major
+    /// order (the order every query sums in).
+    #[inline]
+    fn for_each_cell_in(&self, range: CellRange, mut f: impl FnMut(usize, usize, &CellAggregate)) {
+        let (i0, i1, j0, j1) = range;
         for j in j0..=j1 {
             for i in i0..=i1 {
-                let s = self.slot[g.index(i, j)];
-                if s == u32::MAX {
-                    continue;
+                let s = self.slot[self.grid.index(i, j)];
+                if s != u32::MAX {
+                    f(i, j, &self.cells[s as usize]);
                 }
-                let a = &self.cells[s as usize];
-                // A cell whose points' box lies outside the disc has no point inside it (the
-                // clamped distance is a lower bound of every point's distance, also in floating
-                // point: rounding is monotonic), so skipping it visits the same points.
-                let near = Point::new(q.x.clamp(a.lo.x, a.hi.x), q.y.clamp(a.lo.y, a.hi.y));
-                if near.dist2(q) >= r2 {
-                    continue;
-                }
-                f(NearCell {
-                    lo: a.lo,
-                    hi: a.hi,
-                    points: &self.points[a.start as usize..a.end as usize],
-                    q,
-                    r2,
-                });
             }
         }
+    }
+
+    /// The kept points of a cell, in input order.
+    #[inline]
+    fn cell_points(&self, a: &CellAggregate) -> &[Point] {
+        &self.points[a.start as usize..a.end as usize]
     }
 
     /// Count and moments about `q` of the kept points strictly within `r` of `q` (the same
@@ -471,77 +513,152 @@ impl<'a> PointIndex<'a> {
     /// Count and moments about `q` of the kept points strictly inside at least one of the
     /// `circles` (centre, radius), each point counted once.
     pub fn moments_in_union(&self, q: Point, circles: &[(Point, f64)]) -> Moments {
-        let g = self.grid;
         let mut out = Moments::default();
-        let Some(&(c0, r0)) = circles.first() else {
+        let Some((&first, rest)) = circles.split_first() else {
             return out;
         };
-        // Cells overlapping the bounding box of the union.
+        let inside = |p: Point| circles.iter().any(|&(c, r)| p.dist2(c) < r * r);
+        self.for_each_cell_in(self.union_range(first, rest), |_, _, a| {
+            // The cell's box is wholly inside one circle, or outside all of them, or the
+            // cell is visited point by point.
+            let mut meets = false;
+            for &(c, r) in circles {
+                match a.cover(c, r * r) {
+                    Cover::Outside => {}
+                    Cover::Crosses => meets = true,
+                    Cover::Within => {
+                        out.add_shifted(&a.moments, a.lo - q);
+                        return;
+                    }
+                }
+            }
+            if !meets {
+                return;
+            }
+            let pts = self.cell_points(a);
+            if let [(c, r)] = *circles {
+                out.add_in_disc(pts, q, c, r * r);
+            } else {
+                for &p in pts {
+                    if inside(p) {
+                        out.add(p - q);
+                    }
+                }
+            }
+        });
+        out
+    }
+
+    /// [`moments_near`](Self::moments_near) for several discs `(q, r)` at once: entry `k` of
+    /// the result equals `moments_near(q_k, r_k)` bit for bit.
+    ///
+    /// Neighbouring discs (the windows of consecutive curve vertices, half a cell apart) cover
+    /// nearly the same cells: here each cell is read once for all of them while its points
+    /// are in the cache, instead of once per disc. Every disc still visits exactly its own
+    /// cells in row-major order and adds the same terms in the same order as on its own, so
+    /// its sums round the same way. Discs whose cells lie far apart (the last vertex of one
+    /// curve and the first of the next) are answered one by one.
+    pub fn moments_near_many(&self, discs: &[(Point, f64)]) -> Vec<Moments> {
+        let mut out = vec![Moments::default(); discs.len()];
+        let ranges: Vec<CellRange> = discs
+            .iter()
+            .map(|&disc| self.union_range(disc, &[]))
+            .collect();
+        // Cells of a range (none when the disc lies off the grid: i1 < i0 or j1 < j0).
+        let area = |&(i0, i1, j0, j1): &CellRange| {
+            (i1 + 1).saturating_sub(i0) * (j1 + 1).saturating_sub(j0)
+        };
+        let Some(all) = ranges
+            .iter()
+            .copied()
+            .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1), a.2.min(b.2), a.3.max(b.3)))
+        else {
+            return out;
+        };
+        let largest = ranges.iter().map(area).max().unwrap_or(0);
+        if area(&all) > SHARED_RANGE_GROWTH * largest {
+            for (m, &(q, r)) in out.iter_mut().zip(discs) {
+                *m = self.moments_near(q, r);
+            }
+            return out;
+        }
+        self.for_each_cell_in(all, |i, j, a| {
+            for ((m, &(q, r)), &(a0, a1, b0, b1)) in out.iter_mut().zip(discs).zip(&ranges) {
+                // Only the cells the disc visits on its own.
+                if i < a0 || i > a1 || j < b0 || j > b1 {
+                    continue;
+                }
+                match a.cover(q, r * r) {
+                    Cover::Outside => {}
+                    Cover::Within => m.add_shifted(&a.moments, a.lo - q),
+                    Cover::Crosses => m.add_in_disc(self.cell_points(a), q, q, r * r),
+                }
+            }
+        });
+        out
+    }
+
+    /// The range of cells a query of the union of the circles `first` and `rest` (centre,
+    /// radius) visits: those overlapping the union's bounding box.
+    fn union_range(&self, first: (Point, f64), rest: &[(Point, f64)]) -> CellRange {
+        let (c0, r0) = first;
         let (mut lo, mut hi) = (c0 - Point::new(r0, r0), c0 + Point::new(r0, r0));
-        for &(c, r) in &circles[1..] {
+        for &(c, r) in rest {
             lo = Point::new(lo.x.min(c.x - r), lo.y.min(c.y - r));
             hi = Point::new(hi.x.max(c.x + r), hi.y.max(c.y + r));
         }
         let mid = lo.mid(hi);
-        let (i0, i1, j0, j1) = self.cell_range(mid, 0.5 * (hi.x - lo.x).max(hi.y - lo.y));
-        let inside = |p: Point| circles.iter().any(|&(c, r)| p.dist2(c) < r * r);
-        for j in j0..=j1 {
-            for i in i0..=i1 {
-                let cell = g.index(i, j);
-                let s = self.slot[cell];
-                if s == u32::MAX {
-                    continue;
-                }
-                let a = &self.cells[s as usize];
-                // The cell's box is wholly inside one circle, or outside all of them, or the
-                // cell is visited point by point.
-                let (mut meets, mut within) = (false, false);
-                for &(c, r) in circles {
-                    let r2 = r * r;
-                    let near = Point::new(c.x.clamp(a.lo.x, a.hi.x), c.y.clamp(a.lo.y, a.hi.y));
-                    if near.dist2(c) >= r2 {
-                        continue;
-                    }
-                    meets = true;
-                    let far = Point::new(
-                        if c.x - a.lo.x > a.hi.x - c.x {
-                            a.lo.x
-                        } else {
-                            a.hi.x
-                        },
-                        if c.y - a.lo.y > a.hi.y - c.y {
-                            a.lo.y
-                        } else {
-                            a.hi.y
-                        },
-                    );
-                    if far.dist2(c) < r2 {
-                        within = true;
-                        break;
-                    }
-                }
-                if within {
-                    out.add_shifted(&a.moments, a.lo - q);
-                } else if meets {
-                    let pts = &self.points[a.start as usize..a.end as usize];
-                    if let [(c, r)] = *circles {
-                        let r2 = r * r;
-                        for &p in pts {
-                            if p.dist2(c) < r2 {
-                                out.add(p - q);
-                            }
-                        }
-                    } else {
-                        for &p in pts {
-                            if inside(p) {
-                                out.add(p - q);
-                            }
-                        }
-                    }
-                }
-            }
+        self.cell_range(mid, 0.5 * (hi.x - lo.x).max(hi.y - lo.y))
+    }
+}
+
+/// Cells `(i0, i1, j0, j1)`: columns `i0..=i1` of rows `j0..=j1`.
+type CellRange = (usize, usize, usize, usize);
+
+/// [`PointIndex::moments_near_many`] answers its discs one by one when the cells of all of
+/// them span more than this many times the largest disc's cells.
+const SHARED_RANGE_GROWTH: usize = 2;
+
+/// How a disc meets a cell's points' bounding box.
+enum Cover {
+    /// No point of the box is strictly inside.
+    Outside,
+    /// The whole box is strictly inside.
+    Within,
+    /// Neither: the points must be tested one by one.
+    Crosses,
+}
+
+impl CellAggregate {
+    /// How the disc of centre `c` and squared radius `r2` meets the box of the cell's points.
+    #[inline]
+    fn cover(&self, c: Point, r2: f64) -> Cover {
+        // The nearest point of the box is a lower bound of every point's distance, the
+        // farthest corner an upper bound, also in floating point (rounding is monotonic).
+        let near = Point::new(
+            c.x.clamp(self.lo.x, self.hi.x),
+            c.y.clamp(self.lo.y, self.hi.y),
+        );
+        if near.dist2(c) >= r2 {
+            return Cover::Outside;
         }
-        out
+        let far = Point::new(
+            if c.x - self.lo.x > self.hi.x - c.x {
+                self.lo.x
+            } else {
+                self.hi.x
+            },
+            if c.y - self.lo.y > self.hi.y - c.y {
+                self.lo.y
+            } else {
+                self.hi.y
+            },
+        );
+        if far.dist2(c) < r2 {
+            Cover::Within
+        } else {
+            Cover::Crosses
+        }
     }
 }
 
@@ -597,31 +714,50 @@ pub fn project(
             }
         }
     }
-    // Simultaneous updates from the original positions, in parallel (collected in order).
-    let moved: Vec<Option<(usize, Option<Point>)>> = tasks
-        .par_iter()
-        .with_min_len(PAR_MIN_LEN)
-        .map(|&(ci, k)| {
-            let c = &skeleton.curves[ci];
-            let v = c.verts[k] as usize;
-            let n = vertex_normal(&skeleton.vertices, &c.verts, c.closed, k)?;
-            let centre = skeleton.vertices[v];
-            // Offset sum Σ(p − centre) and count over the union of the circles.
-            let m = if use_attached && !attached[v].is_empty() {
-                let mut circles = Vec::with_capacity(1 + attached[v].len());
-                circles.push((centre, radius[v]));
-                circles.extend_from_slice(&attached[v]);
-                index.moments_in_union(centre, &circles)
-            } else {
-                index.moments_near(centre, radius[v])
-            };
-            let to = (m.count > 0).then(|| centre + n * (m.sum / m.count as f64).dot(n));
-            Some((v, to))
+    // Simultaneous updates from the original positions, in parallel (collected in order);
+    // the single discs of consecutive vertices are queried together.
+    let moved: Vec<(usize, Option<Point>)> = tasks
+        .par_chunks(QUERY_BATCH)
+        .with_min_len(PAR_MIN_LEN / QUERY_BATCH)
+        .flat_map_iter(|chunk| {
+            // (vertex, normal) of the chunk's vertices that have a normal.
+            let probes: Vec<(usize, Point)> = chunk
+                .iter()
+                .filter_map(|&(ci, k)| {
+                    let c = &skeleton.curves[ci];
+                    let n = vertex_normal(&skeleton.vertices, &c.verts, c.closed, k)?;
+                    Some((c.verts[k] as usize, n))
+                })
+                .collect();
+            let union = |v: usize| use_attached && !attached[v].is_empty();
+            let discs: Vec<(Point, f64)> = probes
+                .iter()
+                .filter(|&&(v, _)| !union(v))
+                .map(|&(v, _)| (skeleton.vertices[v], radius[v]))
+                .collect();
+            let mut found = index.moments_near_many(&discs).into_iter();
+            probes
+                .into_iter()
+                .map(|(v, n)| {
+                    let centre = skeleton.vertices[v];
+                    // Offset sum Σ(p − centre) and count over the union of the circles.
+                    let m = if union(v) {
+                        let mut circles = Vec::with_capacity(1 + attached[v].len());
+                        circles.push((centre, radius[v]));
+                        circles.extend_from_slice(&attached[v]);
+                        index.moments_in_union(centre, &circles)
+                    } else {
+                        found.next().expect("one disc per vertex without a union")
+                    };
+                    let to = (m.count > 0).then(|| centre + n * (m.sum / m.count as f64).dot(n));
+                    (v, to)
+                })
+                .collect::<Vec<_>>()
         })
         .collect();
     let mut out = skeleton.vertices.clone();
     let mut empty = 0;
-    for (v, to) in moved.into_iter().flatten() {
+    for (v, to) in moved {
         match to {
             Some(p) => out[v] = p,
             None => empty += 1,
@@ -682,16 +818,28 @@ pub fn refit(
         .flat_map(|(ci, c)| (0..c.verts.len()).map(move |k| (ci, k)))
         .collect();
     // Noise width: RMS normal offset per vertex (every 4th), median over vertices.
-    let mut rms: Vec<f64> = tasks
-        .par_iter()
-        .with_min_len(PAR_MIN_LEN)
-        .filter(|&&(_, k)| k % 4 == 0)
-        .filter_map(|&(ci, k)| {
-            let c = &set.curves[ci];
-            let v = c.verts[k] as usize;
-            let n = vertex_normal(&pos, &c.verts, c.closed, k)?;
-            let mo = index.moments_near(pos[v], radius[v].max(h));
-            (mo.count >= 3).then(|| (mo.along2(n) / mo.count as f64).sqrt())
+    let probed: Vec<(usize, usize)> = tasks.iter().copied().filter(|&(_, k)| k % 4 == 0).collect();
+    let mut rms: Vec<f64> = probed
+        .par_chunks(QUERY_BATCH)
+        .with_min_len(PAR_MIN_LEN / QUERY_BATCH)
+        .flat_map_iter(|chunk| {
+            let probes: Vec<(Point, (Point, f64))> = chunk
+                .iter()
+                .filter_map(|&(ci, k)| {
+                    let c = &set.curves[ci];
+                    let v = c.verts[k] as usize;
+                    let n = vertex_normal(&pos, &c.verts, c.closed, k)?;
+                    Some((n, (pos[v], radius[v].max(h))))
+                })
+                .collect();
+            let discs: Vec<(Point, f64)> = probes.iter().map(|p| p.1).collect();
+            let found = index.moments_near_many(&discs);
+            probes
+                .into_iter()
+                .zip(found)
+                .filter(|(_, mo)| mo.count >= 3)
+                .map(|((n, _), mo)| (mo.along2(n) / mo.count as f64).sqrt())
+                .collect::<Vec<f64>>()
         })
         .collect();
     // Sparse samples (fewer than 3 points in any circle) give no noise figure: the window
@@ -700,35 +848,52 @@ pub fn refit(
     let noise = rms.get(rms.len() / 2).copied();
     let sigma = noise.unwrap_or(0.0);
     for _ in 0..iterations {
-        // Simultaneous updates, in parallel; applied in task order (a vertex shared by two
-        // curves takes the later curve's update, as a sequential sweep would).
-        let moved: Vec<Option<(usize, Point)>> = tasks
-            .par_iter()
-            .with_min_len(PAR_MIN_LEN)
-            .map(|&(ci, k)| {
-                let c = &set.curves[ci];
-                let v = c.verts[k] as usize;
-                if inc[v] >= 3 {
-                    return None;
-                }
-                let n = vertex_normal(&pos, &c.verts, c.closed, k)?;
-                let mut rho = (REFIT_SIGMAS * sigma)
-                    .max(1.5 * h)
-                    .min(radius[v].max(1.5 * h));
-                let mut mo = index.moments_near(pos[v], rho);
-                // Sparse samples: widen the window until it holds 3.
-                for _ in 0..if sparse { REFIT_GROWTHS } else { 0 } {
-                    if mo.count >= 3 {
-                        break;
-                    }
-                    rho *= REFIT_GROWTH;
-                    mo = index.moments_near(pos[v], rho);
-                }
-                (mo.count >= 3).then(|| (v, pos[v] + n * (mo.sum.dot(n) / mo.count as f64)))
+        // Simultaneous updates, in parallel, the windows of consecutive vertices queried
+        // together; applied in task order (a vertex shared by two curves takes the later
+        // curve's update, as a sequential sweep would).
+        let moved: Vec<(usize, Point)> = tasks
+            .par_chunks(QUERY_BATCH)
+            .with_min_len(PAR_MIN_LEN / QUERY_BATCH)
+            .flat_map_iter(|chunk| {
+                // (vertex, normal, window) of the chunk's vertices that move.
+                let windows: Vec<(usize, Point, f64)> = chunk
+                    .iter()
+                    .filter_map(|&(ci, k)| {
+                        let c = &set.curves[ci];
+                        let v = c.verts[k] as usize;
+                        if inc[v] >= 3 {
+                            return None;
+                        }
+                        let n = vertex_normal(&pos, &c.verts, c.closed, k)?;
+                        let rho = (REFIT_SIGMAS * sigma)
+                            .max(1.5 * h)
+                            .min(radius[v].max(1.5 * h));
+                        Some((v, n, rho))
+                    })
+                    .collect();
+                let discs: Vec<(Point, f64)> =
+                    windows.iter().map(|&(v, _, rho)| (pos[v], rho)).collect();
+                let found = index.moments_near_many(&discs);
+                let pos = &pos;
+                windows
+                    .into_iter()
+                    .zip(found)
+                    .filter_map(move |((v, n, mut rho), mut mo)| {
+                        // Sparse samples: widen the window until it holds 3.
+                        for _ in 0..if sparse { REFIT_GROWTHS } else { 0 } {
+                            if mo.count >= 3 {
+                                break;
+                            }
+                            rho *= REFIT_GROWTH;
+                            mo = index.moments_near(pos[v], rho);
+                        }
+                        (mo.count >= 3).then(|| (v, pos[v] + n * (mo.sum.dot(n) / mo.count as f64)))
+                    })
+                    .collect::<Vec<_>>()
             })
             .collect();
         let mut next = pos.clone();
-        for (v, p) in moved.into_iter().flatten() {
+        for (v, p) in moved {
             next[v] = p;
         }
         pos = next;
@@ -751,6 +916,10 @@ const REFIT_SIGMAS: f64 = 2.5;
 const REFIT_GROWTHS: usize = 3;
 /// See [`REFIT_GROWTHS`].
 const REFIT_GROWTH: f64 = 1.5;
+
+/// Consecutive vertices whose windows are queried together
+/// ([`PointIndex::moments_near_many`]).
+const QUERY_BATCH: usize = 8;
 
 /// Smallest number of vertices a parallel task takes (a moment query costs about a
 /// microsecond; smaller tasks would cost more to schedule than to run).
@@ -801,6 +970,20 @@ mod tests {
                 index.moments_in_union(q, &circles)
             };
             if circles.len() == 1 {
+                // Queried together with the next discs (overlapping, far off, off the grid),
+                // the same bits as alone.
+                let discs = [
+                    (q, r),
+                    (q + Point::new(0.3 * r, -0.2 * r), r),
+                    (q + Point::new(0.01, 0.02), 0.5 * r),
+                    (Point::new(1.0 - q.x, 1.0 - q.y), r),
+                    (Point::new(3.0, -2.0), r),
+                ];
+                let n = 2 + k % 4;
+                let many = index.moments_near_many(&discs[..n]);
+                for (m, &(dq, dr)) in many.iter().zip(&discs) {
+                    assert_eq!(*m, index.moments_near(dq, dr), "disc {k}");
+                }
                 let mut visited = Moments::default();
                 index.for_each_near(q, r, |p| visited.add(p - q));
                 assert_eq!(visited.count, want.count, "disc {k}");
