@@ -370,66 +370,86 @@ impl Moments {
 impl<'a> PointIndex<'a> {
     /// Indexes the points of the valid cells of `comps` (O(points)).
     pub fn new(points: &'a [Point], grid: &'a OccupancyGrid, comps: &'a Components) -> Self {
-        // Rows are gathered in parallel bands (each band's cells and points in row-major
-        // order, the bands concatenated in order: the same arrays for any thread count).
+        // Rows are gathered in parallel bands, each band's cells and points in row-major
+        // order, straight into its own part of the point array (the parts in order: the same
+        // arrays for any thread count). The parts' sizes come from the counts; gathering into
+        // growing vectors and concatenating them cost a reallocation and a copy of every
+        // point.
         let rows_per_band = INDEX_BAND_CELLS.div_ceil(grid.nx.max(1)).max(1);
-        let bands: Vec<IndexBand> = (0..grid.ny)
+        let band_cells = |j0: usize| j0 * grid.nx..(j0 + rows_per_band).min(grid.ny) * grid.nx;
+        let kept = |c: usize| {
+            if comps.labels[c] == 0 {
+                0
+            } else {
+                grid.counts[c] as usize
+            }
+        };
+        let bands: Vec<(usize, usize)> = (0..grid.ny)
             .step_by(rows_per_band)
-            .collect::<Vec<_>>()
+            .scan(0, |offset, j0| {
+                let band = (j0, *offset);
+                *offset += band_cells(j0).map(kept).sum::<usize>();
+                Some(band)
+            })
+            .collect();
+        let total = (0..grid.nx * grid.ny).map(kept).sum();
+        let mut sorted = vec![Point::ZERO; total];
+        let mut parts = Vec::with_capacity(bands.len());
+        let mut rest = sorted.as_mut_slice();
+        for (k, &(_, offset)) in bands.iter().enumerate() {
+            let end = bands.get(k + 1).map_or(total, |b| b.1);
+            let (part, tail) = rest.split_at_mut(end - offset);
+            parts.push(part);
+            rest = tail;
+        }
+        let band_aggregates: Vec<Vec<(usize, CellAggregate)>> = bands
             .into_par_iter()
-            .map(|j0| {
-                let (lo_cell, hi_cell) =
-                    (j0 * grid.nx, ((j0 + rows_per_band).min(grid.ny)) * grid.nx);
+            .zip(parts)
+            .map(|((j0, offset), part)| {
                 let mut cells = Vec::new();
-                let mut pts: Vec<Point> = Vec::new();
-                for c in lo_cell..hi_cell {
-                    let members = grid.points_in(c);
-                    if comps.labels[c] == 0 || members.is_empty() {
+                let mut len = 0;
+                for c in band_cells(j0) {
+                    if kept(c) == 0 {
                         continue;
                     }
-                    let start = pts.len();
-                    pts.extend(members.iter().map(|&pi| points[pi as usize]));
-                    let own = &pts[start..];
+                    let members = grid.points_in(c);
+                    let own = &mut part[len..len + members.len()];
+                    for (slot, &pi) in own.iter_mut().zip(members) {
+                        *slot = points[pi as usize];
+                    }
                     let (mut lo, mut hi) = (
                         Point::new(f64::MAX, f64::MAX),
                         Point::new(f64::MIN, f64::MIN),
                     );
-                    for &p in own {
+                    for &p in own.iter() {
                         lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
                         hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
                     }
                     let mut moments = Moments::default();
-                    for &p in own {
+                    for &p in own.iter() {
                         moments.add(p - lo);
                     }
-                    let (start, end) = (start as u32, pts.len() as u32);
+                    let start = (offset + len) as u32;
+                    len += members.len();
                     cells.push((
                         c,
                         CellAggregate {
                             lo,
                             hi,
                             start,
-                            end,
+                            end: (offset + len) as u32,
                             moments,
                         },
                     ));
                 }
-                (cells, pts)
+                cells
             })
             .collect();
-        let total: usize = bands.iter().map(|b| b.1.len()).sum();
         let mut slot = vec![u32::MAX; grid.nx * grid.ny];
-        let mut cells = Vec::with_capacity(bands.iter().map(|b| b.0.len()).sum());
-        let mut sorted = Vec::with_capacity(total);
-        for (band_cells, band_points) in bands {
-            let offset = sorted.len() as u32;
-            for (c, mut a) in band_cells {
-                a.start += offset;
-                a.end += offset;
-                slot[c] = cells.len() as u32;
-                cells.push(a);
-            }
-            sorted.extend_from_slice(&band_points);
+        let mut cells = Vec::with_capacity(band_aggregates.iter().map(Vec::len).sum());
+        for (c, a) in band_aggregates.into_iter().flatten() {
+            slot[c] = cells.len() as u32;
+            cells.push(a);
         }
         PointIndex {
             grid,
@@ -681,10 +701,6 @@ impl NearCell<'_> {
         self.points.iter().copied().filter(move |p| p.dist2(q) < r2)
     }
 }
-
-/// One band of rows gathered by [`PointIndex::new`]: its cells' aggregates (with their row-major
-/// cell index) and their points.
-type IndexBand = (Vec<(usize, CellAggregate)>, Vec<Point>);
 
 /// Cells per parallel band when [`PointIndex::new`] gathers the points.
 const INDEX_BAND_CELLS: usize = 1 << 14;
