@@ -44,6 +44,33 @@ pub struct InputArgs {
 /// Reads a point file ('-' = standard input, text unless `--input-format` says otherwise);
 /// errors name the file (and line or offset). Skipped lines and records are logged.
 pub fn read_cloud(path: &Path, a: &InputArgs, want_z: bool) -> Result<Cloud> {
+    let input = load(path, a)?;
+    let cloud = io::read_cloud(&input.bytes, &input.name, input.format, &input.opts, want_z)?;
+    report(
+        &input,
+        cloud.header.as_deref(),
+        cloud.skipped,
+        cloud.points.len(),
+    )?;
+    Ok(cloud)
+}
+
+/// Reads planar points (a 3D cloud is projected onto x, y), as [`read_cloud`] does.
+pub fn read_points(path: &Path, a: &InputArgs) -> Result<Vec<recurve::Point>> {
+    let input = load(path, a)?;
+    let c = io::read_planar(&input.bytes, &input.name, input.format, &input.opts)?;
+    report(&input, c.header.as_deref(), c.skipped, c.points.len()).map(|()| c.points)
+}
+
+/// A point file's bytes, with its name for messages, its format and the read options.
+struct Input {
+    bytes: Vec<u8>,
+    name: String,
+    format: InputFormat,
+    opts: ReadOptions,
+}
+
+fn load(path: &Path, a: &InputArgs) -> Result<Input> {
     let stdin = path.as_os_str() == "-";
     let bytes = if stdin {
         let mut b = Vec::new();
@@ -69,28 +96,33 @@ pub fn read_cloud(path: &Path, a: &InputArgs, want_z: bool) -> Result<Cloud> {
     opts.max_points = a.max_points;
     opts.image.threshold = a.threshold;
     opts.image.invert = a.invert;
-    let cloud = io::read_cloud(&bytes, &name, format, &opts, want_z)?;
-    if let Some(h) = &cloud.header {
-        tracing::info!("{name}: skipped header line {h:?}");
-    }
-    if cloud.skipped > 0 {
-        match format {
-            InputFormat::Text => {
-                tracing::info!("{name}: skipped {} blank or comment lines", cloud.skipped)
-            }
-            _ => tracing::warn!("{name}: skipped {} non-point records", cloud.skipped),
-        }
-    }
-    tracing::info!("{name}: {} points ({format:?})", cloud.points.len());
-    if cloud.points.is_empty() {
-        bail!("{name}: no points (the file is empty or has only comments)");
-    }
-    Ok(cloud)
+    Ok(Input {
+        bytes,
+        name,
+        format,
+        opts,
+    })
 }
 
-/// Reads planar points (a 3D cloud is projected onto x, y).
-pub fn read_points(path: &Path, a: &InputArgs) -> Result<Vec<recurve::Point>> {
-    Ok(read_cloud(path, a, false)?.planar())
+/// Logs what reading `input` skipped and found; no points is an error.
+fn report(input: &Input, header: Option<&str>, skipped: usize, points: usize) -> Result<()> {
+    let (name, format) = (&input.name, input.format);
+    if let Some(h) = header {
+        tracing::info!("{name}: skipped header line {h:?}");
+    }
+    if skipped > 0 {
+        match format {
+            InputFormat::Text => {
+                tracing::info!("{name}: skipped {skipped} blank or comment lines")
+            }
+            _ => tracing::warn!("{name}: skipped {skipped} non-point records"),
+        }
+    }
+    tracing::info!("{name}: {points} points ({format:?})");
+    if points == 0 {
+        bail!("{name}: no points (the file is empty or has only comments)");
+    }
+    Ok(())
 }
 
 /// The output format: `--format`, else the extension, else JSON.

@@ -154,6 +154,58 @@ pub fn read_cloud(
     }
 }
 
+/// Planar points read from a file, with what was skipped ([`read_planar`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PlanarCloud {
+    /// The points (a 3D cloud projected onto x, y).
+    pub points: Vec<Point>,
+    /// Lines, records or features skipped (comments, blank lines, non-point geometries).
+    pub skipped: usize,
+    /// A header line skipped by the text reader.
+    pub header: Option<String>,
+}
+
+/// [`read_cloud`] projected onto the plane: the same points, skipped counts and errors as
+/// `read_cloud(bytes, name, format, opts, false)` followed by [`Cloud::planar`]. Text goes
+/// from the parsed table straight to planar points (a 4M-point file: no 96 MB array of 3D
+/// points made and copied again).
+pub fn read_planar(
+    bytes: &[u8],
+    name: &str,
+    format: InputFormat,
+    opts: &ReadOptions,
+) -> Result<PlanarCloud> {
+    if format == InputFormat::Text {
+        // The text reader refuses more than `max_points` rows itself (read_cloud's check
+        // after it never fires on text).
+        let t = read_table(bytes, name, opts, false)?;
+        return Ok(PlanarCloud {
+            points: t.points(),
+            skipped: t.skipped_lines,
+            header: t.header,
+        });
+    }
+    let c = read_cloud(bytes, name, format, opts, false)?;
+    Ok(PlanarCloud {
+        points: c.planar(),
+        skipped: c.skipped,
+        header: c.header,
+    })
+}
+
+/// The selected columns of delimited text (x, y and with `want_z` z by default), at most
+/// `opts.max_points` rows.
+fn read_table(bytes: &[u8], name: &str, opts: &ReadOptions, want_z: bool) -> Result<xy::Table> {
+    let columns = match &opts.columns {
+        Some(c) => c.clone(),
+        None if want_z => xy::TextOptions::DEFAULT_COLUMNS_3D.to_vec(),
+        None => xy::TextOptions::DEFAULT_COLUMNS_2D.to_vec(),
+    };
+    let mut text_opts = xy::TextOptions::with_columns(&columns);
+    text_opts.max_rows = opts.max_points.unwrap_or(usize::MAX);
+    xy::read_text(bytes, name, &text_opts)
+}
+
 fn read_any(
     bytes: &[u8],
     name: &str,
@@ -163,14 +215,7 @@ fn read_any(
 ) -> Result<Cloud> {
     match format {
         InputFormat::Text => {
-            let columns = match &opts.columns {
-                Some(c) => c.clone(),
-                None if want_z => xy::TextOptions::DEFAULT_COLUMNS_3D.to_vec(),
-                None => xy::TextOptions::DEFAULT_COLUMNS_2D.to_vec(),
-            };
-            let mut text_opts = xy::TextOptions::with_columns(&columns);
-            text_opts.max_rows = opts.max_points.unwrap_or(usize::MAX);
-            let t = xy::read_text(bytes, name, &text_opts)?;
+            let t = read_table(bytes, name, opts, want_z)?;
             Ok(Cloud {
                 points: t.points3(),
                 has_z: t.width >= 3,
