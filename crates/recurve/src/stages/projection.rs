@@ -330,31 +330,31 @@ impl Moments {
         self.syy += m.syy + 2.0 * shift.y * m.sum.y + c * shift.y * shift.y;
     }
 
-    /// Adds the points of `pts` strictly inside the circle of centre `c` and squared radius
-    /// `r2`, at offsets `p − q`, in order.
+    /// Adds the points `p` of `pts` with `keep(p)`, at offsets `p − q`, in order.
+    ///
+    /// The callers pass the points of a cell that a query circle crosses, so whether a point
+    /// is kept is a coin toss along them, and a branch on it was mispredicted about every
+    /// other point (projection and refit spent most of their time there). Instead a first
+    /// pass lists the kept points of a block without branching (the next slot is written
+    /// whatever the test says and kept only when it passes), a second adds them, in order:
+    /// the same terms in the same order, so the same sums. (Selecting the terms or weighting
+    /// them by 0 and 1 did not help: the compiler turned the selection back into a branch.)
+    /// Measured on the 4M-point glyph (one thread): refit 0.53–0.60 s → 0.34–0.38 s,
+    /// projection 0.18–0.21 s → 0.13 s.
     #[inline]
-    fn add_in_disc(&mut self, pts: &[Point], q: Point, c: Point, r2: f64) {
+    fn add_kept(&mut self, pts: &[Point], q: Point, keep: impl Fn(Point) -> bool) {
+        const BLOCK: usize = 64;
         // A local copy keeps the count in a register (in place it went through memory).
         let mut m = *self;
-        if c == q {
-            // Centred at the reference point (every disc query): the offset and its squares
-            // serve both the test and the sums (the same operations as `dist2` and `add`).
-            for &p in pts {
-                let d = p - q;
-                let (xx, yy) = (d.x * d.x, d.y * d.y);
-                if xx + yy < r2 {
-                    m.count += 1;
-                    m.sum += d;
-                    m.sxx += xx;
-                    m.sxy += d.x * d.y;
-                    m.syy += yy;
-                }
+        for block in pts.chunks(BLOCK) {
+            let mut kept = [0u8; BLOCK];
+            let mut n = 0;
+            for (k, &p) in block.iter().enumerate() {
+                kept[n] = k as u8;
+                n += usize::from(keep(p));
             }
-        } else {
-            for &p in pts {
-                if p.dist2(c) < r2 {
-                    m.add(p - q);
-                }
+            for &k in &kept[..n] {
+                m.add(block[k as usize] - q);
             }
         }
         *self = m;
@@ -557,13 +557,10 @@ impl<'a> PointIndex<'a> {
             }
             let pts = self.cell_points(a);
             if let [(c, r)] = *circles {
-                out.add_in_disc(pts, q, c, r * r);
+                let r2 = r * r;
+                out.add_kept(pts, q, |p| p.dist2(c) < r2);
             } else {
-                for &p in pts {
-                    if inside(p) {
-                        out.add(p - q);
-                    }
-                }
+                out.add_kept(pts, q, inside);
             }
         });
         out
@@ -611,7 +608,10 @@ impl<'a> PointIndex<'a> {
                 match a.cover(q, r * r) {
                     Cover::Outside => {}
                     Cover::Within => m.add_shifted(&a.moments, a.lo - q),
-                    Cover::Crosses => m.add_in_disc(self.cell_points(a), q, q, r * r),
+                    Cover::Crosses => {
+                        let r2 = r * r;
+                        m.add_kept(self.cell_points(a), q, |p| p.dist2(q) < r2);
+                    }
                 }
             }
         });
