@@ -307,6 +307,8 @@ impl Reconstruction {
 
 /// What the first pass hands to the second pass of the ridge split.
 struct FirstPass {
+    normalized: Normalized,
+    estimates: estimate::Estimates,
     depth: usize,
     depth_choice: Option<DepthChoice>,
     noise_cells: f64,
@@ -344,7 +346,7 @@ impl Pipeline {
 
     /// One pass of the pipeline; `first` is set on the second pass of the ridge split
     /// ([`ridge`]), with what the first pass chose.
-    fn run_pass(&self, points: &[Point], first: Option<&FirstPass>) -> Result<Reconstruction> {
+    fn run_pass(&self, points: &[Point], first: Option<FirstPass>) -> Result<Reconstruction> {
         let p = &self.params;
         p.validate()?;
         limits::check_points(points.len(), &p.grid)?;
@@ -368,21 +370,33 @@ impl Pipeline {
             clock = now;
         };
 
-        let normalized = normalize::normalize(points)?;
-        lap(&mut t.normalize);
-
-        // The points sorted by cell of a fine grid, for the k-NN searches of the estimates and
-        // the count passes of the density scan; dropped once d is chosen.
-        let (mut estimates, depth, depth_choice) = {
-            let buckets = BucketGrid::new(&normalized.points);
-            let est = estimate::estimate_in(&buckets, &normalized.points, normalized.extent);
-            match (first, p.grid.depth) {
-                (Some(f), _) => (est, f.depth, f.depth_choice.clone()),
-                (None, Some(d)) => (est, d, None),
-                (None, None) => {
-                    let c = density::choose_depth(&buckets, normalized.extent, p, &est);
-                    (est, c.depth, Some(c))
-                }
+        // The second pass of the ridge split (Stage 2c) keeps the first pass's normalization,
+        // estimates and d; only the ridge job (radius, noise in cells, first pass's time) is
+        // new.
+        let (normalized, mut estimates, depth, depth_choice, ridge_job) = match first {
+            Some(f) => (
+                f.normalized,
+                f.estimates,
+                f.depth,
+                f.depth_choice,
+                Some((f.radius, f.noise_cells, f.seconds)),
+            ),
+            None => {
+                let normalized = normalize::normalize(points)?;
+                lap(&mut t.normalize);
+                // The points sorted by cell of a fine grid, for the k-NN searches of the
+                // estimates and the count passes of the density scan; dropped once d is
+                // chosen.
+                let buckets = BucketGrid::new(&normalized.points);
+                let est = estimate::estimate_in(&buckets, &normalized.points, normalized.extent);
+                let (depth, choice) = match p.grid.depth {
+                    Some(d) => (d, None),
+                    None => {
+                        let c = density::choose_depth(&buckets, normalized.extent, p, &est);
+                        (c.depth, Some(c))
+                    }
+                };
+                (normalized, est, depth, choice, None)
             }
         };
         lap(&mut t.density);
@@ -403,10 +417,10 @@ impl Pipeline {
             depth,
             p.grid.max_cells,
         )?;
-        let (grid, ridge_split) = match first {
-            Some(f) => {
-                let (g, mut r) = ridge::split(&grid, f.radius, p.ridge.threshold);
-                r.noise_cells = f.noise_cells;
+        let (grid, ridge_split) = match ridge_job {
+            Some((radius, noise_cells, _)) => {
+                let (g, mut r) = ridge::split(&grid, radius, p.ridge.threshold);
+                r.noise_cells = noise_cells;
                 (g, Some(r))
             }
             None => (grid, None),
@@ -455,31 +469,35 @@ impl Pipeline {
         );
         lap(&mut t.projection);
 
-        let (refit_curves, noise_width) = projection::refit(
-            &initial.curves,
-            &initial.radius,
-            &index,
-            grid.h,
-            p.projection.refit_iterations,
-            estimates.spacing >= projection::SPARSE_SPACING_CELLS * grid.h,
-        );
-        lap(&mut t.refit);
-        estimates.noise_width = noise_width;
+        let noise_width = projection::noise_width(&initial.curves, &initial.radius, &index, grid.h);
         // Stage 2c: a band many cells wide may be two curves whose noise overlaps; split it
         // along the valleys of the counts and run again.
-        if let (None, Some(sigma)) = (first, noise_width) {
+        if let (None, Some(sigma)) = (ridge_job, noise_width) {
             let noise_cells = sigma / grid.h;
             if p.ridge.enabled && noise_cells >= p.ridge.min_noise_cells {
                 let pass = FirstPass {
+                    normalized,
+                    estimates,
                     depth,
                     depth_choice,
                     noise_cells,
                     radius: (2.0 * noise_cells).ceil() as usize,
                     seconds: t0.elapsed().as_secs_f64(),
                 };
-                return self.run_pass(points, Some(&pass));
+                return self.run_pass(points, Some(pass));
             }
         }
+        let refit_curves = projection::refit(
+            &initial.curves,
+            &initial.radius,
+            &index,
+            grid.h,
+            p.projection.refit_iterations,
+            estimates.spacing >= projection::SPARSE_SPACING_CELLS * grid.h,
+            noise_width,
+        );
+        lap(&mut t.refit);
+        estimates.noise_width = noise_width;
 
         let smoothed_curves = normals::smooth_features(&refit_curves, grid.h, &p.feature);
         lap(&mut t.feature);
@@ -510,7 +528,7 @@ impl Pipeline {
 
         let curves = to_output(&final_curves, &normalized);
         lap(&mut t.output);
-        t.first_pass = first.map_or(0.0, |f| f.seconds);
+        t.first_pass = ridge_job.map_or(0.0, |j| j.2);
         t.total = t0.elapsed().as_secs_f64() + t.first_pass;
 
         let stats = Stats {

@@ -832,48 +832,21 @@ pub fn project(
     }
 }
 
-/// Stage 9b — local refit (not in the paper; on by default, see
-/// [`ProjectionParams::refit_iterations`](crate::params::ProjectionParams)).
-///
-/// The circular projection averages the points of the whole inscribed circle, so wherever the
-/// band is wide — noise, or details (gear teeth, serifs) smaller than the band — the initial
-/// curve follows the band's middle rather than the points. The refit estimates the noise width
-/// `σ̂` as the median, over vertices, of the RMS normal offset of the points in the vertex's
-/// inscribed circle, and then, `iterations` times, moves every vertex along its normal to the
-/// mean normal offset of the points within `ρ = clamp(2.5·σ̂, 1.5h, r_i)` of it (a window that
-/// resolves features larger than the noise, never wider than the inscribed circle).
-/// Junction vertices are left to Stage 10. Updates are simultaneous. With `sparse` samples
-/// (the pipeline sets it when the median sample spacing is at least [`SPARSE_SPACING_CELLS`]
-/// cells), a window with fewer than 3 points grows by half its radius up to 3 times (issue 4:
-/// the sparse ellipses' curves otherwise stayed on the cell centres, inside the samples; on
-/// dense noisy data the few windows that short are at open ends, where growing them bent the
-/// ends: a 2 %-noise sine went from 0.026 to 0.040).
-/// Returns the curves and `σ̂` (`None` when no vertex had 3 points in its inscribed circle:
-/// the window then starts at its floor).
-///
-/// Measured on the shared cases: median Hausdorff of the low-noise group 0.0095 → 0.0079,
-/// corner recall 0.479 → 0.496; it costs up to 0.002 of the diagonal on some noise-free cases
-/// (the window's chord bias) and was kept on for all data: skipping it below half a cell of
-/// noise lost more on the other clean cases than it saved.
-pub fn refit(
-    set: &CurveSet,
-    radius: &[f64],
-    index: &PointIndex,
-    h: f64,
-    iterations: usize,
-    sparse: bool,
-) -> (CurveSet, Option<f64>) {
-    let mut pos = set.vertices.clone();
-    if set.curves.is_empty() {
-        return (set.clone(), None);
-    }
-    let inc = set.incidence();
-    let tasks: Vec<(usize, usize)> = set
-        .curves
+/// Every (curve, vertex position) of `set`, in curve order.
+fn vertex_tasks(set: &CurveSet) -> Vec<(usize, usize)> {
+    set.curves
         .iter()
         .enumerate()
         .flat_map(|(ci, c)| (0..c.verts.len()).map(move |k| (ci, k)))
-        .collect();
+        .collect()
+}
+
+/// The noise width `σ̂` of Stage 9b: the median, over every 4th vertex of `set`, of the RMS
+/// normal offset of the points in the vertex's inscribed circle (at least a cell); `None`
+/// when no circle holds 3 points (sparse samples).
+pub fn noise_width(set: &CurveSet, radius: &[f64], index: &PointIndex, h: f64) -> Option<f64> {
+    let pos = &set.vertices;
+    let tasks = vertex_tasks(set);
     // Noise width: RMS normal offset per vertex (every 4th), median over vertices.
     let probed: Vec<(usize, usize)> = tasks.iter().copied().filter(|&(_, k)| k % 4 == 0).collect();
     let mut rms: Vec<f64> = probed
@@ -885,7 +858,7 @@ pub fn refit(
                 .filter_map(|&(ci, k)| {
                     let c = &set.curves[ci];
                     let v = c.verts[k] as usize;
-                    let n = vertex_normal(&pos, &c.verts, c.closed, k)?;
+                    let n = vertex_normal(pos, &c.verts, c.closed, k)?;
                     Some((n, (pos[v], radius[v].max(h))))
                 })
                 .collect();
@@ -903,6 +876,47 @@ pub fn refit(
     // then starts at its floor and grows as below.
     rms.sort_by(f64::total_cmp);
     let noise = rms.get(rms.len() / 2).copied();
+    noise
+}
+
+/// Stage 9b — local refit (not in the paper; on by default, see
+/// [`ProjectionParams::refit_iterations`](crate::params::ProjectionParams)).
+///
+/// The circular projection averages the points of the whole inscribed circle, so wherever the
+/// band is wide — noise, or details (gear teeth, serifs) smaller than the band — the initial
+/// curve follows the band's middle rather than the points. The refit takes the noise width
+/// `σ̂` of [`noise_width`] (the median, over vertices, of the RMS normal offset of the points in
+/// the vertex's inscribed circle) and, `iterations` times, moves every vertex along its normal to the
+/// mean normal offset of the points within `ρ = clamp(2.5·σ̂, 1.5h, r_i)` of it (a window that
+/// resolves features larger than the noise, never wider than the inscribed circle).
+/// Junction vertices are left to Stage 10. Updates are simultaneous. With `sparse` samples
+/// (the pipeline sets it when the median sample spacing is at least [`SPARSE_SPACING_CELLS`]
+/// cells), a window with fewer than 3 points grows by half its radius up to 3 times (issue 4:
+/// the sparse ellipses' curves otherwise stayed on the cell centres, inside the samples; on
+/// dense noisy data the few windows that short are at open ends, where growing them bent the
+/// ends: a 2 %-noise sine went from 0.026 to 0.040).
+/// `noise` is `σ̂` (`None` when no vertex had 3 points in its inscribed circle: the window
+/// then starts at its floor).
+///
+/// Measured on the shared cases: median Hausdorff of the low-noise group 0.0095 → 0.0079,
+/// corner recall 0.479 → 0.496; it costs up to 0.002 of the diagonal on some noise-free cases
+/// (the window's chord bias) and was kept on for all data: skipping it below half a cell of
+/// noise lost more on the other clean cases than it saved.
+pub fn refit(
+    set: &CurveSet,
+    radius: &[f64],
+    index: &PointIndex,
+    h: f64,
+    iterations: usize,
+    sparse: bool,
+    noise: Option<f64>,
+) -> CurveSet {
+    let mut pos = set.vertices.clone();
+    if set.curves.is_empty() {
+        return set.clone();
+    }
+    let inc = set.incidence();
+    let tasks = vertex_tasks(set);
     let sigma = noise.unwrap_or(0.0);
     for _ in 0..iterations {
         // Simultaneous updates, in parallel, the windows of consecutive vertices queried
@@ -955,11 +969,10 @@ pub fn refit(
         }
         pos = next;
     }
-    let curves = CurveSet {
+    CurveSet {
         vertices: pos,
         curves: set.curves.clone(),
-    };
-    (curves, noise)
+    }
 }
 
 /// Samples at least this many cells apart (median nearest-neighbour distance) are sparse for
