@@ -497,7 +497,10 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>) -> Result<()> {
     let exe = std::env::current_exe().context("locating the recurve binary")?;
     let dir = std::env::temp_dir().join(format!("recurve-speed-{}", std::process::id()));
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    // `first_pass`: the whole first pass when Stage 2c ran a second one (the other stage
+    // columns are then the second pass's).
     let stage_names = [
+        "first_pass",
         "normalize",
         "density",
         "grid",
