@@ -222,9 +222,9 @@ fn fit_arms(
             let d = p - x;
             let (ea, eb) = (d.cross(da).abs(), d.cross(db).abs());
             if ea <= eb && ea < band && d.dot(da) >= 0.0 {
-                ma.push(d);
+                ma.add(d);
             } else if eb < ea && eb < band && d.dot(db) >= 0.0 {
-                mb.push(d);
+                mb.add(d);
             }
         });
         if ma.count < 8 || mb.count < 8 {

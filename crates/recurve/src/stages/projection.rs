@@ -310,13 +310,7 @@ pub struct Moments {
 impl Moments {
     /// Adds one point at offset `d = p − q`.
     #[inline]
-    pub fn push(&mut self, d: Point) {
-        self.add(d)
-    }
-
-    /// Adds one point at offset `d = p − q`.
-    #[inline]
-    fn add(&mut self, d: Point) {
+    pub fn add(&mut self, d: Point) {
         self.count += 1;
         self.sum += d;
         self.sxx += d.x * d.x;
