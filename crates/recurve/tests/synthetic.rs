@@ -174,6 +174,36 @@ fn noisy_open_ends_are_trimmed_to_where_the_samples_end() {
     );
 }
 
+/// A 3000-point synthetic `shape` with Gaussian `noise`, reconstructed with Stage 10b's
+/// refitted arms on or off (and the ridge split of Stage 2c on or off): Hausdorff distance,
+/// mean corner error and corners restored.
+fn refit_run(shape: Shape, noise: f64, seed: u64, refit: bool, ridge: bool) -> (f64, f64, usize) {
+    let c = synth::generate(&SynthParams {
+        shape,
+        n: 3000,
+        noise,
+        outliers: Outliers::Count(0),
+        sampling: Sampling::Uniform,
+        seed,
+    })
+    .unwrap();
+    let mut p = Params::default();
+    p.corners.refit_arms = refit;
+    p.ridge.enabled = ridge;
+    let rec = Pipeline::new(p).run(&c.points).unwrap();
+    rec.validate().unwrap();
+    let truth = Truth {
+        curves: c.truth.clone(),
+        corners: c.corners.clone(),
+    };
+    let r = metrics::evaluate(&rec.curves, Some(&truth), &c.points, &CaseInfo::default()).unwrap();
+    (
+        r.hausdorff.unwrap(),
+        r.corner_err_mean.unwrap_or(0.0),
+        rec.stats.corners_restored,
+    )
+}
+
 #[test]
 fn corners_refitted_to_the_points_come_closer_and_bends_stay_smooth() {
     // Corner candidates rejected with arms fitted to the curve's vertices are tried again
@@ -182,34 +212,10 @@ fn corners_refitted_to_the_points_come_closer_and_bends_stay_smooth() {
     // away; on a 2 %-noise sine (crests that look like corners at the window's scale) no
     // corner may appear. Measured when written (sums over the 8 runs): Hausdorff 0.0889 →
     // 0.0858, corner error 0.0285 → 0.0219.
+    // Stage 10b alone: the ridge split's second pass (Stage 2c) would change the grid of the
+    // noisier runs.
     let run = |shape: Shape, noise: f64, seed: u64, refit: bool| {
-        let c = synth::generate(&SynthParams {
-            shape,
-            n: 3000,
-            noise,
-            outliers: Outliers::Count(0),
-            sampling: Sampling::Uniform,
-            seed,
-        })
-        .unwrap();
-        let mut p = Params::default();
-        p.corners.refit_arms = refit;
-        // Stage 10b alone: the ridge split's second pass (Stage 2c) would change the grid
-        // of the noisier runs.
-        p.ridge.enabled = false;
-        let rec = Pipeline::new(p).run(&c.points).unwrap();
-        rec.validate().unwrap();
-        let truth = Truth {
-            curves: c.truth.clone(),
-            corners: c.corners.clone(),
-        };
-        let r =
-            metrics::evaluate(&rec.curves, Some(&truth), &c.points, &CaseInfo::default()).unwrap();
-        (
-            r.hausdorff.unwrap(),
-            r.corner_err_mean.unwrap_or(0.0),
-            rec.stats.corners_restored,
-        )
+        refit_run(shape, noise, seed, refit, false)
     };
     let (mut h_on, mut h_off, mut e_on, mut e_off) = (0.0, 0.0, 0.0, 0.0);
     for shape in [Shape::Star, Shape::Rectangle] {
@@ -239,4 +245,28 @@ fn corners_refitted_to_the_points_come_closer_and_bends_stay_smooth() {
             on.2, off.2
         );
     }
+}
+
+#[test]
+fn sparse_noisy_rectangles_keep_the_refitted_apex() {
+    // Stage 10b's apex test reads its disc counts as Poisson counts (`apex_on_points`): a
+    // corner accepted anyway takes the refitted apex unless the counts refute it, and discs
+    // holding few points are widened. On rectangles of 3000 points with 0.5 % and 2 % noise
+    // (6 seeds each), the refitted arms must bring the summed Hausdorff distance below 0.8 of
+    // the run without them. Measured when written: 0.0815 against 0.1068 (0.76); 0.0886
+    // (0.83) with the strict bound and unwidened discs of the build before.
+    let run = |noise: f64, seed: u64, refit: bool| {
+        refit_run(Shape::Rectangle, noise, seed, refit, true).0
+    };
+    let (mut on, mut off) = (0.0, 0.0);
+    for noise in [0.005, 0.02] {
+        for seed in 1..=6 {
+            on += run(noise, seed, true);
+            off += run(noise, seed, false);
+        }
+    }
+    assert!(
+        on <= 0.8 * off,
+        "summed Hausdorff {on:.4} with refitted arms, {off:.4} without"
+    );
 }

@@ -260,7 +260,8 @@ fn fit_arms(
 ///   meet 0.5–1 noise width outside the points, and there both tests of the vertex arms
 ///   pass.
 ///
-/// The apex may move at most `eps` from the vertex arms' apex.
+/// The apex may move at most `eps` from the vertex arms' apex. `slack`: the apex test's
+/// reading (see [`apex_on_points`]).
 #[allow(clippy::too_many_arguments)]
 fn refitted_corner(
     index: &PointIndex,
@@ -271,6 +272,7 @@ fn refitted_corner(
     eps: f64,
     noise: Option<f64>,
     h: f64,
+    slack: bool,
 ) -> Option<(Point, Point, Point)> {
     let sigma = noise.unwrap_or(0.0).max(0.5 * h);
     let band = ARM_BAND_SIGMAS * sigma;
@@ -284,26 +286,57 @@ fn refitted_corner(
     if (a2 - a1).abs() > ARM_SCALE_TOLERANCE * a1 + SCALE_SLACK_DEG.to_radians() {
         return None;
     }
-    if apex_support(index, near.0, near.1, near.2, noise, h) < APEX_ON_POINTS {
+    if !apex_on_points(index, near.0, near.1, near.2, noise, h, slack) {
         return None;
     }
     Some((near.0, near.1, near.2))
 }
 
-/// Points within one noise width (at least half a cell) of the apex `x`, per point within
-/// as much of the arms' centroids `a` and `b` (mean of the two): about 1 at a true corner
-/// (see [`refitted_corner`]).
-fn apex_support(
+/// Whether the apex `x` lies on the points: a disc at `x` holds at least [`APEX_ON_POINTS`]
+/// of the mean count of equal discs at the arms' centroids `a` and `b` (about 1 at a true
+/// corner, see [`refitted_corner`]). The discs have a radius of one noise width (at least half
+/// a cell), widened up to twice that while the arms' discs hold fewer than
+/// [`APEX_MIN_COUNT`] points (never beyond half the distance to a centroid). The counts are
+/// Poisson counts, and two readings follow:
+/// - `slack` false, the apex must be *confirmed*: the count must reach the bound, and the
+///   arms' discs must hold at least `1/(1 − APEX_ON_POINTS)²` ≈ 11 points, below which a true
+///   apex's count lies less than one standard error above the bound and the test cannot tell
+///   (on a 164-point butterfly with 2 % noise, 4–5 points per disc, it let a round wing turn
+///   into a corner);
+/// - `slack` true, the apex must only *not be refuted*: the count may fall one standard error
+///   short of the bound. This is the reading where a corner is accepted anyway and the
+///   question is which apex to keep: with the strict bound the 2 %-noise rectangle kept its
+///   vertex arms' apex (support 0.48), 1.2 % of the diagonal off the corner, rather than the
+///   refitted one (15 points against 22.5 at the arms, 0.67).
+fn apex_on_points(
     index: &PointIndex,
     x: Point,
     a: Point,
     b: Point,
     noise: Option<f64>,
     h: f64,
-) -> f64 {
+    slack: bool,
+) -> bool {
     let sigma = noise.unwrap_or(0.0).max(0.5 * h);
-    let count = |q: Point| index.moments_near(q, sigma).count as f64;
-    count(x) / (0.5 * (count(a) + count(b))).max(1.0)
+    let count = |q: Point, r: f64| index.moments_near(q, r).count as f64;
+    let mut rho = sigma;
+    let mut arms = 0.5 * (count(a, sigma) + count(b, sigma));
+    if arms > 0.0 && arms < APEX_MIN_COUNT {
+        let cap = 0.5 * x.dist(a).min(x.dist(b));
+        rho = (sigma * APEX_MIN_COUNT / arms)
+            .min(cap)
+            .min(2.0 * sigma)
+            .max(sigma);
+        arms = 0.5 * (count(a, rho) + count(b, rho));
+    }
+    // Without the slack the test must confirm the apex, and with fewer points than this at
+    // the arms it cannot: a true apex's count lies less than one standard error above the
+    // bound.
+    if !slack && arms < (1.0 - APEX_ON_POINTS).powi(-2) {
+        return false;
+    }
+    let bound = APEX_ON_POINTS * arms;
+    count(x, rho) >= if slack { bound - bound.sqrt() } else { bound }
 }
 
 /// At most about this many points of a disc take part in [`fit_arms`] (a line through 1000
@@ -318,6 +351,11 @@ const ARM_SCALE_TOLERANCE: f64 = 0.25;
 /// Smallest ratio of the point count at a refitted apex to that at its arms (see
 /// [`refitted_corner`]).
 const APEX_ON_POINTS: f64 = 0.7;
+/// The discs of [`apex_on_points`] are widened (up to twice) while the arms' discs hold fewer
+/// points than this: with 30, a true apex's count lies about three standard errors above the
+/// bound. At 0.5 % noise the discs held 3–7 points, and a star's refitted corners failed by
+/// chance (5-point star: Hausdorff 0.016 → 0.0069 with the widening).
+const APEX_MIN_COUNT: f64 = 30.0;
 
 /// Squared distance from `p` to the polyline `poly` (open).
 fn dist2_polyline(p: Point, poly: &[Point]) -> f64 {
@@ -1199,9 +1237,10 @@ fn restore(
             !(m < 5 || e_corner >= MODEL_GAIN * e_curve || !near_apex)
         };
         if passes(x, arm_a, arm_b) {
-            // Accepted, but with its apex off the points: the refitted corner, if it is on them.
-            if p.refit_arms && apex_support(index, x, arm_a, arm_b, noise, h) < APEX_ON_POINTS {
-                if let Some(r) = refitted_corner(index, x, arm_a, arm_b, len, eps, noise, h) {
+            // Accepted, but with its apex off the points: the refitted corner, unless its
+            // counts refute its apex (it replaces a corner kept anyway, see `apex_on_points`).
+            if p.refit_arms && !apex_on_points(index, x, arm_a, arm_b, noise, h, false) {
+                if let Some(r) = refitted_corner(index, x, arm_a, arm_b, len, eps, noise, h, true) {
                     if passes(r.0, r.1, r.2) {
                         return Some(Some((k, r.0, r.1, r.2, eps, len)));
                     }
@@ -1211,7 +1250,7 @@ fn restore(
         }
         // Rejected with the arms of the curve's vertices: try arms refitted to the points.
         if p.refit_arms {
-            if let Some(r) = refitted_corner(index, x, arm_a, arm_b, len, eps, noise, h) {
+            if let Some(r) = refitted_corner(index, x, arm_a, arm_b, len, eps, noise, h, false) {
                 if passes(r.0, r.1, r.2) {
                     return Some(Some((k, r.0, r.1, r.2, eps, len)));
                 }
