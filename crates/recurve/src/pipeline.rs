@@ -138,6 +138,9 @@ pub struct Stats {
     pub ends_trimmed: usize,
     /// Pairs of open ends joined across small gaps (Stage 10b).
     pub ends_linked: usize,
+    /// Crossings joined into through-curves (Stage 10b, [`crate::stages::crossing`]).
+    #[serde(default)]
+    pub crossings_joined: usize,
     /// Short spurs removed (Stage 10b).
     pub spurs_dropped: usize,
     /// Stage 2c: the ridge split of the second pass, if one ran (its points are in
@@ -552,6 +555,7 @@ impl Pipeline {
             ends_extended: corner_report.ends_extended,
             ends_trimmed: corner_report.ends_trimmed,
             ends_linked: corner_report.ends_linked,
+            crossings_joined: corner_report.crossings_joined,
             spurs_dropped: corner_report.spurs_dropped,
             ridge: ridge_split,
             interpolation: interpolation.clone(),

@@ -174,10 +174,22 @@ fn noisy_open_ends_are_trimmed_to_where_the_samples_end() {
     );
 }
 
-/// A 3000-point synthetic `shape` with Gaussian `noise`, reconstructed with Stage 10b's
-/// refitted arms on or off (and the ridge split of Stage 2c on or off): Hausdorff distance,
-/// mean corner error and corners restored.
-fn refit_run(shape: Shape, noise: f64, seed: u64, refit: bool, ridge: bool) -> (f64, f64, usize) {
+/// What [`synthetic_run`] measured.
+struct RunResult {
+    hausdorff: f64,
+    corner_err: f64,
+    corners: usize,
+    curves: usize,
+}
+
+/// A 3000-point synthetic `shape` with Gaussian `noise` and no outliers, reconstructed with
+/// default parameters changed by `configure`, scored against its truth.
+fn synthetic_run(
+    shape: Shape,
+    noise: f64,
+    seed: u64,
+    configure: impl Fn(&mut Params),
+) -> RunResult {
     let c = synth::generate(&SynthParams {
         shape,
         n: 3000,
@@ -188,8 +200,7 @@ fn refit_run(shape: Shape, noise: f64, seed: u64, refit: bool, ridge: bool) -> (
     })
     .unwrap();
     let mut p = Params::default();
-    p.corners.refit_arms = refit;
-    p.ridge.enabled = ridge;
+    configure(&mut p);
     let rec = Pipeline::new(p).run(&c.points).unwrap();
     rec.validate().unwrap();
     let truth = Truth {
@@ -197,11 +208,22 @@ fn refit_run(shape: Shape, noise: f64, seed: u64, refit: bool, ridge: bool) -> (
         corners: c.corners.clone(),
     };
     let r = metrics::evaluate(&rec.curves, Some(&truth), &c.points, &CaseInfo::default()).unwrap();
-    (
-        r.hausdorff.unwrap(),
-        r.corner_err_mean.unwrap_or(0.0),
-        rec.stats.corners_restored,
-    )
+    RunResult {
+        hausdorff: r.hausdorff.unwrap(),
+        corner_err: r.corner_err_mean.unwrap_or(0.0),
+        corners: rec.stats.corners_restored,
+        curves: rec.curves.len(),
+    }
+}
+
+/// [`synthetic_run`] with Stage 10b's refitted arms on or off and the ridge split of Stage 2c
+/// on or off: Hausdorff distance, mean corner error and corners restored.
+fn refit_run(shape: Shape, noise: f64, seed: u64, refit: bool, ridge: bool) -> (f64, f64, usize) {
+    let r = synthetic_run(shape, noise, seed, |p| {
+        p.corners.refit_arms = refit;
+        p.ridge.enabled = ridge;
+    });
+    (r.hausdorff, r.corner_err, r.corners)
 }
 
 #[test]
@@ -268,5 +290,34 @@ fn sparse_noisy_rectangles_keep_the_refitted_apex() {
     assert!(
         on <= 0.8 * off,
         "summed Hausdorff {on:.4} with refitted arms, {off:.4} without"
+    );
+}
+
+#[test]
+fn crossing_curves_come_out_as_two_through_curves() {
+    // Stage 10b joins the curves at an X (`stages::crossing`): over seeds and noise levels,
+    // two synthetic crossing curves come out as two curves, and the summed Hausdorff distance
+    // falls below 0.85 of the run without the join (the junctions lie off both strokes).
+    // Measured when written (8 runs): 0.0712 with the join, 0.1077 without (0.66); without
+    // it every run gave 3 curves.
+    let run = |noise: f64, seed: u64, join: bool| {
+        let r = synthetic_run(Shape::Crossing, noise, seed, |p| {
+            p.corners.join_crossings = join
+        });
+        (r.hausdorff, r.curves)
+    };
+    let (mut on, mut off) = (0.0, 0.0);
+    for noise in [0.005, 0.02] {
+        for seed in 1..=4 {
+            let (h_on, curves) = run(noise, seed, true);
+            let (h_off, _) = run(noise, seed, false);
+            assert_eq!(curves, 2, "noise {noise}, seed {seed}");
+            on += h_on;
+            off += h_off;
+        }
+    }
+    assert!(
+        on <= 0.85 * off,
+        "summed Hausdorff {on:.4} with the join, {off:.4} without"
     );
 }

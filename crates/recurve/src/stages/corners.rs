@@ -36,6 +36,9 @@
 //! sampling gap slightly wider than a cell, or a pinch of a one-cell band, breaks the skeleton
 //! and turns a closed curve into an open one.
 //!
+//! **Crossings.** Curves that cross are re-paired into two through-curves meeting at their
+//! crossing point, after end linking (see [`crate::stages::crossing`]).
+//!
 //! **Open ends.** The last `max(3h, 2r)` of an open curve is where the medial axis forks
 //! towards the corners of the band's end (pruning case (c) keeps one fork, which bends the
 //! end). It is cut off and the curve traced on from the cut through the input points (steps
@@ -84,6 +87,10 @@ pub struct CornerParams {
     /// 0.0138, while a sparse 1 %-noise T went from 0.0072 to 0.0084.
     #[serde(default = "yes")]
     pub trim_noisy_ends: bool,
+    /// Join curves that cross into two through-curves meeting at their crossing point (see
+    /// [`crate::stages::crossing`]). Default `true`.
+    #[serde(default = "yes")]
+    pub join_crossings: bool,
     /// Remove open curves from a junction to a free end shorter than `ξ + 2r`. Default `false`:
     /// measured on the shared cases it fixed one topology (a glyph's extra piece) but such a
     /// "spur" is often the tip of a real sharp notch, and removing it raised the Hausdorff
@@ -110,6 +117,7 @@ impl Default for CornerParams {
             link_ends: true,
             refit_arms: true,
             trim_noisy_ends: true,
+            join_crossings: true,
             drop_spurs: false,
         }
     }
@@ -128,6 +136,8 @@ pub struct CornerReport {
     pub ends_trimmed: usize,
     /// Pairs of open ends joined.
     pub ends_linked: usize,
+    /// Crossings joined into through-curves (see [`crate::stages::crossing`]).
+    pub crossings_joined: usize,
     /// Short spurs removed.
     pub spurs_dropped: usize,
 }
@@ -705,6 +715,11 @@ pub fn refine(
     if p.link_ends {
         work = link_ends(&work, radius, h, &mut report);
         close_gapped_curves(&mut work, radius, h, &mut report);
+    }
+    if p.join_crossings {
+        let (joined, count) = crate::stages::crossing::join_crossings(&work, radius, h);
+        work = joined;
+        report.crossings_joined = count;
     }
     if p.extend_ends {
         extend_ends(&mut work, radius, index, h, p.trim_noisy_ends, &mut report);

@@ -7,6 +7,7 @@ pub mod boundary;
 pub mod bridge;
 pub mod components;
 pub mod corners;
+pub mod crossing;
 pub mod density;
 pub mod estimate;
 pub mod grid;

@@ -1,0 +1,516 @@
+//! Stage 10b — crossings: two curves that cross come out as two through-curves (not in the
+//! paper; [`CornerParams::join_crossings`](crate::stages::corners::CornerParams::join_crossings), on by
+//! default).
+//!
+//! Where two strokes cross, their band is an X, and the medial axis of an X forks twice: two
+//! junctions `J1`, `J2` joined by a short bridge, each inside one of the two wider wedges (or,
+//! when symmetric, one junction of degree 4). The partition then makes curves that turn at
+//! the junctions: one longest path through both junctions and the other stroke cut in two
+//! (a 2 %-noise crossing), or two paths that each turn back at one junction and the bridge
+//! as a curve of its own (a 0.5 %-noise crossing, a Hershey X). Either way the strokes are
+//! cut or wrongly joined, and they run through the junctions, which lie off both strokes in
+//! the wedges (on the 2 %-noise crossing the junction was the largest error, 2.5 % of the
+//! diagonal).
+//!
+//! **Recognising a crossing.** A *junction cluster* is a vertex where four curve edges meet,
+//! or two vertices where three meet each, joined by one stretch of curve (the bridge) at most
+//! `2·reach` long, with `reach = max(2h, r)` and `r` the largest inscribed radius at the
+//! cluster (within about that of the junctions the curves are pulled into the wedges). Every
+//! curve through the cluster is cut there; the pieces must be the bridge and exactly four
+//! *arms* leading away (a piece leaving and coming back, as in an 8, or a short spur, and
+//! the cluster is left alone). On each arm, `P` is the point at `reach` from the cluster and
+//! the arm's direction is measured over the next `reach`. Two arms continue each other when
+//! the chord between their `P`s follows both directions within [`MAX_TURN_DEG`]; of the
+//! three ways to pair four arms, the one whose worst pair is straightest is taken, if both
+//! its pairs continue and their chords cross.
+//!
+//! **Joining.** Each pair becomes one curve `… P X P′ …`, with `X` the chords' intersection, a
+//! vertex both curves share; the junction region is dropped. Across it both strokes are taken
+//! as straight: over `2·reach` a stroke of radius of curvature `R` deviates `reach²/(2R)` from
+//! its chord. (With `reach = max(3h, 2r)`, as at open ends, the 2 %-noise crossing's curved
+//! strokes were cut by the chords: 0.0337 against 0.0133.) Clusters are joined one at a time,
+//! straightest first.
+//!
+//! Anything else at a junction is left as the partition made it: a T (one curve ending on
+//! another), three curves meeting, a curve crossing itself.
+
+use crate::geom::Point;
+use crate::stages::projection::{CurveRef, CurveSet};
+
+/// Largest angle between the chord joining two arms and the direction of either arm,
+/// degrees.
+pub const MAX_TURN_DEG: f64 = 30.0;
+
+/// Joins the curves of `set` that cross (module docs). `radius` holds the inscribed radius
+/// of each vertex (vertices beyond it count as `h`), `h` is the cell side. Returns the new
+/// set and the number of crossings joined.
+pub fn join_crossings(set: &CurveSet, radius: &[f64], h: f64) -> (CurveSet, usize) {
+    let mut out = set.clone();
+    let mut joined = 0;
+    // Crossing points made here (incidence 4) are not junctions to join again.
+    let made = set.vertices.len() as u32;
+    // Each join removes one or two junction vertices: at most this many rounds.
+    let rounds = out.incidence().iter().filter(|&&i| i >= 3).count();
+    for _ in 0..rounds {
+        let Some(best) = best_crossing(&out, radius, h, made) else {
+            break;
+        };
+        apply(&mut out, best);
+        joined += 1;
+    }
+    (out, joined)
+}
+
+/// A piece of a curve cut at a junction cluster: its vertices, in order, starting at the
+/// cluster for an arm.
+struct Piece {
+    verts: Vec<u32>,
+    segment: u32,
+}
+
+/// A crossing found by [`best_crossing`]: the curves it replaces, the two through-curves
+/// and their score (cosine of the worst turn).
+struct Crossing {
+    replaced: Vec<usize>,
+    curves: [CurveRef; 2],
+    x: Point,
+    score: f64,
+}
+
+/// Arc length of the polyline through `verts`.
+fn arc(pos: &[Point], verts: &[u32]) -> f64 {
+    verts
+        .windows(2)
+        .map(|w| pos[w[0] as usize].dist(pos[w[1] as usize]))
+        .sum()
+}
+
+/// Position in `verts` of the first vertex at least `reach` of arc from position `start`.
+fn walk(pos: &[Point], verts: &[u32], start: usize, reach: f64) -> Option<usize> {
+    let mut acc = 0.0;
+    for k in start + 1..verts.len() {
+        acc += pos[verts[k - 1] as usize].dist(pos[verts[k] as usize]);
+        if acc >= reach {
+            return Some(k);
+        }
+    }
+    None
+}
+
+/// Intersection parameters `(s, t)` of the segments `p0 + s·(p1 − p0)` and `q0 + t·(q1 − q0)`,
+/// if the lines are not parallel.
+fn segment_params(p0: Point, p1: Point, q0: Point, q1: Point) -> Option<(f64, f64)> {
+    let (u, v) = (p1 - p0, q1 - q0);
+    let den = u.cross(v);
+    if den.abs() < 1e-12 * u.norm() * v.norm() {
+        return None;
+    }
+    let w = q0 - p0;
+    Some((w.cross(v) / den, w.cross(u) / den))
+}
+
+/// Junction clusters of `set`: single vertices of incidence 4, and pairs of vertices of
+/// incidence 3 that a curve joins within `bridge_max(u, v)` of arc.
+fn clusters(set: &CurveSet, inc: &[u32], bridge_max: impl Fn(u32, u32) -> f64) -> Vec<Vec<u32>> {
+    let pos = &set.vertices;
+    let mut out: Vec<Vec<u32>> = Vec::new();
+    for (v, &i) in inc.iter().enumerate() {
+        if i == 4 {
+            out.push(vec![v as u32]);
+        }
+    }
+    for c in &set.curves {
+        let n = c.verts.len();
+        let m = if c.closed { n } else { n.saturating_sub(1) };
+        // From every incidence-3 vertex of the curve, forwards to the next junction vertex.
+        for k in 0..n {
+            let u = c.verts[k];
+            if inc[u as usize] != 3 {
+                continue;
+            }
+            let mut acc = 0.0;
+            for step in 1..=m {
+                if !c.closed && k + step >= n {
+                    break;
+                }
+                let (a, b) = (c.verts[(k + step - 1) % n], c.verts[(k + step) % n]);
+                acc += pos[a as usize].dist(pos[b as usize]);
+                if acc > bridge_max(u, b) {
+                    break;
+                }
+                if inc[b as usize] >= 3 {
+                    if inc[b as usize] == 3 && b != u {
+                        let pair = vec![u.min(b), u.max(b)];
+                        if !out.contains(&pair) {
+                            out.push(pair);
+                        }
+                    }
+                    break;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Cuts every curve of `set` through `cluster` into pieces at the cluster's vertices:
+/// `(arms, bridges, curves cut)`, arms oriented away from the cluster, or `None` when a
+/// piece leaves the cluster and comes back without being a bridge of at most `bridge_max`.
+fn cut(
+    set: &CurveSet,
+    cluster: &[u32],
+    bridge_max: f64,
+) -> Option<(Vec<Piece>, usize, Vec<usize>)> {
+    let pos = &set.vertices;
+    let inside = |v: u32| cluster.contains(&v);
+    let (mut arms, mut bridges, mut touched) = (Vec::new(), 0, Vec::new());
+    for (ci, c) in set.curves.iter().enumerate() {
+        let Some(first) = c.verts.iter().position(|&v| inside(v)) else {
+            continue;
+        };
+        touched.push(ci);
+        // The curve as an open sequence starting (closed: starting and ending) at a cluster
+        // vertex where it can.
+        let seq: Vec<u32> = if c.closed {
+            let mut s: Vec<u32> = c.verts[first..]
+                .iter()
+                .chain(&c.verts[..first])
+                .copied()
+                .collect();
+            s.push(c.verts[first]);
+            s
+        } else {
+            c.verts.clone()
+        };
+        let cuts: Vec<usize> = (0..seq.len()).filter(|&k| inside(seq[k])).collect();
+        let mut bounds = Vec::with_capacity(cuts.len() + 2);
+        if cuts[0] > 0 {
+            bounds.push(0);
+        }
+        bounds.extend_from_slice(&cuts);
+        if *cuts.last()? < seq.len() - 1 {
+            bounds.push(seq.len() - 1);
+        }
+        for w in bounds.windows(2) {
+            let piece = &seq[w[0]..=w[1]];
+            let (s, e) = (inside(piece[0]), inside(piece[piece.len() - 1]));
+            match (s, e) {
+                (true, true) => {
+                    if piece[0] == piece[piece.len() - 1] || arc(pos, piece) > bridge_max {
+                        return None;
+                    }
+                    bridges += 1;
+                }
+                (true, false) => arms.push(Piece {
+                    verts: piece.to_vec(),
+                    segment: c.segment,
+                }),
+                (false, true) => arms.push(Piece {
+                    verts: piece.iter().rev().copied().collect(),
+                    segment: c.segment,
+                }),
+                (false, false) => return None,
+            }
+        }
+    }
+    Some((arms, bridges, touched))
+}
+
+/// The straightest crossing of `set`, if any, among clusters of vertices below `made`.
+fn best_crossing(set: &CurveSet, radius: &[f64], h: f64, made: u32) -> Option<Crossing> {
+    let inc = set.incidence();
+    let pos = &set.vertices;
+    let r_at = |v: u32| radius.get(v as usize).copied().unwrap_or(h).max(h);
+    let reach_of = |u: u32, v: u32| (2.0 * h).max(r_at(u).max(r_at(v)));
+    let cos_turn = MAX_TURN_DEG.to_radians().cos();
+    let mut best: Option<Crossing> = None;
+    for cluster in clusters(set, &inc, |u, v| 2.0 * reach_of(u, v)) {
+        if cluster.iter().any(|&v| v >= made) {
+            continue;
+        }
+        let reach = cluster.iter().map(|&v| reach_of(v, v)).fold(0.0, f64::max);
+        let Some((arms, bridges, touched)) = cut(set, &cluster, 2.0 * reach) else {
+            continue;
+        };
+        if arms.len() != 4 || bridges + 1 != cluster.len() {
+            continue;
+        }
+        // Each arm: position of P, P, and the arm's unit direction away from the cluster.
+        let ends: Option<Vec<(usize, Point, Point)>> = arms
+            .iter()
+            .map(|a| {
+                let p = walk(pos, &a.verts, 0, reach)?;
+                let far = walk(pos, &a.verts, p, reach)?;
+                let (pp, pf) = (pos[a.verts[p] as usize], pos[a.verts[far] as usize]);
+                Some((p, pp, (pf - pp).normalized()?))
+            })
+            .collect();
+        let Some(ends) = ends else {
+            continue;
+        };
+        // How well arm j continues arm i through the cluster: the worse of the chord's turns.
+        let turn = |i: usize, j: usize| -> Option<f64> {
+            let chord = (ends[j].1 - ends[i].1).normalized()?;
+            Some((-ends[i].2.dot(chord)).min(ends[j].2.dot(chord)))
+        };
+        for [(a, b), (c, d)] in [[(0, 1), (2, 3)], [(0, 2), (1, 3)], [(0, 3), (1, 2)]] {
+            let (Some(s1), Some(s2)) = (turn(a, b), turn(c, d)) else {
+                continue;
+            };
+            let score = s1.min(s2);
+            if score < cos_turn || best.as_ref().is_some_and(|b| b.score >= score) {
+                continue;
+            }
+            let Some((s, t)) = segment_params(ends[a].1, ends[b].1, ends[c].1, ends[d].1) else {
+                continue;
+            };
+            if !(0.0..=1.0).contains(&s) || !(0.0..=1.0).contains(&t) {
+                continue;
+            }
+            let x = ends[a].1.lerp(ends[b].1, s);
+            // Arm i from its far end to P, then X (pushed later, as index u32::MAX), then arm j
+            // from P to its far end.
+            let through = |i: usize, j: usize| {
+                let mut v: Vec<u32> = arms[i].verts[ends[i].0..].iter().rev().copied().collect();
+                v.push(u32::MAX);
+                v.extend_from_slice(&arms[j].verts[ends[j].0..]);
+                CurveRef {
+                    segment: arms[i].segment,
+                    verts: v,
+                    closed: false,
+                }
+            };
+            best = Some(Crossing {
+                replaced: touched.clone(),
+                curves: [through(a, b), through(c, d)],
+                x,
+                score,
+            });
+        }
+    }
+    best
+}
+
+/// Replaces the curves through the crossing's cluster by its two through-curves.
+fn apply(set: &mut CurveSet, k: Crossing) {
+    let x = set.vertices.len() as u32;
+    set.vertices.push(k.x);
+    let mut curves: Vec<CurveRef> = set
+        .curves
+        .iter()
+        .enumerate()
+        .filter(|(ci, _)| !k.replaced.contains(ci))
+        .map(|(_, c)| c.clone())
+        .collect();
+    for mut c in k.curves {
+        for v in &mut c.verts {
+            if *v == u32::MAX {
+                *v = x;
+            }
+        }
+        // Two arms of one loop meet again at their far ends.
+        if c.verts.len() >= 4 && c.verts[0] == c.verts[c.verts.len() - 1] {
+            c.verts.pop();
+            c.closed = true;
+        }
+        curves.push(c);
+    }
+    set.curves = curves;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Cell side and inscribed radius of the test sets: `reach` = 0.02, bridges up to 0.04.
+    const H: f64 = 0.01;
+    const R: f64 = 0.02;
+
+    /// Builds a set from polylines (points equal to an earlier one reuse its vertex).
+    fn set_of(lines: &[Vec<Point>]) -> CurveSet {
+        let mut vertices: Vec<Point> = Vec::new();
+        let mut curves = Vec::new();
+        for line in lines {
+            let verts = line
+                .iter()
+                .map(
+                    |&p| match vertices.iter().position(|&q| q.dist(p) < 1e-12) {
+                        Some(k) => k as u32,
+                        None => {
+                            vertices.push(p);
+                            (vertices.len() - 1) as u32
+                        }
+                    },
+                )
+                .collect();
+            curves.push(CurveRef {
+                segment: 0,
+                verts,
+                closed: false,
+            });
+        }
+        CurveSet { vertices, curves }
+    }
+
+    /// Points from `from` along the unit direction of `dir`, 0.01 apart, `len` long
+    /// (`from` included).
+    fn arm(from: Point, dir: Point, len: f64) -> Vec<Point> {
+        let d = dir.normalized().unwrap();
+        (0..=(len / 0.01).round() as usize)
+            .map(|k| from + d * (0.01 * k as f64))
+            .collect()
+    }
+
+    /// `a` then `b` without repeating their shared point (`a` ends where `b` starts).
+    fn then(a: Vec<Point>, b: Vec<Point>) -> Vec<Point> {
+        assert!(a[a.len() - 1].dist(b[0]) < 1e-12);
+        a.into_iter().chain(b.into_iter().skip(1)).collect()
+    }
+
+    fn rev(mut a: Vec<Point>) -> Vec<Point> {
+        a.reverse();
+        a
+    }
+
+    /// The four arms of an X whose medial axis forks at `(∓0.015, 0)`: up-left, down-left
+    /// from the left junction, up-right, down-right from the right one.
+    fn x_arms() -> [Vec<Point>; 4] {
+        let (j1, j2) = (Point::new(-0.015, 0.0), Point::new(0.015, 0.0));
+        [
+            arm(j1, Point::new(-1.0, 1.0), 0.3),
+            arm(j1, Point::new(-1.0, -1.0), 0.3),
+            arm(j2, Point::new(1.0, 1.0), 0.3),
+            arm(j2, Point::new(1.0, -1.0), 0.3),
+        ]
+    }
+
+    /// Checks that `out` is two open curves crossing at one shared vertex near the origin,
+    /// one from the up-left arm's end to the down-right arm's, one from down-left to up-right.
+    fn assert_two_through_curves(out: &CurveSet) {
+        out.validate("test").unwrap();
+        assert_eq!(out.curves.len(), 2, "{:?}", out.curves);
+        let inc = out.incidence();
+        let shared: Vec<usize> = (0..inc.len()).filter(|&v| inc[v] == 4).collect();
+        assert_eq!(shared.len(), 1);
+        assert!(
+            out.vertices[shared[0]].norm() < 1e-9,
+            "{:?}",
+            out.vertices[shared[0]]
+        );
+        let [ul, dl, ur, dr] = x_arms().map(|a| a[a.len() - 1]);
+        let mut ends: Vec<[Point; 2]> = out
+            .curves
+            .iter()
+            .map(|c| {
+                assert!(!c.closed);
+                let (a, b) = (c.verts[0], c.verts[c.verts.len() - 1]);
+                [out.vertices[a as usize], out.vertices[b as usize]]
+            })
+            .collect();
+        for e in &mut ends {
+            if e[0].x > e[1].x {
+                e.swap(0, 1);
+            }
+        }
+        ends.sort_by(|a, b| b[0].y.total_cmp(&a[0].y));
+        assert!(
+            ends[0][0].dist(ul) < 1e-12 && ends[0][1].dist(dr) < 1e-12,
+            "{ends:?}"
+        );
+        assert!(
+            ends[1][0].dist(dl) < 1e-12 && ends[1][1].dist(ur) < 1e-12,
+            "{ends:?}"
+        );
+    }
+
+    fn radius(set: &CurveSet) -> Vec<f64> {
+        vec![R; set.vertices.len()]
+    }
+
+    #[test]
+    fn a_stroke_cut_in_two_at_the_forks_is_joined_through() {
+        // The longest path runs up-left → J1 → J2 → down-right; the other stroke is cut in
+        // two curves ending at J1 and J2.
+        let [ul, dl, ur, dr] = x_arms();
+        let bridge = arm(Point::new(-0.015, 0.0), Point::new(1.0, 0.0), 0.03);
+        let set = set_of(&[then(then(rev(ul), bridge), dr), rev(dl), ur]);
+        let (out, n) = join_crossings(&set, &radius(&set), H);
+        assert_eq!(n, 1);
+        assert_two_through_curves(&out);
+    }
+
+    #[test]
+    fn curves_turning_back_at_the_forks_are_re_paired() {
+        // Each long curve turns at one junction and the bridge is a curve of its own.
+        let [ul, dl, ur, dr] = x_arms();
+        let bridge = arm(Point::new(-0.015, 0.0), Point::new(1.0, 0.0), 0.03);
+        let set = set_of(&[then(rev(ul), dl), then(rev(ur), dr), bridge]);
+        let (out, n) = join_crossings(&set, &radius(&set), H);
+        assert_eq!(n, 1);
+        assert_two_through_curves(&out);
+    }
+
+    #[test]
+    fn a_degree_four_junction_is_joined_through() {
+        let o = Point::ZERO;
+        let d = [(-1.0, 1.0), (-1.0, -1.0), (1.0, 1.0), (1.0, -1.0)];
+        let [ul, dl, ur, dr] = d.map(|(x, y)| arm(o, Point::new(x, y), 0.3));
+        let set = set_of(&[then(rev(ul), ur), then(rev(dl), dr)]);
+        let (out, n) = join_crossings(&set, &radius(&set), H);
+        assert_eq!(n, 1);
+        out.validate("test").unwrap();
+        assert_eq!(out.curves.len(), 2);
+        // Up-left now continues down-right.
+        let ends: Vec<f64> = out
+            .curves
+            .iter()
+            .map(|c| {
+                let (a, b) = (c.verts[0] as usize, c.verts[c.verts.len() - 1] as usize);
+                out.vertices[a].y * out.vertices[b].y
+            })
+            .collect();
+        assert!(ends.iter().all(|&p| p < 0.0), "{ends:?}");
+    }
+
+    #[test]
+    fn t_junctions_bends_and_far_junctions_are_left_alone() {
+        let o = Point::ZERO;
+        // A T: one curve ending on another.
+        let t = set_of(&[
+            then(
+                rev(arm(o, Point::new(-1.0, 0.0), 0.3)),
+                arm(o, Point::new(1.0, 0.0), 0.3),
+            ),
+            arm(o, Point::new(0.0, -1.0), 0.3),
+        ]);
+        assert_eq!(join_crossings(&t, &radius(&t), H).1, 0);
+        // Four arms on one side: no pairing runs straight through.
+        let fan: Vec<Vec<Point>> = [0.0f64, 40.0, 80.0, 120.0]
+            .iter()
+            .map(|a| {
+                arm(
+                    o,
+                    Point::new(a.to_radians().cos(), a.to_radians().sin()),
+                    0.3,
+                )
+            })
+            .collect();
+        let fan = set_of(&[
+            then(rev(fan[0].clone()), fan[1].clone()),
+            then(rev(fan[2].clone()), fan[3].clone()),
+        ]);
+        assert_eq!(join_crossings(&fan, &radius(&fan), H).1, 0);
+        // An X whose forks lie farther apart than two reaches: two T-like junctions.
+        let (j1, j2) = (Point::new(-0.05, 0.0), Point::new(0.05, 0.0));
+        let bridge = arm(j1, Point::new(1.0, 0.0), 0.1);
+        let far = set_of(&[
+            then(
+                then(rev(arm(j1, Point::new(-1.0, 1.0), 0.3)), bridge),
+                arm(j2, Point::new(1.0, -1.0), 0.3),
+            ),
+            rev(arm(j1, Point::new(-1.0, -1.0), 0.3)),
+            arm(j2, Point::new(1.0, 1.0), 0.3),
+        ]);
+        assert_eq!(join_crossings(&far, &radius(&far), H).1, 0);
+    }
+}
