@@ -314,6 +314,8 @@ struct FirstPass {
     estimates: estimate::Estimates,
     depth: usize,
     depth_choice: Option<DepthChoice>,
+    /// The first pass's grid (the same `d` and points), before the split.
+    grid: OccupancyGrid,
     noise_cells: f64,
     radius: usize,
     seconds: f64,
@@ -376,12 +378,13 @@ impl Pipeline {
         // The second pass of the ridge split (Stage 2c) keeps the first pass's normalization,
         // estimates and d; only the ridge job (radius, noise in cells, first pass's time) is
         // new.
-        let (normalized, mut estimates, depth, depth_choice, ridge_job) = match first {
+        let (normalized, mut estimates, depth, depth_choice, first_grid, ridge_job) = match first {
             Some(f) => (
                 f.normalized,
                 f.estimates,
                 f.depth,
                 f.depth_choice,
+                Some(f.grid),
                 Some((f.radius, f.noise_cells, f.seconds)),
             ),
             None => {
@@ -399,7 +402,7 @@ impl Pipeline {
                         (c.depth, Some(c))
                     }
                 };
-                (normalized, est, depth, choice, None)
+                (normalized, est, depth, choice, None, None)
             }
         };
         lap(&mut t.density);
@@ -414,12 +417,15 @@ impl Pipeline {
             .collect();
         let largest = scan.iter().copied().fold(cells, usize::max);
         let estimate = limits::estimate(points.len(), largest, scan.iter().sum::<usize>() + cells);
-        let grid = grid::build(
-            &normalized.points,
-            normalized.extent,
-            depth,
-            p.grid.max_cells,
-        )?;
+        let grid = match first_grid {
+            Some(g) => g,
+            None => grid::build(
+                &normalized.points,
+                normalized.extent,
+                depth,
+                p.grid.max_cells,
+            )?,
+        };
         let (grid, ridge_split) = match ridge_job {
             Some((radius, noise_cells, _)) => {
                 let (g, mut r) = ridge::split(&grid, radius, p.ridge.threshold);
@@ -483,6 +489,7 @@ impl Pipeline {
                     estimates,
                     depth,
                     depth_choice,
+                    grid,
                     noise_cells,
                     radius: (2.0 * noise_cells).ceil() as usize,
                     seconds: t0.elapsed().as_secs_f64(),
