@@ -308,6 +308,10 @@ impl Reconstruction {
     }
 }
 
+/// Above this many points, Stage 2c's decision reads the noise width from a thinned sample
+/// of about this many points (see `run_pass`).
+const NOISE_PROBE_POINTS: usize = 250_000;
+
 /// What the first pass hands to the second pass of the ridge split.
 struct FirstPass {
     normalized: Normalized,
@@ -467,36 +471,68 @@ impl Pipeline {
         let paths = partition::partition(&pruned, &p.partition);
         lap(&mut t.partition);
 
-        let index = corners::PointIndex::new(&normalized.points, &grid, &components);
-        let initial = projection::project(
-            &index,
-            &skeleton,
-            &pruned,
-            &paths,
-            p.partition.resample_cells * grid.h,
-            p.projection.use_attached,
-        );
-        lap(&mut t.projection);
-
-        let noise_width = projection::noise_width(&initial.curves, &initial.radius, &index, grid.h);
+        let project_with = |index: &corners::PointIndex| {
+            let initial = projection::project(
+                index,
+                &skeleton,
+                &pruned,
+                &paths,
+                p.partition.resample_cells * grid.h,
+                p.projection.use_attached,
+            );
+            let noise = projection::noise_width(&initial.curves, &initial.radius, index, grid.h);
+            (initial, noise)
+        };
         // Stage 2c: a band many cells wide may be two curves whose noise overlaps; split it
-        // along the valleys of the counts and run again.
-        if let (None, Some(sigma)) = (ridge_job, noise_width) {
-            let noise_cells = sigma / grid.h;
-            if p.ridge.enabled && noise_cells >= p.ridge.min_noise_cells {
-                let pass = FirstPass {
-                    normalized,
-                    estimates,
-                    depth,
-                    depth_choice,
-                    grid,
-                    noise_cells,
-                    radius: (2.0 * noise_cells).ceil() as usize,
-                    seconds: t0.elapsed().as_secs_f64(),
-                };
-                return self.run_pass(points, Some(pass));
-            }
+        // along the valleys of the counts and run again. The decision reads the noise width
+        // (in cells): on dense data first from every `stride`-th point (a median of RMS
+        // offsets is as good from NOISE_PROBE_POINTS points as from millions), so that an input
+        // that takes the second pass skips the full projection; the others then project with
+        // all points, and the probe's decision stands.
+        let splits = |sigma: Option<f64>| {
+            sigma.map(|s| s / grid.h).filter(|&cells| {
+                ridge_job.is_none() && p.ridge.enabled && cells >= p.ridge.min_noise_cells
+            })
+        };
+        let probe_stride = normalized.points.len().div_ceil(NOISE_PROBE_POINTS);
+        let probe = (ridge_job.is_none() && p.ridge.enabled && probe_stride > 1).then(|| {
+            let thin = corners::PointIndex::new_thinned(
+                &normalized.points,
+                &grid,
+                &components,
+                probe_stride,
+            );
+            project_with(&thin).1
+        });
+        let mut split = probe.and_then(splits);
+        let full = split.is_none().then(|| {
+            let index = corners::PointIndex::new(&normalized.points, &grid, &components);
+            let (initial, noise) = project_with(&index);
+            (index, initial, noise)
+        });
+        lap(&mut t.projection);
+        if probe.is_none() {
+            split = full.as_ref().and_then(|f| splits(f.2));
         }
+        if let Some(noise_cells) = split {
+            let pass = FirstPass {
+                normalized,
+                estimates,
+                depth,
+                depth_choice,
+                grid,
+                noise_cells,
+                radius: (2.0 * noise_cells).ceil() as usize,
+                seconds: t0.elapsed().as_secs_f64(),
+            };
+            return self.run_pass(points, Some(pass));
+        }
+        let Some((index, initial, noise_width)) = full else {
+            // No split, so the full projection ran (it is skipped only when one starts).
+            return Err(Error::Internal(
+                "Stage 2c: no projection and no second pass".into(),
+            ));
+        };
         let refit_curves = projection::refit(
             &initial.curves,
             &initial.radius,

@@ -388,6 +388,19 @@ impl Moments {
 impl<'a> PointIndex<'a> {
     /// Indexes the points of the valid cells of `comps` (O(points)).
     pub fn new(points: &'a [Point], grid: &'a OccupancyGrid, comps: &'a Components) -> Self {
+        Self::new_thinned(points, grid, comps, 1)
+    }
+
+    /// Like [`new`](Self::new), but indexes only every `stride`-th point of each cell (the
+    /// first, the `stride + 1`-th, …, in input order): a sample for estimates on dense data.
+    /// `stride` 1 indexes every point.
+    pub fn new_thinned(
+        points: &'a [Point],
+        grid: &'a OccupancyGrid,
+        comps: &'a Components,
+        stride: usize,
+    ) -> Self {
+        let stride = stride.max(1);
         // Rows are gathered in parallel bands, each band's cells and points in row-major
         // order, straight into its own part of the point array (the parts in order: the same
         // arrays for any thread count). The parts' sizes come from the counts; gathering into
@@ -399,7 +412,7 @@ impl<'a> PointIndex<'a> {
             if comps.labels[c] == 0 {
                 0
             } else {
-                grid.counts[c] as usize
+                (grid.counts[c] as usize).div_ceil(stride)
             }
         };
         let bands: Vec<(usize, usize)> = (0..grid.ny)
@@ -431,8 +444,9 @@ impl<'a> PointIndex<'a> {
                         continue;
                     }
                     let members = grid.points_in(c);
-                    let own = &mut part[len..len + members.len()];
-                    for (slot, &pi) in own.iter_mut().zip(members) {
+                    let taken = kept(c);
+                    let own = &mut part[len..len + taken];
+                    for (slot, &pi) in own.iter_mut().zip(members.iter().step_by(stride)) {
                         *slot = points[pi as usize];
                     }
                     let (mut lo, mut hi) = (
@@ -448,7 +462,7 @@ impl<'a> PointIndex<'a> {
                         moments.add(p - lo);
                     }
                     let start = (offset + len) as u32;
-                    len += members.len();
+                    len += taken;
                     cells.push((
                         c,
                         CellAggregate {
