@@ -5,7 +5,7 @@
 //! the corrected `κ·diag/d_avg` overshoots on noise-free data. We follow ALGORITHM.md §2:
 //!
 //! 1. `d0 = round(1 / median(distance to the 6th nearest neighbour))` in unit-box units, over a
-//!    deterministic subsample of at most 10⁵ points ([`super::estimate`]).
+//!    deterministic subsample of at most 5·10⁴ points ([`super::estimate`]).
 //! 2. Scan a geometric series `d0·1.25^k`: for every `d`, segment the grid with its τ and hole
 //!    filling and cell threshold and measure the *signal points* (points in kept segments minus
 //!    the background expected in their cells) and the small enclosed holes.
@@ -35,7 +35,7 @@
 //! picked merged curves whenever the merged run was longest (e.g. a glyph 'R' with 1 % noise
 //! merged at d ≤ 33 and separated at 41–64); the signal rule does not depend on counts.
 //!
-//! Cost: one bucket sort of the points (O(N), [`crate::geom`]'s bucket grid), 10⁵ exact
+//! Cost: one bucket sort of the points (O(N), [`crate::geom`]'s bucket grid), 5·10⁴ exact
 //! ring-search k-NN queries, one O(N) counting pass for the dozen scales measured in every
 //! scan (more passes only for scales beyond them) and an O(G + runs) segmentation per scale
 //! on runs of cells (`components::summarize`); no point buckets per scale.

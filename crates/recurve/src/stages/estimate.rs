@@ -22,7 +22,7 @@
 //! ([`super::projection::refit`]), the median over curve vertices of the RMS normal offset of
 //! the points in the vertex's inscribed circle.
 //!
-//! Cost: a bucket sort of all points (O(N), shared with the density scan) and at most 10⁵
+//! Cost: a bucket sort of all points (O(N), shared with the density scan) and at most 5·10⁴
 //! queries.
 
 use rayon::prelude::*;
@@ -33,7 +33,9 @@ use crate::geom::Point;
 use crate::stages::components;
 
 /// Points queried for the k-NN statistics at most (a deterministic, evenly strided subsample).
-pub const KNN_SAMPLE: usize = 100_000;
+/// Medians and quantiles from 5·10⁴ points scatter by well under 1 % (10⁵ cost 0.03 s more at
+/// 1M points, one thread).
+pub const KNN_SAMPLE: usize = 50_000;
 /// Quantile of the 2nd-neighbour distance reported as the widest gap.
 pub const GAP_QUANTILE: f64 = 0.9;
 /// Average points per query (over the 3 × 3 cells around it) above which [`estimate_in`]
