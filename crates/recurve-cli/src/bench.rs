@@ -55,6 +55,15 @@ enum What {
         /// Shape truth (JSON); default: the bundled glyph "R".
         #[arg(long)]
         shape: Option<PathBuf>,
+        /// Timed runs per size and thread count; the fastest is reported (the machine is
+        /// noisy).
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+        /// Thread counts to time (runs alternate between them, so their ratio is measured
+        /// in one session); default: the child's default (RAYON_NUM_THREADS or one per
+        /// core).
+        #[arg(long, value_delimiter = ',')]
+        threads: Vec<usize>,
     },
     /// Parse throughput (numbers per second) of the text and binary readers on a generated
     /// file of N points.
@@ -86,7 +95,12 @@ pub fn run(a: BenchArgs) -> Result<()> {
     match a.what {
         What::Quality { cases, anchors } => quality(cases, anchors),
         What::Tune { cases, rounds } => tune_bench(cases, rounds),
-        What::Speed { sizes, shape } => speed(&sizes, shape),
+        What::Speed {
+            sizes,
+            shape,
+            repeat,
+            threads,
+        } => speed(&sizes, shape, repeat.max(1), &threads),
         What::SpeedOne { input } => speed_one(&input),
         What::Parse { n } => parse_bench(n),
         What::Slice { n, layers } => slice_bench(n, layers),
@@ -487,7 +501,7 @@ fn speed_one(input: &Path) -> Result<()> {
     Ok(())
 }
 
-fn speed(sizes: &[usize], shape: Option<PathBuf>) -> Result<()> {
+fn speed(sizes: &[usize], shape: Option<PathBuf>, repeat: usize, threads: &[usize]) -> Result<()> {
     use recurve::synth::{self, Outliers, Sampling, Shape, SynthParams};
     let shape_path = shape.unwrap_or_else(|| repo_root().join("examples/glyph-R/truth.json"));
     let text = std::fs::read_to_string(&shape_path)
@@ -519,11 +533,18 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>) -> Result<()> {
         "output",
     ];
     println!(
-        "| points | total (s) | parse | {} | write | Mpoints/s | peak MiB | bytes/point | d |",
+        "| points | threads | total (s) | parse | {} | write | Mpoints/s | peak MiB | bytes/point | d |",
         stage_names.join(" | ")
     );
-    println!("|{}", "---|".repeat(8 + stage_names.len()));
-    let mut series = Vec::new();
+    println!("|{}", "---|".repeat(9 + stage_names.len()));
+    // `None`: the child's default thread count.
+    let thread_counts: Vec<Option<usize>> = if threads.is_empty() {
+        vec![None]
+    } else {
+        threads.iter().map(|&t| Some(t.max(1))).collect()
+    };
+    let mut series: Vec<Vec<(f64, f64)>> = vec![Vec::new(); thread_counts.len()];
+    let mut ratios = Vec::new();
     for &n in sizes {
         let curve_n = ((n as f64) / 1.1).round() as usize;
         let case = synth::generate(&SynthParams {
@@ -545,58 +566,94 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>) -> Result<()> {
         }
         std::fs::write(&input, text)
             .with_context(|| format!("cannot write {}", input.display()))?;
-        let out = std::process::Command::new(&exe)
-            .args(["bench", "speed-one"])
-            .arg(&input)
-            .output()
-            .context("running the timed child")?;
-        if !out.status.success() {
-            bail!("{}", String::from_utf8_lossy(&out.stderr));
+        // The fastest of `repeat` runs per thread count, the counts alternating run by run.
+        let mut best: Vec<Option<serde_json::Value>> = vec![None; thread_counts.len()];
+        for _ in 0..repeat {
+            for (slot, t) in best.iter_mut().zip(&thread_counts) {
+                let mut cmd = std::process::Command::new(&exe);
+                cmd.args(["bench", "speed-one"]).arg(&input);
+                if let Some(t) = t {
+                    cmd.env("RAYON_NUM_THREADS", t.to_string());
+                }
+                let out = cmd.output().context("running the timed child")?;
+                if !out.status.success() {
+                    bail!("{}", String::from_utf8_lossy(&out.stderr));
+                }
+                let v: serde_json::Value =
+                    serde_json::from_slice(&out.stdout).context("reading the child's report")?;
+                let total = |v: &serde_json::Value| v["total"].as_f64().unwrap_or(f64::INFINITY);
+                if slot.as_ref().is_none_or(|b| total(&v) < total(b)) {
+                    *slot = Some(v);
+                }
+            }
         }
-        let v: serde_json::Value =
-            serde_json::from_slice(&out.stdout).context("reading the child's report")?;
-        let total = v["total"].as_f64().unwrap_or(f64::NAN);
-        let peak = v["peak_rss"].as_f64().unwrap_or(f64::NAN);
-        let stages: Vec<String> = stage_names
-            .iter()
-            .map(|s| format!("{:.3}", v["stages"][s].as_f64().unwrap_or(f64::NAN)))
-            .collect();
-        let pts = v["points"].as_f64().unwrap_or(n as f64);
-        println!(
-            "| {} | {:.3} | {:.3} | {} | {:.3} | {:.2} | {:.0} | {:.0} | {} |",
-            v["points"],
-            total,
-            v["parse"].as_f64().unwrap_or(f64::NAN),
-            stages.join(" | "),
-            v["write"].as_f64().unwrap_or(f64::NAN),
-            pts / total / 1e6,
-            peak / (1024.0 * 1024.0),
-            peak / pts,
-            v["depth"],
-        );
-        series.push((pts, total));
+        let mut totals = Vec::new();
+        for ((v, t), series) in best.iter().zip(&thread_counts).zip(&mut series) {
+            let Some(v) = v else { continue };
+            let total = v["total"].as_f64().unwrap_or(f64::NAN);
+            let peak = v["peak_rss"].as_f64().unwrap_or(f64::NAN);
+            let stages: Vec<String> = stage_names
+                .iter()
+                .map(|s| format!("{:.3}", v["stages"][s].as_f64().unwrap_or(f64::NAN)))
+                .collect();
+            let pts = v["points"].as_f64().unwrap_or(n as f64);
+            println!(
+                "| {} | {} | {:.3} | {:.3} | {} | {:.3} | {:.2} | {:.0} | {:.0} | {} |",
+                v["points"],
+                t.map_or("default".to_string(), |t| t.to_string()),
+                total,
+                v["parse"].as_f64().unwrap_or(f64::NAN),
+                stages.join(" | "),
+                v["write"].as_f64().unwrap_or(f64::NAN),
+                pts / total / 1e6,
+                peak / (1024.0 * 1024.0),
+                peak / pts,
+                v["depth"],
+            );
+            series.push((pts, total));
+            totals.push(total);
+        }
+        if totals.len() >= 2 {
+            ratios.push((n, totals[0] / totals[totals.len() - 1]));
+        }
         let _ = std::fs::remove_file(&input);
     }
     let _ = std::fs::remove_dir(&dir);
-    // Least-squares slope of log(time) against log(points), from 10k points on.
+    println!();
+    println!("fastest of {repeat} runs per size and thread count");
+    for (series, t) in series.iter().zip(&thread_counts) {
+        if let Some(k) = growth_exponent(series) {
+            println!(
+                "growth exponent (time ∝ points^k, fitted from 10k points up), threads {}: k = {k:.2}",
+                t.map_or("default".to_string(), |t| t.to_string()),
+            );
+        }
+    }
+    if let (Some(Some(a)), Some(Some(b))) = (thread_counts.first(), thread_counts.last()) {
+        for (n, r) in ratios {
+            println!("{n} points: {a}-thread time / {b}-thread time = {r:.2}x");
+        }
+    }
+    Ok(())
+}
+
+/// Least-squares slope of log(time) against log(points) over `(points, seconds)`, from 10k
+/// points on.
+fn growth_exponent(series: &[(f64, f64)]) -> Option<f64> {
     let fit: Vec<(f64, f64)> = series
         .iter()
         .filter(|(n, _)| *n >= 9_000.0)
         .map(|&(n, t)| (n.ln(), t.ln()))
         .collect();
-    if fit.len() >= 2 {
-        let k = fit.len() as f64;
-        let mx = fit.iter().map(|p| p.0).sum::<f64>() / k;
-        let my = fit.iter().map(|p| p.1).sum::<f64>() / k;
-        let sxy: f64 = fit.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-        let sxx: f64 = fit.iter().map(|p| (p.0 - mx).powi(2)).sum();
-        println!();
-        println!(
-            "growth exponent (time ∝ points^k, fitted from 10k points up): k = {:.2}",
-            sxy / sxx
-        );
+    if fit.len() < 2 {
+        return None;
     }
-    Ok(())
+    let k = fit.len() as f64;
+    let mx = fit.iter().map(|p| p.0).sum::<f64>() / k;
+    let my = fit.iter().map(|p| p.1).sum::<f64>() / k;
+    let sxy: f64 = fit.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = fit.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    Some(sxy / sxx)
 }
 
 /// Repetitions of each timed parse (the best is reported).
