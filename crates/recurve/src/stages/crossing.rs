@@ -16,23 +16,26 @@
 //! or two vertices where three meet each, joined by one stretch of curve (the bridge) at most
 //! `2·reach` long, with `reach = max(2h, r)` and `r` the largest inscribed radius at the
 //! cluster (within about that of the junctions the curves are pulled into the wedges). Every
-//! curve through the cluster is cut there; the pieces must be the bridge and exactly four
-//! *arms* leading away (a piece leaving and coming back, as in an 8, or a short spur, and
-//! the cluster is left alone). On each arm, `P` is the point at `reach` from the cluster and
-//! the arm's direction is measured over the next `reach`. Two arms continue each other when
-//! the chord between their `P`s follows both directions within [`MAX_TURN_DEG`]; of the
-//! three ways to pair four arms, the one whose worst pair is straightest is taken, if both
-//! its pairs continue and their chords cross.
+//! curve through the cluster is cut there; apart from the bridge the pieces must end at the
+//! cluster four times (*slots*): four arms leading away, or loops that leave and come back
+//! (the two loops of an 8 make four slots). On each slot's piece, `P` is the point at `reach`
+//! from the cluster and the piece's direction is measured over the next `reach`. Two slots
+//! continue each other when the chord between their `P`s follows both directions within
+//! [`MAX_TURN_DEG`]; of the three ways to pair four slots, the one whose worst pair is
+//! straightest is taken, if both its pairs continue and their chords cross.
 //!
-//! **Joining.** Each pair becomes one curve `… P X P′ …`, with `X` the chords' intersection, a
-//! vertex both curves share; the junction region is dropped. Across it both strokes are taken
-//! as straight: over `2·reach` a stroke of radius of curvature `R` deviates `reach²/(2R)` from
-//! its chord. (With `reach = max(3h, 2r)`, as at open ends, the 2 %-noise crossing's curved
-//! strokes were cut by the chords: 0.0337 against 0.0133.) Clusters are joined one at a time,
-//! straightest first.
+//! **Joining.** Each piece is cut back to its `P`s, and each pair of slots is joined through
+//! `X`, the chords' intersection, a vertex the joined curves share; the junction region is
+//! dropped. The curves are then traced from free ends through the pairs (an 8 becomes one
+//! closed curve through `X` twice). Across the region both strokes are taken as straight: over
+//! `2·reach` a stroke of radius of curvature `R` deviates `reach²/(2R)` from its chord. (With
+//! `reach = max(3h, 2r)`, as at open ends, the 2 %-noise crossing's curved strokes were cut by
+//! the chords: 0.0337 against 0.0133.) Clusters are joined one at a time, straightest first.
 //!
 //! Anything else at a junction is left as the partition made it: a T (one curve ending on
-//! another), three curves meeting, a curve crossing itself.
+//! another), three curves meeting, and crossings at a shallow angle, whose junctions lie
+//! farther apart than `2·reach` (the Hershey 8 with 1 % noise: a bridge of about 14 cells;
+//! there the chords would cut the curved strokes by more than the junctions are off them).
 
 use crate::geom::Point;
 use crate::stages::projection::{CurveRef, CurveSet};
@@ -61,18 +64,25 @@ pub fn join_crossings(set: &CurveSet, radius: &[f64], h: f64) -> (CurveSet, usiz
     (out, joined)
 }
 
-/// A piece of a curve cut at a junction cluster: its vertices, in order, starting at the
-/// cluster for an arm.
+/// A piece of a curve cut at a junction cluster: its vertices in curve order, and whether
+/// its first and its last vertex lie in the cluster (*slots*, where it may be joined).
 struct Piece {
     verts: Vec<u32>,
     segment: u32,
+    slot_first: bool,
+    slot_last: bool,
 }
 
-/// A crossing found by [`best_crossing`]: the curves it replaces, the two through-curves
-/// and their score (cosine of the worst turn).
+/// A slot: piece, whether it is the piece's first end, the position of `P` in the piece
+/// (counted from that end), `P`, and the piece's unit direction away from the cluster there.
+type Slot = (usize, bool, usize, Point, Point);
+
+/// A crossing found by [`best_crossing`]: the curves it replaces, the curves that replace
+/// them (the crossing point as vertex `u32::MAX`), the point, and the score (cosine of the
+/// worst turn).
 struct Crossing {
     replaced: Vec<usize>,
-    curves: [CurveRef; 2],
+    curves: Vec<CurveRef>,
     x: Point,
     score: f64,
 }
@@ -154,8 +164,10 @@ fn clusters(set: &CurveSet, inc: &[u32], bridge_max: impl Fn(u32, u32) -> f64) -
 }
 
 /// Cuts every curve of `set` through `cluster` into pieces at the cluster's vertices:
-/// `(arms, bridges, curves cut)`, arms oriented away from the cluster, or `None` when a
-/// piece leaves the cluster and comes back without being a bridge of at most `bridge_max`.
+/// `(pieces, bridges, curves cut)`, where bridges (pieces between two cluster vertices of at
+/// most `bridge_max`) are counted and dropped. A piece that leaves the cluster and comes back
+/// (a loop of an 8) is kept, with a slot at each end. `None` when a piece leaves and returns
+/// to the same vertex.
 fn cut(
     set: &CurveSet,
     cluster: &[u32],
@@ -163,14 +175,13 @@ fn cut(
 ) -> Option<(Vec<Piece>, usize, Vec<usize>)> {
     let pos = &set.vertices;
     let inside = |v: u32| cluster.contains(&v);
-    let (mut arms, mut bridges, mut touched) = (Vec::new(), 0, Vec::new());
+    let (mut pieces, mut bridges, mut touched) = (Vec::new(), 0, Vec::new());
     for (ci, c) in set.curves.iter().enumerate() {
         let Some(first) = c.verts.iter().position(|&v| inside(v)) else {
             continue;
         };
         touched.push(ci);
-        // The curve as an open sequence starting (closed: starting and ending) at a cluster
-        // vertex where it can.
+        // The curve as an open sequence; a closed one starts and ends at a cluster vertex.
         let seq: Vec<u32> = if c.closed {
             let mut s: Vec<u32> = c.verts[first..]
                 .iter()
@@ -193,27 +204,98 @@ fn cut(
         }
         for w in bounds.windows(2) {
             let piece = &seq[w[0]..=w[1]];
-            let (s, e) = (inside(piece[0]), inside(piece[piece.len() - 1]));
-            match (s, e) {
-                (true, true) => {
-                    if piece[0] == piece[piece.len() - 1] || arc(pos, piece) > bridge_max {
-                        return None;
-                    }
-                    bridges += 1;
+            let (a, b) = (piece[0], piece[piece.len() - 1]);
+            let (slot_first, slot_last) = (inside(a), inside(b));
+            if slot_first && slot_last {
+                if a == b {
+                    return None;
                 }
-                (true, false) => arms.push(Piece {
-                    verts: piece.to_vec(),
-                    segment: c.segment,
-                }),
-                (false, true) => arms.push(Piece {
-                    verts: piece.iter().rev().copied().collect(),
-                    segment: c.segment,
-                }),
-                (false, false) => return None,
+                if arc(pos, piece) <= bridge_max {
+                    bridges += 1;
+                    continue;
+                }
             }
+            pieces.push(Piece {
+                verts: piece.to_vec(),
+                segment: c.segment,
+                slot_first,
+                slot_last,
+            });
         }
     }
-    Some((arms, bridges, touched))
+    Some((pieces, bridges, touched))
+}
+
+/// The curves made by joining `pieces` through the crossing (vertex `u32::MAX`) where slot
+/// `k` of `slots` is paired with slot `mate[k]`: each piece is cut back to the `P`s of its
+/// slots, and traced from a free end (or, for a cycle of pieces, from any piece) through its
+/// mates.
+fn trace(pieces: &[Piece], slots: &[Slot], mate: &[usize]) -> Vec<CurveRef> {
+    let slot_of =
+        |piece: usize, first: bool| slots.iter().position(|s| s.0 == piece && s.1 == first);
+    // A piece's vertices between its slots' Ps, oriented from end `from_first`.
+    let trimmed = |k: usize, from_first: bool| -> Vec<u32> {
+        let p = &pieces[k];
+        let n = p.verts.len();
+        let lo = slot_of(k, true).map_or(0, |s| slots[s].2);
+        let hi = slot_of(k, false).map_or(n - 1, |s| n - 1 - slots[s].2);
+        let mut v = p.verts[lo..=hi].to_vec();
+        if !from_first {
+            v.reverse();
+        }
+        v
+    };
+    let mut done = vec![false; pieces.len()];
+    let mut out = Vec::new();
+    // Free ends first (open curves), then what is left (closed cycles).
+    let starts: Vec<(usize, bool)> = (0..pieces.len())
+        .flat_map(|k| {
+            let p = &pieces[k];
+            let mut s = Vec::new();
+            if !p.slot_first {
+                s.push((k, true));
+            }
+            if !p.slot_last {
+                s.push((k, false));
+            }
+            s
+        })
+        .chain((0..pieces.len()).map(|k| (k, true)))
+        .collect();
+    for (k0, from_first0) in starts {
+        if done[k0] {
+            continue;
+        }
+        // A walk that starts at a slot goes round a cycle of pieces.
+        let closed = if from_first0 {
+            pieces[k0].slot_first
+        } else {
+            pieces[k0].slot_last
+        };
+        let mut verts = Vec::new();
+        let (mut k, mut from_first) = (k0, from_first0);
+        loop {
+            done[k] = true;
+            verts.extend(trimmed(k, from_first));
+            // The end where the walk leaves the piece.
+            let Some(s) = slot_of(k, !from_first) else {
+                break;
+            };
+            verts.push(u32::MAX);
+            let t = mate[s];
+            (k, from_first) = (slots[t].0, slots[t].1);
+            if done[k] {
+                break;
+            }
+        }
+        let segment = pieces[k0].segment;
+        out.push(CurveRef {
+            segment,
+            verts,
+            closed,
+        });
+    }
+    out
 }
 
 /// The straightest crossing of `set`, if any, among clusters of vertices below `made`.
@@ -229,29 +311,55 @@ fn best_crossing(set: &CurveSet, radius: &[f64], h: f64, made: u32) -> Option<Cr
             continue;
         }
         let reach = cluster.iter().map(|&v| reach_of(v, v)).fold(0.0, f64::max);
-        let Some((arms, bridges, touched)) = cut(set, &cluster, 2.0 * reach) else {
+        let Some((pieces, bridges, touched)) = cut(set, &cluster, 2.0 * reach) else {
             continue;
         };
-        if arms.len() != 4 || bridges + 1 != cluster.len() {
+        if bridges + 1 != cluster.len() {
             continue;
         }
-        // Each arm: position of P, P, and the arm's unit direction away from the cluster.
-        let ends: Option<Vec<(usize, Point, Point)>> = arms
-            .iter()
-            .map(|a| {
-                let p = walk(pos, &a.verts, 0, reach)?;
-                let far = walk(pos, &a.verts, p, reach)?;
-                let (pp, pf) = (pos[a.verts[p] as usize], pos[a.verts[far] as usize]);
-                Some((p, pp, (pf - pp).normalized()?))
-            })
-            .collect();
-        let Some(ends) = ends else {
+        // The slots, each with its P at `reach` into the piece and the direction over the
+        // next `reach`; a piece with two slots must be long enough for both.
+        let mut slots: Vec<Slot> = Vec::new();
+        let mut short = false;
+        for (k, piece) in pieces.iter().enumerate() {
+            let n = piece.verts.len();
+            let mut used = 0;
+            for first in [true, false] {
+                if !(if first {
+                    piece.slot_first
+                } else {
+                    piece.slot_last
+                }) {
+                    continue;
+                }
+                let verts: Vec<u32> = if first {
+                    piece.verts.clone()
+                } else {
+                    piece.verts.iter().rev().copied().collect()
+                };
+                let found = walk(pos, &verts, 0, reach).and_then(|p| {
+                    let far = walk(pos, &verts, p, reach)?;
+                    let (pp, pf) = (pos[verts[p] as usize], pos[verts[far] as usize]);
+                    Some((p, far, pp, (pf - pp).normalized()?))
+                });
+                let Some((p, far, pp, dir)) = found else {
+                    short = true;
+                    continue;
+                };
+                used += far;
+                slots.push((k, first, p, pp, dir));
+            }
+            if used >= n {
+                short = true;
+            }
+        }
+        if short || slots.len() != 4 {
             continue;
-        };
-        // How well arm j continues arm i through the cluster: the worse of the chord's turns.
+        }
+        // How well slot j continues slot i through the cluster: the worse of the chord's turns.
         let turn = |i: usize, j: usize| -> Option<f64> {
-            let chord = (ends[j].1 - ends[i].1).normalized()?;
-            Some((-ends[i].2.dot(chord)).min(ends[j].2.dot(chord)))
+            let chord = (slots[j].3 - slots[i].3).normalized()?;
+            Some((-slots[i].4.dot(chord)).min(slots[j].4.dot(chord)))
         };
         for [(a, b), (c, d)] in [[(0, 1), (2, 3)], [(0, 2), (1, 3)], [(0, 3), (1, 2)]] {
             let (Some(s1), Some(s2)) = (turn(a, b), turn(c, d)) else {
@@ -261,29 +369,22 @@ fn best_crossing(set: &CurveSet, radius: &[f64], h: f64, made: u32) -> Option<Cr
             if score < cos_turn || best.as_ref().is_some_and(|b| b.score >= score) {
                 continue;
             }
-            let Some((s, t)) = segment_params(ends[a].1, ends[b].1, ends[c].1, ends[d].1) else {
+            let Some((s, t)) = segment_params(slots[a].3, slots[b].3, slots[c].3, slots[d].3)
+            else {
                 continue;
             };
             if !(0.0..=1.0).contains(&s) || !(0.0..=1.0).contains(&t) {
                 continue;
             }
-            let x = ends[a].1.lerp(ends[b].1, s);
-            // Arm i from its far end to P, then X (pushed later, as index u32::MAX), then arm j
-            // from P to its far end.
-            let through = |i: usize, j: usize| {
-                let mut v: Vec<u32> = arms[i].verts[ends[i].0..].iter().rev().copied().collect();
-                v.push(u32::MAX);
-                v.extend_from_slice(&arms[j].verts[ends[j].0..]);
-                CurveRef {
-                    segment: arms[i].segment,
-                    verts: v,
-                    closed: false,
-                }
-            };
+            let mut mate = [0usize; 4];
+            for (i, j) in [(a, b), (c, d)] {
+                mate[i] = j;
+                mate[j] = i;
+            }
             best = Some(Crossing {
                 replaced: touched.clone(),
-                curves: [through(a, b), through(c, d)],
-                x,
+                curves: trace(&pieces, &slots, &mate),
+                x: slots[a].3.lerp(slots[b].3, s),
                 score,
             });
         }
@@ -308,8 +409,8 @@ fn apply(set: &mut CurveSet, k: Crossing) {
                 *v = x;
             }
         }
-        // Two arms of one loop meet again at their far ends.
-        if c.verts.len() >= 4 && c.verts[0] == c.verts[c.verts.len() - 1] {
+        // Two arms that meet again at their far ends make a loop.
+        if !c.closed && c.verts.len() >= 4 && c.verts[0] == c.verts[c.verts.len() - 1] {
             c.verts.pop();
             c.closed = true;
         }
@@ -359,6 +460,12 @@ mod tests {
         (0..=(len / 0.01).round() as usize)
             .map(|k| from + d * (0.01 * k as f64))
             .collect()
+    }
+
+    /// Points from `a` to `b` about 0.01 apart, both included.
+    fn seg(a: Point, b: Point) -> Vec<Point> {
+        let n = ((a.dist(b) / 0.01).round() as usize).max(1);
+        (0..=n).map(|k| a.lerp(b, k as f64 / n as f64)).collect()
     }
 
     /// `a` then `b` without repeating their shared point (`a` ends where `b` starts).
@@ -470,6 +577,49 @@ mod tests {
             })
             .collect();
         assert!(ends.iter().all(|&p| p < 0.0), "{ends:?}");
+    }
+
+    #[test]
+    fn the_loops_of_an_eight_become_one_closed_curve_through_the_crossing() {
+        // One closed curve J1 → top loop → J2 → bottom loop → J1, the bridge J1–J2 a curve of
+        // its own: the crossing strokes (up-left to down-right and down-left to up-right) make
+        // one closed curve through the crossing point twice.
+        let [ul, dl, ur, dr] = x_arms();
+        let end = |a: &Vec<Point>| a[a.len() - 1];
+        let lift = |p: Point, dy: f64| Point::new(p.x, p.y + dy);
+        let (a, b) = (lift(end(&ul), 0.2), lift(end(&ur), 0.2));
+        let top = then(
+            then(
+                then(then(ul.clone(), seg(end(&ul), a)), seg(a, b)),
+                seg(b, end(&ur)),
+            ),
+            rev(ur.clone()),
+        );
+        let (c, d) = (lift(end(&dr), -0.2), lift(end(&dl), -0.2));
+        let bottom = then(
+            then(
+                then(then(dr.clone(), seg(end(&dr), c)), seg(c, d)),
+                seg(d, end(&dl)),
+            ),
+            rev(dl.clone()),
+        );
+        let eight = then(top, bottom);
+        let bridge = arm(Point::new(-0.015, 0.0), Point::new(1.0, 0.0), 0.03);
+        let mut set = set_of(&[eight, bridge]);
+        // The first polyline starts and ends at J1: make it a closed curve.
+        let c = &mut set.curves[0];
+        assert_eq!(c.verts[0], c.verts[c.verts.len() - 1]);
+        c.verts.pop();
+        c.closed = true;
+        let (out, n) = join_crossings(&set, &radius(&set), H);
+        assert_eq!(n, 1);
+        out.validate("test").unwrap();
+        assert_eq!(out.curves.len(), 1, "{:?}", out.curves);
+        let c = &out.curves[0];
+        assert!(c.closed);
+        let x = out.vertices.len() as u32 - 1;
+        assert!(out.vertices[x as usize].norm() < 1e-9);
+        assert_eq!(c.verts.iter().filter(|&&v| v == x).count(), 2);
     }
 
     #[test]
