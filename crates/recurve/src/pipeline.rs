@@ -141,6 +141,9 @@ pub struct Stats {
     /// Crossings joined into through-curves (Stage 10b, [`crate::stages::crossing`]).
     #[serde(default)]
     pub crossings_joined: usize,
+    /// Short links between junctions removed (Stage 10b, [`crate::stages::corners::drop_links`]).
+    #[serde(default)]
+    pub links_dropped: usize,
     /// Short spurs removed (Stage 10b).
     pub spurs_dropped: usize,
     /// Stage 2c: the ridge split of the second pass, if one ran (its points are in
@@ -599,6 +602,7 @@ impl Pipeline {
             ends_trimmed: corner_report.ends_trimmed,
             ends_linked: corner_report.ends_linked,
             crossings_joined: corner_report.crossings_joined,
+            links_dropped: corner_report.links_dropped,
             spurs_dropped: corner_report.spurs_dropped,
             ridge: ridge_split,
             interpolation: interpolation.clone(),

@@ -39,6 +39,12 @@
 //! **Crossings.** Curves that cross are re-paired into two through-curves meeting at their
 //! crossing point, after end linking (see [`crate::stages::crossing`]).
 //!
+//! **Links.** Then open curves from one junction to another shorter than `ξ` are removed
+//! ([`drop_links`]): where two curves touch within the noise the band is one, and its medial
+//! axis links the two outlines. Measured on the shared cases: topology of the low-noise group
+//! 17/20 → 18/20 (a glyph's dot touching its counter), outlier group median 0.0353 → 0.0332;
+//! a 130 %-outlier glyph R, wrong before and after, 0.083 → 0.097.
+//!
 //! **Open ends.** The last `max(3h, 2r)` of an open curve is where the medial axis forks
 //! towards the corners of the band's end (pruning case (c) keeps one fork, which bends the
 //! end). It is cut off and the curve traced on from the cut through the input points (steps
@@ -91,6 +97,10 @@ pub struct CornerParams {
     /// [`crate::stages::crossing`]). Default `true`.
     #[serde(default = "yes")]
     pub join_crossings: bool,
+    /// Remove open curves from one junction to another shorter than `ξ` (see
+    /// [`drop_links`]). Default `true`.
+    #[serde(default = "yes")]
+    pub drop_links: bool,
     /// Remove open curves from a junction to a free end shorter than `ξ + 2r`. Default `false`:
     /// measured on the shared cases it fixed one topology (a glyph's extra piece) but such a
     /// "spur" is often the tip of a real sharp notch, and removing it raised the Hausdorff
@@ -118,6 +128,7 @@ impl Default for CornerParams {
             refit_arms: true,
             trim_noisy_ends: true,
             join_crossings: true,
+            drop_links: true,
             drop_spurs: false,
         }
     }
@@ -138,6 +149,8 @@ pub struct CornerReport {
     pub ends_linked: usize,
     /// Crossings joined into through-curves (see [`crate::stages::crossing`]).
     pub crossings_joined: usize,
+    /// Short links between junctions removed (see [`drop_links`]).
+    pub links_dropped: usize,
     /// Short spurs removed.
     pub spurs_dropped: usize,
 }
@@ -430,11 +443,49 @@ pub fn drop_spurs(set: &CurveSet, radius: &[f64], xi: f64, report: &mut CornerRe
         }
         curves.push(c.clone());
     }
-    // Join open curves that now meet end to end at a vertex of incidence 2.
     let mut out = CurveSet {
         vertices: set.vertices.clone(),
         curves,
     };
+    join_end_to_end(&mut out);
+    out
+}
+
+/// Removes open curves from one junction to another shorter than `ξ` (`xi`, unit-box units):
+/// where two curves touch (a glyph's stroke meeting a counter's outline within the noise), the
+/// band is one, its medial axis joins the two outlines by a short link, and the link makes
+/// both curves run into junctions. A true stroke between two junctions is longer than the
+/// pruning length (what pruning would have removed at a free end is not kept between
+/// junctions either). Run after the crossings are joined (the bridge of an X is such a link
+/// until then). Curves left meeting end to end are joined.
+pub fn drop_links(set: &CurveSet, xi: f64, report: &mut CornerReport) -> CurveSet {
+    let inc = set.incidence();
+    let mut out = CurveSet {
+        vertices: set.vertices.clone(),
+        curves: Vec::with_capacity(set.curves.len()),
+    };
+    for c in &set.curves {
+        if !c.closed && c.verts.len() >= 2 {
+            let (a, b) = (c.verts[0] as usize, c.verts[c.verts.len() - 1] as usize);
+            let length: f64 = c
+                .verts
+                .windows(2)
+                .map(|w| set.vertices[w[0] as usize].dist(set.vertices[w[1] as usize]))
+                .sum();
+            if a != b && inc[a] >= 3 && inc[b] >= 3 && length < xi {
+                report.links_dropped += 1;
+                continue;
+            }
+        }
+        out.curves.push(c.clone());
+    }
+    join_end_to_end(&mut out);
+    out
+}
+
+/// Joins open curves of `out` that meet end to end at a vertex of incidence 2 (and closes a
+/// curve whose two ends meet).
+fn join_end_to_end(out: &mut CurveSet) {
     loop {
         let inc = out.incidence();
         let mut joined = false;
@@ -495,7 +546,6 @@ pub fn drop_spurs(set: &CurveSet, radius: &[f64], xi: f64, report: &mut CornerRe
             break;
         }
     }
-    out
 }
 
 /// Unit tangent pointing out of the curve at its end `end` (0 = first vertex), from the vertex
@@ -720,6 +770,9 @@ pub fn refine(
         let (joined, count) = crate::stages::crossing::join_crossings(&work, radius, h);
         work = joined;
         report.crossings_joined = count;
+    }
+    if p.drop_links {
+        work = drop_links(&work, spur_length, &mut report);
     }
     if p.extend_ends {
         extend_ends(&mut work, radius, index, h, p.trim_noisy_ends, &mut report);
@@ -1332,4 +1385,61 @@ fn restore(
         return verts.to_vec();
     }
     kept
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stages::projection::CurveRef;
+
+    /// Two closed squares of side 1 at x = 0 and x = 1 + `gap`, and an open curve joining
+    /// the right side's midpoint of the first to the left side's midpoint of the second.
+    fn touching_squares(gap: f64) -> CurveSet {
+        let square = |x0: f64| {
+            vec![
+                Point::new(x0, 0.0),
+                Point::new(x0 + 1.0, 0.0),
+                Point::new(x0 + 1.0, 0.5),
+                Point::new(x0 + 1.0, 1.0),
+                Point::new(x0, 1.0),
+                Point::new(x0, 0.5),
+            ]
+        };
+        let mut vertices = square(0.0);
+        vertices.extend(square(1.0 + gap));
+        vertices.push(Point::new(1.0 + 0.5 * gap, 0.5));
+        let closed = |o: u32| CurveRef {
+            segment: 0,
+            verts: (o..o + 6).collect(),
+            closed: true,
+        };
+        CurveSet {
+            vertices,
+            curves: vec![
+                closed(0),
+                closed(6),
+                CurveRef {
+                    segment: 0,
+                    verts: vec![2, 12, 11],
+                    closed: false,
+                },
+            ],
+        }
+    }
+
+    #[test]
+    fn short_links_between_junctions_are_dropped_and_long_ones_kept() {
+        let mut report = CornerReport::default();
+        let set = touching_squares(0.2);
+        let out = drop_links(&set, 0.5, &mut report);
+        assert_eq!(report.links_dropped, 1);
+        assert_eq!(out.curves.len(), 2);
+        assert!(out.curves.iter().all(|c| c.closed && c.verts.len() == 6));
+        assert!(out.incidence().iter().all(|&i| i <= 2));
+        // Longer than ξ: a stroke between two junctions, kept.
+        let mut report = CornerReport::default();
+        let set = touching_squares(1.0);
+        assert_eq!(drop_links(&set, 0.5, &mut report).curves.len(), 3);
+        assert_eq!(report.links_dropped, 0);
+    }
 }
