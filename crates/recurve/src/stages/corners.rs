@@ -42,8 +42,9 @@
 //! **Links.** Then open curves from one junction to another shorter than `ξ` are removed
 //! ([`drop_links`]): where two curves touch within the noise the band is one, and its medial
 //! axis links the two outlines. Measured on the shared cases: topology of the low-noise group
-//! 17/20 → 18/20 (a glyph's dot touching its counter), outlier group median 0.0353 → 0.0332;
-//! a 130 %-outlier glyph R, wrong before and after, 0.083 → 0.097.
+//! 17/20 → 18/20 (a glyph's dot touching its counter), outlier group median 0.0353 → 0.0324
+//! (with the former junctions dropped from the curves; 0.0332 without); a 130 %-outlier
+//! glyph R, wrong before and after, 0.083 → 0.097.
 //!
 //! **Open ends.** The last `max(3h, 2r)` of an open curve is where the medial axis forks
 //! towards the corners of the band's end (pruning case (c) keeps one fork, which bends the
@@ -457,13 +458,15 @@ pub fn drop_spurs(set: &CurveSet, radius: &[f64], xi: f64, report: &mut CornerRe
 /// both curves run into junctions. A true stroke between two junctions is longer than the
 /// pruning length (what pruning would have removed at a free end is not kept between
 /// junctions either). Run after the crossings are joined (the bridge of an X is such a link
-/// until then). Curves left meeting end to end are joined.
+/// until then). Curves left meeting end to end are joined, and a former junction that a
+/// curve now runs through is dropped from it.
 pub fn drop_links(set: &CurveSet, xi: f64, report: &mut CornerReport) -> CurveSet {
     let inc = set.incidence();
     let mut out = CurveSet {
         vertices: set.vertices.clone(),
         curves: Vec::with_capacity(set.curves.len()),
     };
+    let mut former = Vec::new();
     for c in &set.curves {
         if !c.closed && c.verts.len() >= 2 {
             let (a, b) = (c.verts[0] as usize, c.verts[c.verts.len() - 1] as usize);
@@ -474,12 +477,31 @@ pub fn drop_links(set: &CurveSet, xi: f64, report: &mut CornerReport) -> CurveSe
                 .sum();
             if a != b && inc[a] >= 3 && inc[b] >= 3 && length < xi {
                 report.links_dropped += 1;
+                former.extend([a as u32, b as u32]);
                 continue;
             }
         }
         out.curves.push(c.clone());
     }
     join_end_to_end(&mut out);
+    // A junction lies off the curves, pulled towards the link (as at an X, see
+    // `stages::crossing`): where a curve now runs through a former junction, that vertex is
+    // dropped, so the curve runs past it. (Dropping its neighbours within one or two cells
+    // as well was worse: the outlier median went 0.0324 → 0.0328 and 0.0357.)
+    let inc = out.incidence();
+    for c in &mut out.curves {
+        let n = c.verts.len();
+        if n < 4 {
+            continue;
+        }
+        c.verts = (0..n)
+            .filter(|&k| {
+                let v = c.verts[k];
+                !(former.contains(&v) && inc[v as usize] == 2 && (c.closed || (k > 0 && k + 1 < n)))
+            })
+            .map(|k| c.verts[k])
+            .collect();
+    }
     out
 }
 
@@ -1434,7 +1456,12 @@ mod tests {
         let out = drop_links(&set, 0.5, &mut report);
         assert_eq!(report.links_dropped, 1);
         assert_eq!(out.curves.len(), 2);
-        assert!(out.curves.iter().all(|c| c.closed && c.verts.len() == 6));
+        // The former junctions (vertices 2 and 11) are dropped from the squares.
+        assert!(out.curves.iter().all(|c| c.closed && c.verts.len() == 5));
+        assert!(out
+            .curves
+            .iter()
+            .all(|c| !c.verts.contains(&2) && !c.verts.contains(&11)));
         assert!(out.incidence().iter().all(|&i| i <= 2));
         // Longer than ξ: a stroke between two junctions, kept.
         let mut report = CornerReport::default();
