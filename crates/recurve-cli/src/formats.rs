@@ -79,7 +79,7 @@ fn load(path: &Path, a: &InputArgs) -> Result<Input> {
             .context("reading standard input")?;
         b
     } else {
-        std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?
+        read_file(path).with_context(|| format!("cannot read {}", path.display()))?
     };
     let name = if stdin {
         "standard input".to_string()
@@ -103,6 +103,38 @@ fn load(path: &Path, a: &InputArgs) -> Result<Input> {
         opts,
     })
 }
+
+/// The bytes of the file at `path`. A large regular file is read in parallel chunks (one
+/// positioned read per chunk): one thread's copy of a 150 MB file out of the page cache took
+/// 0.08 s, before the parser (parallel) could start. A file whose length changed meanwhile
+/// is read again in one piece.
+fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
+    #[cfg(unix)]
+    {
+        use rayon::prelude::*;
+        use std::os::unix::fs::FileExt;
+        let file = std::fs::File::open(path)?;
+        let meta = file.metadata()?;
+        let threads = rayon::current_num_threads();
+        if meta.is_file() && meta.len() >= PAR_READ_MIN_BYTES && threads > 1 {
+            let len = usize::try_from(meta.len()).map_err(std::io::Error::other)?;
+            let mut bytes = vec![0u8; len];
+            let chunk = len.div_ceil(4 * threads);
+            let read = bytes
+                .par_chunks_mut(chunk)
+                .enumerate()
+                .try_for_each(|(k, part)| file.read_exact_at(part, (k * chunk) as u64));
+            if read.is_ok() && file.metadata()?.len() == meta.len() {
+                return Ok(bytes);
+            }
+        }
+    }
+    std::fs::read(path)
+}
+
+/// Files from this size on are read in parallel chunks by [`read_file`].
+#[cfg(unix)]
+const PAR_READ_MIN_BYTES: u64 = 8 << 20;
 
 /// Logs what reading `input` skipped and found; no points is an error.
 fn report(input: &Input, header: Option<&str>, skipped: usize, points: usize) -> Result<()> {

@@ -64,3 +64,21 @@ pub(crate) fn corrupt_and_read(
         }
     }
 }
+
+/// `f` run on a pool of `threads` threads (for tests that the result does not depend on the
+/// thread count).
+pub(crate) fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a thread pool")
+        .install(f)
+}
+
+/// `n` points uniform in `[0, 1] × [0, height]`, from the generator seeded with `seed`.
+pub(crate) fn uniform_points(n: usize, height: f64, seed: u64) -> Vec<Point> {
+    let mut lcg = Lcg(seed);
+    (0..n)
+        .map(|_| Point::new(lcg.next_f64(), height * lcg.next_f64()))
+        .collect()
+}

@@ -29,6 +29,8 @@ const MAX_SIDE: usize = 1 << 13;
 /// rounding, so the geometric bound holds only up to a few units in the last place of the
 /// coordinates (~1e-16 of them); the slack only ever costs one more ring.
 const RING_BOUND_SLACK: f64 = 1e-12;
+/// Fewer points than this are sorted by one thread in [`BucketGrid::new`].
+const PAR_MIN_POINTS: usize = 1 << 16;
 /// Largest `k` of [`BucketGrid::kth_dist2`].
 pub const K_MAX: usize = 16;
 
@@ -52,14 +54,27 @@ pub struct BucketGrid {
 impl BucketGrid {
     /// Sorts `points` (finite, at most `u32::MAX`) into about `len / 2` cells.
     pub fn new(points: &[Point]) -> BucketGrid {
-        let (mut lo, mut hi) = (
+        // Parts of the points for the passes below (in order: the same result for any count).
+        let parts = if points.len() >= PAR_MIN_POINTS {
+            rayon::current_num_threads().max(1)
+        } else {
+            1
+        };
+        let chunk = points.len().div_ceil(parts).max(1);
+        let empty = (
             Point::new(f64::INFINITY, f64::INFINITY),
             Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
         );
-        for p in points {
-            lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
-            hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
-        }
+        let grow = |(lo, hi): (Point, Point), (a, b): (Point, Point)| {
+            (
+                Point::new(lo.x.min(a.x), lo.y.min(a.y)),
+                Point::new(hi.x.max(b.x), hi.y.max(b.y)),
+            )
+        };
+        let (mut lo, mut hi) = points
+            .par_chunks(chunk)
+            .map(|part| part.iter().fold(empty, |acc, &p| grow(acc, (p, p))))
+            .reduce(|| empty, grow);
         if points.is_empty() {
             (lo, hi) = (Point::ZERO, Point::ZERO);
         }
@@ -101,20 +116,16 @@ impl BucketGrid {
         let rows_per_band = ny.div_ceil(bands);
         let bands = ny.div_ceil(rows_per_band);
         let band_cells = rows_per_band * nx;
-        let mut band_start = vec![0usize; bands + 1];
-        for &p in points {
-            band_start[g.cell_of(p) / band_cells + 1] += 1;
-        }
-        for b in 0..bands {
-            band_start[b + 1] += band_start[b];
-        }
-        let mut next = band_start.clone();
-        let mut sorted = vec![Point::ZERO; points.len()];
-        for &p in points {
-            let slot = &mut next[g.cell_of(p) / band_cells];
-            sorted[*slot] = p;
-            *slot += 1;
-        }
+        // The points into bands in parts (`sort::counting_sort`: the layout of one pass in
+        // input order).
+        let grid = &g;
+        let (band_start, mut sorted) = super::sort::counting_sort(
+            points,
+            bands,
+            parts,
+            |&p| grid.cell_of(p) / band_cells,
+            |_, &p| p,
+        );
         let mut start = vec![0u32; nx * ny + 1];
         // Each band's own slices of `start` (its cells) and `sorted` (its points).
         let mut jobs = Vec::with_capacity(bands);
@@ -303,6 +314,32 @@ mod tests {
             .collect();
         d.sort_by(f64::total_cmp);
         d[k - 1]
+    }
+
+    #[test]
+    fn the_sort_is_the_same_on_one_thread_and_several() {
+        // Above PAR_MIN_POINTS the bounding box and the band scatter run in parts; the
+        // layout must be that of one pass in input order (a stable sort by cell).
+        let pts = crate::test_util::uniform_points(3 * PAR_MIN_POINTS, 0.5, 5);
+        let sort = |threads: usize| crate::test_util::on_threads(threads, || BucketGrid::new(&pts));
+        let (one, three) = (sort(1), sort(3));
+        assert_eq!(one.points, three.points);
+        assert_eq!(one.start, three.start);
+        // Stable by cell: cells ascend, and within a cell the input order is kept.
+        let rank: std::collections::HashMap<(u64, u64), usize> = pts
+            .iter()
+            .enumerate()
+            .map(|(k, p)| ((p.x.to_bits(), p.y.to_bits()), k))
+            .collect();
+        for w in three.points.windows(2) {
+            let (a, b) = (three.cell_of(w[0]), three.cell_of(w[1]));
+            assert!(
+                a < b
+                    || (a == b
+                        && rank[&(w[0].x.to_bits(), w[0].y.to_bits())]
+                            < rank[&(w[1].x.to_bits(), w[1].y.to_bits())])
+            );
+        }
     }
 
     #[test]

@@ -7,6 +7,7 @@ mod graph;
 pub(crate) mod kdtree;
 mod point;
 mod polyline;
+pub(crate) mod sort;
 
 pub use graph::Graph;
 pub use point::{BBox, Point};

@@ -30,6 +30,7 @@
 use crate::error::InvariantError;
 use crate::geom::Point;
 use crate::stages::grid::OccupancyGrid;
+use rayon::prelude::*;
 
 mod summary;
 pub use summary::{summarize, SegmentSize, SegmentSummary};
@@ -303,12 +304,25 @@ pub fn background_density(points: &[Point], extent: Point) -> f64 {
     // Only full blocks inside the box count (the last row/column may stick out).
     let full_x = ((extent.x * nb as f64).floor() as usize).max(1).min(bx);
     let full_y = ((extent.y * nb as f64).floor() as usize).max(1).min(by);
-    let mut counts = vec![0u32; bx * by];
-    for p in points {
-        let i = ((p.x * nb as f64) as usize).min(bx - 1);
-        let j = ((p.y * nb as f64) as usize).min(by - 1);
-        counts[j * bx + i] += 1;
-    }
+    // Counted in parts (integer sums: the same for any split).
+    let counts = points
+        .par_chunks(1 << 16)
+        .map(|part| {
+            let mut counts = vec![0u32; bx * by];
+            for p in part {
+                let i = ((p.x * nb as f64) as usize).min(bx - 1);
+                let j = ((p.y * nb as f64) as usize).min(by - 1);
+                counts[j * bx + i] += 1;
+            }
+            counts
+        })
+        .reduce_with(|mut a, b| {
+            for (x, y) in a.iter_mut().zip(b) {
+                *x += y;
+            }
+            a
+        })
+        .unwrap_or_else(|| vec![0u32; bx * by]);
     let mut full: Vec<u32> = (0..full_y)
         .flat_map(|j| (0..full_x).map(move |i| (i, j)))
         .map(|(i, j)| counts[j * bx + i])

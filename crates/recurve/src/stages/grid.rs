@@ -167,8 +167,32 @@ pub fn build(
     depth: usize,
     max_cells: usize,
 ) -> Result<OccupancyGrid> {
-    let mut grid = build_counts(points, extent, depth, max_cells)?;
-    bucket(&mut grid, points);
+    let mut grid = empty(extent, depth, max_cells)?;
+    let cells = grid.nx * grid.ny;
+    // The point indices sorted by cell (`geom::sort::counting_sort`: the order of one pass
+    // in input order, for any thread count), in parts when the cells hold 16 points or more
+    // on average (it costs a count array and a slice per cell and part).
+    let parts = if points.len() >= PAR_COUNT_MIN_POINTS && 16 * cells <= points.len() {
+        rayon::current_num_threads().max(1)
+    } else {
+        1
+    };
+    let g = &grid;
+    let (start, order) = crate::geom::sort::counting_sort(
+        points,
+        cells,
+        parts,
+        |&p| {
+            let (i, j) = g.cell_of(p);
+            g.index(i, j)
+        },
+        |k, _| k as u32,
+    );
+    let total: Vec<u32> = start.windows(2).map(|w| (w[1] - w[0]) as u32).collect();
+    let start: Vec<u32> = start.into_iter().map(|s| s as u32).collect();
+    grid.counts = total;
+    grid.start = start;
+    grid.order = order;
     Ok(grid)
 }
 
@@ -270,28 +294,6 @@ pub(crate) fn build_counts_many(
 /// Fewer points than this are counted by one thread in [`build_counts_many`].
 const PAR_COUNT_MIN_POINTS: usize = 1 << 16;
 
-/// Fills `start` and `order` from the counts and each point's cell (a counting sort).
-fn bucket(grid: &mut OccupancyGrid, points: &[Point]) {
-    let (nx, ny) = (grid.nx, grid.ny);
-    let mut start = Vec::with_capacity(nx * ny + 1);
-    let mut acc = 0u32;
-    start.push(0);
-    for &c in &grid.counts {
-        acc += c;
-        start.push(acc);
-    }
-    let mut next = start.clone();
-    let mut order = vec![0u32; points.len()];
-    for (k, &p) in points.iter().enumerate() {
-        let (i, j) = grid.cell_of(p);
-        let slot = &mut next[grid.index(i, j)];
-        order[*slot as usize] = k as u32;
-        *slot += 1;
-    }
-    grid.start = start;
-    grid.order = order;
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -311,6 +313,30 @@ mod tests {
         assert_eq!(g.cell_of(pts[2]), (6, 3));
         assert_eq!(g.points_in(g.index(6, 3)), &[2]);
         assert_eq!(g.occupied(), 3);
+    }
+
+    #[test]
+    fn the_counting_sort_is_the_same_on_one_thread_and_several() {
+        let pts = crate::test_util::uniform_points(4 * PAR_COUNT_MIN_POINTS, 0.5, 11);
+        let build_on = |threads: usize| {
+            crate::test_util::on_threads(threads, || {
+                build(&pts, Point::new(1.0, 0.5), 64, 1 << 20).unwrap()
+            })
+        };
+        let (one, three) = (build_on(1), build_on(3));
+        assert_eq!(one.counts, three.counts);
+        assert_eq!(one.start, three.start);
+        assert_eq!(one.order, three.order);
+        three.validate().unwrap();
+        // Each cell's points in input order, and in that cell.
+        for c in 0..three.nx * three.ny {
+            let members = three.points_in(c);
+            assert!(members.windows(2).all(|w| w[0] < w[1]));
+            for &k in members {
+                let (i, j) = three.cell_of(pts[k as usize]);
+                assert_eq!(three.index(i, j), c);
+            }
+        }
     }
 
     #[test]

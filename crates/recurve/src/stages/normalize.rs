@@ -65,7 +65,12 @@ pub const MAX_SPAN: f64 = 1e304;
 /// there are fewer than 3 points or they all coincide, [`Error::SpanOutOfRange`] when the
 /// longer side of their bounding box is outside [`MIN_SPAN`]`..=`[`MAX_SPAN`] (or overflows).
 pub fn normalize(points: &[Point]) -> Result<Normalized> {
-    if let Some(index) = points.iter().position(|p| !p.is_finite()) {
+    // The first non-finite point (in parallel: `position_first` finds the same one).
+    if let Some(index) = points
+        .par_iter()
+        .with_min_len(1 << 14)
+        .position_first(|p| !p.is_finite())
+    {
         return Err(Error::NonFinite { index });
     }
     if points.len() < 3 {
@@ -74,10 +79,19 @@ pub fn normalize(points: &[Point]) -> Result<Normalized> {
             needed: 3,
         });
     }
-    let bbox = BBox::of(points).ok_or(Error::TooFewPoints {
-        found: 0,
-        needed: 3,
-    })?;
+    // The bounding box in parts (min and max: the same box for any split).
+    let bbox = points
+        .par_chunks(1 << 16)
+        .filter_map(BBox::of)
+        .reduce_with(|mut a, b| {
+            a.include(b.min);
+            a.include(b.max);
+            a
+        })
+        .ok_or(Error::TooFewPoints {
+            found: 0,
+            needed: 3,
+        })?;
     let side = bbox.width().max(bbox.height());
     if side == 0.0 {
         return Err(Error::TooFewPoints {
