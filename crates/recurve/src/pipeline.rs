@@ -492,13 +492,14 @@ impl Pipeline {
         // offsets is as good from NOISE_PROBE_POINTS points as from millions), so that an input
         // that takes the second pass skips the full projection; the others then project with
         // all points, and the probe's decision stands.
+        let may_split = ridge_job.is_none() && p.ridge.enabled;
         let splits = |sigma: Option<f64>| {
-            sigma.map(|s| s / grid.h).filter(|&cells| {
-                ridge_job.is_none() && p.ridge.enabled && cells >= p.ridge.min_noise_cells
-            })
+            sigma
+                .map(|s| s / grid.h)
+                .filter(|&cells| may_split && cells >= p.ridge.min_noise_cells)
         };
         let probe_stride = normalized.points.len().div_ceil(NOISE_PROBE_POINTS);
-        let probe = (ridge_job.is_none() && p.ridge.enabled && probe_stride > 1).then(|| {
+        let probe = (may_split && probe_stride > 1).then(|| {
             let thin = corners::PointIndex::new_thinned(
                 &normalized.points,
                 &grid,

@@ -15,7 +15,7 @@
 
 use rayon::prelude::*;
 
-use super::Point;
+use super::{BBox, Point};
 
 /// Target points per cell (over the bounding box; denser parts of the data hold more).
 const POINTS_PER_CELL: f64 = 2.0;
@@ -54,30 +54,14 @@ pub struct BucketGrid {
 impl BucketGrid {
     /// Sorts `points` (finite, at most `u32::MAX`) into about `len / 2` cells.
     pub fn new(points: &[Point]) -> BucketGrid {
-        // Parts of the points for the passes below (in order: the same result for any count).
+        // Parts of the points for the band sort below (in order: the same result for any
+        // count).
         let parts = if points.len() >= PAR_MIN_POINTS {
             rayon::current_num_threads().max(1)
         } else {
             1
         };
-        let chunk = points.len().div_ceil(parts).max(1);
-        let empty = (
-            Point::new(f64::INFINITY, f64::INFINITY),
-            Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-        );
-        let grow = |(lo, hi): (Point, Point), (a, b): (Point, Point)| {
-            (
-                Point::new(lo.x.min(a.x), lo.y.min(a.y)),
-                Point::new(hi.x.max(b.x), hi.y.max(b.y)),
-            )
-        };
-        let (mut lo, mut hi) = points
-            .par_chunks(chunk)
-            .map(|part| part.iter().fold(empty, |acc, &p| grow(acc, (p, p))))
-            .reduce(|| empty, grow);
-        if points.is_empty() {
-            (lo, hi) = (Point::ZERO, Point::ZERO);
-        }
+        let (lo, hi) = BBox::of_par(points).map_or((Point::ZERO, Point::ZERO), |b| (b.min, b.max));
         let (w, h) = (hi.x - lo.x, hi.y - lo.y);
         let cells = (points.len() as f64 / POINTS_PER_CELL).max(1.0);
         // Square cells of area (w·h)/cells; a degenerate box (a line of points) gets cells of

@@ -221,6 +221,19 @@ impl BBox {
         Some(b)
     }
 
+    /// [`BBox::of`] computed in parallel chunks (min and max: the same box for any split).
+    pub fn of_par(points: &[Point]) -> Option<BBox> {
+        use rayon::prelude::*;
+        points
+            .par_chunks(1 << 16)
+            .filter_map(BBox::of)
+            .reduce_with(|mut a, b| {
+                a.include(b.min);
+                a.include(b.max);
+                a
+            })
+    }
+
     /// Grows the box to contain `p`.
     #[inline]
     pub fn include(&mut self, p: Point) {

@@ -489,12 +489,8 @@ mod tests {
             parser.feed(bytes)?;
             Ok(parser.table)
         };
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(3)
-            .build()
-            .unwrap();
         let opts = TextOptions::default();
-        pool.install(|| {
+        crate::test_util::on_threads(3, || {
             let t = parse_table(text.as_bytes(), &opts).unwrap();
             assert_eq!(t, sequential(text.as_bytes(), &opts).unwrap());
             assert_eq!(t.rows(), 120_000);

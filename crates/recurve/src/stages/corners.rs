@@ -419,12 +419,6 @@ fn dist2_segments(p: Point, segs: &[(Point, Point)]) -> f64 {
 /// already a closed curve, see the partition).
 pub fn drop_spurs(set: &CurveSet, radius: &[f64], xi: f64, report: &mut CornerReport) -> CurveSet {
     let inc = set.incidence();
-    let length = |c: &crate::stages::projection::CurveRef| -> f64 {
-        c.verts
-            .windows(2)
-            .map(|w| set.vertices[w[0] as usize].dist(set.vertices[w[1] as usize]))
-            .sum()
-    };
     let mut curves = Vec::with_capacity(set.curves.len());
     for c in &set.curves {
         if !c.closed && c.verts.len() >= 2 {
@@ -436,7 +430,7 @@ pub fn drop_spurs(set: &CurveSet, radius: &[f64], xi: f64, report: &mut CornerRe
             };
             if let Some(j) = junction {
                 let r = radius.get(j).copied().unwrap_or(0.0);
-                if length(c) < xi + 2.0 * r {
+                if set.length_of(&c.verts) < xi + 2.0 * r {
                     report.spurs_dropped += 1;
                     continue;
                 }
@@ -470,12 +464,7 @@ pub fn drop_links(set: &CurveSet, xi: f64, report: &mut CornerReport) -> CurveSe
     for c in &set.curves {
         if !c.closed && c.verts.len() >= 2 {
             let (a, b) = (c.verts[0] as usize, c.verts[c.verts.len() - 1] as usize);
-            let length: f64 = c
-                .verts
-                .windows(2)
-                .map(|w| set.vertices[w[0] as usize].dist(set.vertices[w[1] as usize]))
-                .sum();
-            if a != b && inc[a] >= 3 && inc[b] >= 3 && length < xi {
+            if a != b && inc[a] >= 3 && inc[b] >= 3 && set.length_of(&c.verts) < xi {
                 report.links_dropped += 1;
                 former.extend([a as u32, b as u32]);
                 continue;
@@ -727,12 +716,7 @@ fn close_gapped_curves(set: &mut CurveSet, radius: &[f64], h: f64, report: &mut 
             .copied()
             .unwrap_or(h)
             .max(radius.get(b).copied().unwrap_or(h));
-        let length: f64 = c
-            .verts
-            .windows(2)
-            .map(|w| set.vertices[w[0] as usize].dist(set.vertices[w[1] as usize]))
-            .sum();
-        if gap > (CLOSE_REACH_CELLS * h).max(4.0 * r) || length < 10.0 * gap {
+        if gap > (CLOSE_REACH_CELLS * h).max(4.0 * r) || set.length_of(&c.verts) < 10.0 * gap {
             continue;
         }
         let reach = (2.0 * r).max(3.0 * h);

@@ -87,14 +87,6 @@ struct Crossing {
     score: f64,
 }
 
-/// Arc length of the polyline through `verts`.
-fn arc(pos: &[Point], verts: &[u32]) -> f64 {
-    verts
-        .windows(2)
-        .map(|w| pos[w[0] as usize].dist(pos[w[1] as usize]))
-        .sum()
-}
-
 /// Position in `verts` of the first vertex at least `reach` of arc from position `start`.
 fn walk(pos: &[Point], verts: &[u32], start: usize, reach: f64) -> Option<usize> {
     let mut acc = 0.0;
@@ -173,7 +165,6 @@ fn cut(
     cluster: &[u32],
     bridge_max: f64,
 ) -> Option<(Vec<Piece>, usize, Vec<usize>)> {
-    let pos = &set.vertices;
     let inside = |v: u32| cluster.contains(&v);
     let (mut pieces, mut bridges, mut touched) = (Vec::new(), 0, Vec::new());
     for (ci, c) in set.curves.iter().enumerate() {
@@ -210,7 +201,7 @@ fn cut(
                 if a == b {
                     return None;
                 }
-                if arc(pos, piece) <= bridge_max {
+                if set.length_of(piece) <= bridge_max {
                     bridges += 1;
                     continue;
                 }

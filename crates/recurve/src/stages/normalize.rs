@@ -79,19 +79,10 @@ pub fn normalize(points: &[Point]) -> Result<Normalized> {
             needed: 3,
         });
     }
-    // The bounding box in parts (min and max: the same box for any split).
-    let bbox = points
-        .par_chunks(1 << 16)
-        .filter_map(BBox::of)
-        .reduce_with(|mut a, b| {
-            a.include(b.min);
-            a.include(b.max);
-            a
-        })
-        .ok_or(Error::TooFewPoints {
-            found: 0,
-            needed: 3,
-        })?;
+    let bbox = BBox::of_par(points).ok_or(Error::TooFewPoints {
+        found: 0,
+        needed: 3,
+    })?;
     let side = bbox.width().max(bbox.height());
     if side == 0.0 {
         return Err(Error::TooFewPoints {

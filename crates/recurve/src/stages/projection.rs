@@ -57,6 +57,15 @@ pub struct CurveRef {
 }
 
 impl CurveSet {
+    /// Length of the open polyline through the vertices `verts` (indices into
+    /// [`CurveSet::vertices`]).
+    pub fn length_of(&self, verts: &[u32]) -> f64 {
+        verts
+            .windows(2)
+            .map(|w| self.vertices[w[0] as usize].dist(self.vertices[w[1] as usize]))
+            .sum()
+    }
+
     /// Number of curve edges incident to each vertex.
     pub fn incidence(&self) -> Vec<u32> {
         let mut inc = vec![0u32; self.vertices.len()];
