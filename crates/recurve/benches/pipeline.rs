@@ -46,7 +46,7 @@ fn whole_pipeline(b: Bencher, n: usize) {
     });
 }
 
-#[divan::bench(args = SIZES, sample_count = 5)]
+#[divan::bench(args = [10_000, 100_000, 1_000_000], sample_count = 5)]
 fn density_scan(b: Bencher, n: usize) {
     let pts = input(n);
     let norm = normalize::normalize(&pts).expect("normalizes");

@@ -63,11 +63,16 @@ impl Table {
         self.values.len().checked_div(self.width).unwrap_or(0)
     }
 
-    /// The rows as planar points (the first two selected columns).
+    /// The rows as planar points (the first two selected columns), converted in parallel
+    /// on large tables (the same points in the same order).
     pub fn points(&self) -> Vec<Point> {
+        use rayon::prelude::*;
+        if self.width < 2 {
+            return Vec::new();
+        }
         self.values
-            .chunks_exact(self.width.max(1))
-            .filter(|r| r.len() >= 2)
+            .par_chunks_exact(self.width)
+            .with_min_len(PAR_CONVERT_MIN_ROWS)
             .map(|r| Point::new(r[0], r[1]))
             .collect()
     }
@@ -165,16 +170,28 @@ fn parse_table_parallel(bytes: &[u8], opts: &TextOptions) -> Result<Option<Table
         return Ok(None);
     }
     let mut out = Table {
-        values: Vec::with_capacity(values),
+        // Zeroed pages from the allocator: they are touched first by the parallel copy.
+        values: vec![0.0; values],
         width,
         skipped_lines: tables.iter().map(|t| t.skipped_lines).sum(),
         header,
     };
+    // The parts are copied in parallel, each into its own slice of the output.
+    let mut rest = out.values.as_mut_slice();
+    let mut targets = Vec::with_capacity(tables.len());
     for t in &tables {
-        out.values.extend_from_slice(&t.values);
+        let (head, tail) = rest.split_at_mut(t.values.len());
+        targets.push((head, &t.values));
+        rest = tail;
     }
+    targets
+        .into_par_iter()
+        .for_each(|(dst, src)| dst.copy_from_slice(src));
     Ok(Some(out))
 }
+
+/// [`Table::points`] converts at least this many rows per task.
+const PAR_CONVERT_MIN_ROWS: usize = 1 << 16;
 
 /// The incremental parser behind [`parse_table`] and [`read_points`]: fed whole lines, in
 /// order, any number at a time.

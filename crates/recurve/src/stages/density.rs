@@ -20,9 +20,14 @@
 //! whose filled pin-holes exceed 10 % of the segment cells: with cells smaller than the
 //! sampling spacing the band has broken up, and finer grids, each dearer, only break it more
 //! (on the shared cases this never changed the choice; on a 1M-point glyph it saved the three
-//! finest scales, up to 7M cells). Below `d0` the rule would be wrong: on a spiral the gaps
-//! between turns, merged at coarse scales, first show as holes (13 % at d = 13) and open into
-//! voids at finer scales. When no scale passes the 1 % hole test but the coarsest one is a whole band,
+//! finest scales, up to 7M cells). Below `d0` that rule alone would be wrong: on a spiral the
+//! gaps between turns, merged at coarse scales, first show as holes (12 % at d = 13) and open
+//! into voids at finer scales. There the scan stops only where the holes also *multiply*, by
+//! at least 1.4 from one broken-up scale to the next, as holes from too few points per cell
+//! do (≈ 1.6, the cells' count growth), while gaps between curves keep their share (≈ 1–1.2;
+//! see `broken_up`). Dense noisy data, whose `d0` from the 6-NN distance is ten times finer
+//! than any solid band, then skips the two finest, dearest scales (a 4M-point glyph: 16M of
+//! 27M scanned cells). When no scale passes the 1 % hole test but the coarsest one is a whole band,
 //! the scan extends coarser while the holes shrink: dense noisy data (a million points with 2 %
 //! noise) puts `d0` so fine that `d0·1.25⁻⁸` still has pin-holes, and the fixed range made `d`
 //! grow with the point count (d = 532 at 4M points), and the cost with it.
@@ -36,9 +41,9 @@
 //! merged at d ≤ 33 and separated at 41–64); the signal rule does not depend on counts.
 //!
 //! Cost: one bucket sort of the points (O(N), [`crate::geom`]'s bucket grid), 5·10⁴ exact
-//! ring-search k-NN queries, one O(N) counting pass for the dozen scales measured in every
-//! scan (more passes only for scales beyond them) and an O(G + runs) segmentation per scale
-//! on runs of cells (`components::summarize`); no point buckets per scale.
+//! ring-search k-NN queries, one O(N) counting pass for the eight coarse scales that every
+//! scan measures and one per two finer scales reached, and an O(G + runs) segmentation per
+//! scale on runs of cells (`components::summarize`); no point buckets per scale.
 
 use std::cell::RefCell;
 
@@ -125,6 +130,10 @@ pub const DEPTH_RANGE: (usize, usize) = (4, 4096);
 const SCAN_STEPS: (i32, i32) = (-8, 4);
 /// Scales below the fixed range whose counts are made ahead (see `choose_depth`).
 const AHEAD_COARSER: i32 = 2;
+/// The finest scale (steps from `d0`) of the first batch counted ahead.
+const AHEAD_LAST: i32 = -3;
+/// Scales counted together after the first batch.
+const BATCH_SCALES: i32 = 2;
 /// Hole criterion of step 3 (ALGORITHM.md §2).
 const MAX_HOLE_FRACTION: f64 = 0.01;
 /// Scales with more than this many cells per point (and more than [`SCAN_MIN_CELL_CAP`]
@@ -135,6 +144,10 @@ const SCAN_MIN_CELL_CAP: usize = 1 << 16;
 /// Above `d0`, the scan stops after the first scale with more than this fraction of filled
 /// pin-hole cells (ten times the acceptance bound).
 const STOP_HOLE_FRACTION: f64 = 0.1;
+/// At or below `d0`, the scan stops only where the holes grew by at least this factor from
+/// the scale before (see `broken_up`): between the ≈ 1–1.2 of holes that are gaps between
+/// curves and the ≈ 1.6 of holes from sampling.
+const STOP_HOLE_GROWTH: f64 = 1.4;
 
 /// Chooses `d` for the unit-box points in `buckets`, of the given extent, from the sampling estimates `est`
 /// ([`super::estimate::estimate_in`] of the same points) and the points sorted by cell of a
@@ -155,15 +168,60 @@ pub fn choose_depth(
         DEPTH_RANGE.1 / 4
     };
     let background = est.background_density;
-    // Segmentations made ahead of the scan (see `ahead` below), taken out as measured.
+    let scale = |k: i32| clamp(d0 as f64 * 1.25f64.powi(k));
+    // Grids far finer than the points can fill are never chosen (nearly every cell is empty)
+    // but cost their cells: a few dozen nearly coincident points put d0 at 4096 (found by the
+    // `pipeline` fuzz target, seconds per input). Scales with more cells than this are skipped.
+    let cell_cap = (SCAN_CELLS_PER_POINT * buckets.points().len()).max(SCAN_MIN_CELL_CAP);
+    let cells_at = |d: usize| (d as f64 * extent.x).ceil() * (d as f64 * extent.y).ceil();
+    // Segmentations made ahead of the scan, taken out as measured. The scales are counted in
+    // batches, one pass over the points per batch (`grid::build_counts_many`: one pass reads
+    // the points once instead of once per scale), and each batch is segmented in parallel.
+    // This only caches results: a scale the loops below do not ask for costs time but
+    // changes nothing, one they ask for and is not here is measured then.
+    //  - First batch: the scales from the coarse end of the range to `AHEAD_LAST`, which
+    //    every scan measures, and the two next coarser ones, which dense noisy data takes
+    //    (the extension below).
+    //  - Then, when the fine-going loop asks for a scale not counted yet, that scale and the
+    //    next `BATCH_SCALES − 1` finer ones: the finest scales hold the most cells and are
+    //    often not reached (the stops below).
+    // Measured on the 4M-point glyph (one thread, CPU time): counting 0.33 s → 0.12 s for
+    // nine scales in one pass.
     let precounted: RefCell<Vec<(usize, SegmentSummary)>> = RefCell::new(Vec::new());
-    let measure = |d: usize| -> Option<ScanEntry> {
-        let cached = {
+    let count_batch = |depths: &[usize]| {
+        let mut ds: Vec<usize> = depths
+            .iter()
+            .copied()
+            .filter(|&d| cells_at(d) <= cell_cap as f64)
+            .collect();
+        ds.dedup();
+        let done: Vec<(usize, SegmentSummary)> =
+            grid::build_counts_many(buckets.points(), extent, &ds, params.grid.max_cells)
+                .into_par_iter()
+                .zip(ds)
+                .filter_map(|(g, d)| {
+                    g.ok()
+                        .map(|g| (d, components::summarize_with(&g, params, background)))
+                })
+                .collect();
+        precounted.borrow_mut().extend(done);
+    };
+    let first: Vec<usize> = (SCAN_STEPS.0 - AHEAD_COARSER..=AHEAD_LAST)
+        .map(scale)
+        .collect();
+    count_batch(&first);
+    let measure = |k: i32| -> Option<ScanEntry> {
+        let d = scale(k);
+        let take = || {
             let mut pre = precounted.borrow_mut();
             let at = pre.iter().position(|e| e.0 == d);
-            at.map(|k| pre.swap_remove(k).1)
+            at.map(|i| pre.swap_remove(i).1)
         };
-        let c = match cached {
+        if k > AHEAD_LAST && !precounted.borrow().iter().any(|e| e.0 == d) {
+            let batch: Vec<usize> = (k..k + BATCH_SCALES).map(scale).collect();
+            count_batch(&batch);
+        }
+        let c = match take() {
             Some(c) => c,
             None => {
                 let g =
@@ -195,52 +253,21 @@ pub fn choose_depth(
             signal_points: signal,
         })
     };
-    let scale = |k: i32| clamp(d0 as f64 * 1.25f64.powi(k));
-    // Coarse to fine, up to d0 and then until the band has broken up (holes over
-    // STOP_HOLE_FRACTION: finer grids only break it more, and each costs more).
+    // Coarse to fine, until the band has broken up: finer grids only break it more, and each
+    // costs more (see `broken_up`).
     let mut scan: Vec<ScanEntry> = Vec::new();
     let mut last = 0;
-    // Grids far finer than the points can fill are never chosen (nearly every cell is empty)
-    // but cost their cells: a few dozen nearly coincident points put d0 at 4096 (found by the
-    // `pipeline` fuzz target, seconds per input). Scales with more cells than this are skipped.
-    let cell_cap = (SCAN_CELLS_PER_POINT * buckets.points().len()).max(SCAN_MIN_CELL_CAP);
-    // The scales from the coarse end of the range to one step above d0 are measured whatever
-    // the data (the first stop is tested after that step), and dense noisy data also takes
-    // the two next coarser ones (the extension below): their counts are made in one pass over
-    // the points (`grid::build_counts_many`: one pass read the points once instead of a dozen
-    // times) and segmented in parallel. This only caches results: a scale the loops below do
-    // not ask for costs time but changes nothing, one they ask for and is not here is
-    // measured then. Measured on the 4M-point glyph (one thread, CPU time): counting 0.33 s →
-    // 0.12 s for nine scales.
-    let mut ahead: Vec<usize> = (SCAN_STEPS.0 - AHEAD_COARSER..=SCAN_STEPS.1.min(1))
-        .map(scale)
-        .filter(|&d| (d as f64 * extent.x).ceil() * (d as f64 * extent.y).ceil() <= cell_cap as f64)
-        .collect();
-    ahead.dedup();
-    *precounted.borrow_mut() =
-        grid::build_counts_many(buckets.points(), extent, &ahead, params.grid.max_cells)
-            .into_par_iter()
-            .zip(ahead)
-            .filter_map(|(g, d)| {
-                g.ok()
-                    .map(|g| (d, components::summarize_with(&g, params, background)))
-            })
-            .collect();
     for k in SCAN_STEPS.0..=SCAN_STEPS.1 {
         let d = scale(k);
         if d == last {
             continue;
         }
         last = d;
-        let cells = (d as f64 * extent.x).ceil() * (d as f64 * extent.y).ceil();
-        if cells > cell_cap as f64 && !scan.is_empty() {
+        if cells_at(d) > cell_cap as f64 && !scan.is_empty() {
             break;
         }
-        let Some(e) = measure(d) else { break };
-        // Finer than d0 (cells smaller than the sampling spacing), pin-holes only multiply:
-        // stop at the first scale where the band has broken up. (Not below d0: there the gaps
-        // between close curves, merged at coarse scales, show as holes before they open.)
-        let stop = k > 0 && e.hole_fraction > STOP_HOLE_FRACTION;
+        let Some(e) = measure(k) else { break };
+        let stop = broken_up(k, &e, scan.last());
         scan.push(e);
         if stop {
             break;
@@ -260,11 +287,10 @@ pub fn choose_depth(
             break;
         }
         k -= 1;
-        let d = scale(k);
-        if d == depth {
+        if scale(k) == depth {
             continue;
         }
-        let Some(e) = measure(d) else { break };
+        let Some(e) = measure(k) else { break };
         if e.segments == 0 || e.hole_fraction >= holes {
             break;
         }
@@ -305,6 +331,28 @@ pub fn choose_depth(
         rule,
         background_density: background,
     }
+}
+
+/// Whether the scan stops after scale `k` (steps from `d0`), measured as `e`, with `prev` the
+/// scale before it. Filled pin-holes over [`STOP_HOLE_FRACTION`] of the segment cells mean
+/// the band has broken up, and finer grids, each dearer, only break it more:
+/// - finer than `d0` (cells smaller than the sampling spacing) at the first such scale;
+/// - at or below `d0`, only where the holes also multiply as sampling holes do: over
+///   [`STOP_HOLE_FRACTION`] at this scale and the one before, and grown by at least
+///   [`STOP_HOLE_GROWTH`]. There the gaps between close curves, merged at coarse scales, show
+///   as holes before they open into voids, and such holes stay about as frequent from one
+///   scale to the next (a synthetic spiral's turns: 11.5 % → 11.8 % → 0.9 %; growth at most
+///   1.18 over four seeds), while holes from too few points per cell multiply with the cells'
+///   count, 1.25² ≈ 1.56 per step (a million points with 2 % noise, where `d0` from the
+///   6-NN distance is ten times finer than any solid band: 12 % → 20 % at `d0/1.6` →
+///   `d0/1.25`, growth 1.64; 1.59 at 4M points).
+fn broken_up(k: i32, e: &ScanEntry, prev: Option<&ScanEntry>) -> bool {
+    let broken = |e: &ScanEntry| e.hole_fraction > STOP_HOLE_FRACTION;
+    if k > 0 {
+        return broken(e);
+    }
+    broken(e)
+        && prev.is_some_and(|p| broken(p) && e.hole_fraction >= STOP_HOLE_GROWTH * p.hole_fraction)
 }
 
 #[cfg(test)]
@@ -352,6 +400,37 @@ mod tests {
             .position(|e| e.depth > c.d0 && e.hole_fraction > STOP_HOLE_FRACTION)
             .unwrap_or(c.scan.len() - 1);
         assert_eq!(broken + 1, c.scan.len(), "{c:?}");
+        // Here the holes multiply by d0: the scan stops there at the latest, after two
+        // broken-up scales, the second with the holes grown by STOP_HOLE_GROWTH.
+        let n = c.scan.len();
+        assert!(c.scan[n - 1].depth <= c.d0, "{c:?}");
+        let (a, b) = (&c.scan[n - 2], &c.scan[n - 1]);
+        assert!(a.hole_fraction > STOP_HOLE_FRACTION, "{c:?}");
+        assert!(
+            b.hole_fraction >= STOP_HOLE_GROWTH * a.hole_fraction,
+            "{c:?}"
+        );
+    }
+
+    #[test]
+    fn holes_that_do_not_multiply_do_not_stop_the_scan_below_d0() {
+        let e = |holes: f64| ScanEntry {
+            depth: 10,
+            min_points: 1,
+            segments: 1,
+            large_segments: 1,
+            hole_fraction: holes,
+            signal_points: 100.0,
+        };
+        // A spiral's merged turns: many holes, about as many at the next scale.
+        assert!(!broken_up(-3, &e(0.118), Some(&e(0.115))));
+        // Sampling holes multiplying with the cells.
+        assert!(broken_up(-1, &e(0.195), Some(&e(0.119))));
+        // Not broken up at the scale before: go on.
+        assert!(!broken_up(-1, &e(0.2), Some(&e(0.05))));
+        // Finer than d0 the first broken-up scale stops the scan.
+        assert!(broken_up(1, &e(0.12), Some(&e(0.01))));
+        assert!(!broken_up(1, &e(0.05), None));
     }
 
     #[test]

@@ -266,10 +266,14 @@ pub(crate) fn build_counts_many(
                     (j0 * g.nx, vec![0u32; (j1 + 1 - j0) * g.nx])
                 })
                 .collect();
-            for &p in part {
+            // Block by block, each grid over the whole block (the block stays in the cache,
+            // and the inner loop keeps one grid's constants in registers).
+            for block in part.chunks(COUNT_BLOCK) {
                 for (g, (offset, w)) in ok.iter().zip(windows.iter_mut()) {
-                    let (i, j) = g.cell_of(p);
-                    w[g.index(i, j) - *offset] += 1;
+                    for &p in block {
+                        let (i, j) = g.cell_of(p);
+                        w[g.index(i, j) - *offset] += 1;
+                    }
                 }
             }
             windows
@@ -290,6 +294,9 @@ pub(crate) fn build_counts_many(
     }
     grids
 }
+
+/// Points per block of [`build_counts_many`]'s counting loop (16 KiB).
+const COUNT_BLOCK: usize = 1024;
 
 /// Fewer points than this are counted by one thread in [`build_counts_many`].
 const PAR_COUNT_MIN_POINTS: usize = 1 << 16;
