@@ -298,6 +298,11 @@ fn reconstruct(a: ReconstructArgs) -> Result<()> {
             formats::write_layers(&[Layer::planar(&rec.curves)], format, p)?;
         }
     }
+    // The process ends after this command: the kernel takes the memory back at exit, faster
+    // than freeing the stage outputs and the points array by array (0.02–0.03 s of serial
+    // tail at 4M points).
+    std::mem::forget(rec);
+    std::mem::forget(pts);
     Ok(())
 }
 

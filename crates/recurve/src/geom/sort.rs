@@ -21,7 +21,7 @@ pub(crate) fn counting_sort<T, O>(
 ) -> (Vec<usize>, Vec<O>)
 where
     T: Sync,
-    O: Copy + Default + Send,
+    O: Copy + Default + Send + Sync,
 {
     let chunk = items.len().div_ceil(parts.max(1)).max(1);
     let counts: Vec<Vec<usize>> = items
@@ -38,7 +38,7 @@ where
     for k in 0..keys {
         start[k + 1] = start[k] + counts.iter().map(|n| n[k]).sum::<usize>();
     }
-    let mut sorted = vec![O::default(); items.len()];
+    let mut sorted = par_filled(items.len(), O::default());
     let mut slices: Vec<Vec<&mut [O]>> = (0..counts.len())
         .map(|_| Vec::with_capacity(keys))
         .collect();
@@ -65,6 +65,26 @@ where
     (start, sorted)
 }
 
+/// `vec![value; n]`, written in parallel when large. `vec!` writes every element from one
+/// thread (only all-zero primitives get zeroed pages from the allocator), and for the point
+/// arrays of a few million points that write, with its page faults, was a serial stretch
+/// of 0.03 s in the middle of parallel passes (4M points, two threads).
+pub(crate) fn par_filled<O: Copy + Send + Sync>(n: usize, value: O) -> Vec<O> {
+    if n < PAR_FILL_MIN {
+        return vec![value; n];
+    }
+    let mut out = Vec::new();
+    (0..n)
+        .into_par_iter()
+        .with_min_len(PAR_FILL_MIN)
+        .map(|_| value)
+        .collect_into_vec(&mut out);
+    out
+}
+
+/// [`par_filled`] writes at least this many elements per task.
+const PAR_FILL_MIN: usize = 1 << 16;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -84,5 +104,12 @@ mod tests {
             assert!(a < b || (a == b && w[0] < w[1]));
         }
         assert_eq!(start1[13], 1000);
+    }
+
+    #[test]
+    fn par_filled_equals_vec() {
+        for n in [0, 5, PAR_FILL_MIN, 3 * PAR_FILL_MIN + 7] {
+            assert_eq!(par_filled(n, 7u32), vec![7u32; n]);
+        }
     }
 }

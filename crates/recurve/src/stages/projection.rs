@@ -433,7 +433,7 @@ impl<'a> PointIndex<'a> {
             })
             .collect();
         let total = (0..grid.nx * grid.ny).map(kept).sum();
-        let mut sorted = vec![Point::ZERO; total];
+        let mut sorted = crate::geom::sort::par_filled(total, Point::ZERO);
         let mut parts = Vec::with_capacity(bands.len());
         let mut rest = sorted.as_mut_slice();
         for (k, &(_, offset)) in bands.iter().enumerate() {
@@ -486,7 +486,7 @@ impl<'a> PointIndex<'a> {
                 cells
             })
             .collect();
-        let mut slot = vec![u32::MAX; grid.nx * grid.ny];
+        let mut slot = crate::geom::sort::par_filled(grid.nx * grid.ny, u32::MAX);
         let mut cells = Vec::with_capacity(band_aggregates.iter().map(Vec::len).sum());
         for (c, a) in band_aggregates.into_iter().flatten() {
             slot[c] = cells.len() as u32;
