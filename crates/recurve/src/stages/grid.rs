@@ -219,10 +219,9 @@ pub(crate) fn build_counts(
 /// depths, and a pass was bound by reading the points, not by binning them: measured on the
 /// 4M-point glyph (one thread, CPU time), nine depths 0.33 s in nine passes, 0.12 s in one.
 ///
-/// The points are cut into one part per thread; a part counts into grids covering only the
-/// rows its points reach (on spatially sorted points a band of the grid), which are then added
-/// up: integer counts, so the same for any thread count. Entry `k` of the result is the grid
-/// of `depths[k]`, or its error.
+/// The grids are dealt out to the threads, each counting all the points into its own grids:
+/// the same counts for any thread count. Entry `k` of the result is the grid of `depths[k]`,
+/// or its error.
 pub(crate) fn build_counts_many(
     points: &[Point],
     extent: Point,
@@ -233,65 +232,37 @@ pub(crate) fn build_counts_many(
         .iter()
         .map(|&d| empty(extent, d, max_cells))
         .collect();
-    let ok: Vec<&OccupancyGrid> = grids.iter().filter_map(|g| g.as_ref().ok()).collect();
-    if ok.is_empty() || points.is_empty() {
+    let ok = grids.iter().filter(|g| g.is_ok()).count();
+    if ok == 0 || points.is_empty() {
         return grids;
     }
-    let parts = if points.len() >= PAR_COUNT_MIN_POINTS {
-        rayon::current_num_threads().max(1)
+    // The grids are dealt out to the threads (interleaved: finer grids cost more cache
+    // misses), and each thread counts all points into its own grids' final arrays. Counting
+    // the points in parts instead (each part every grid) needed a window per part and grid
+    // and a serial merge of them: 0.03 s of one thread at 4M points, and freeing the windows
+    // while the other thread ran cost more (every freed mapping interrupts it).
+    let threads = if points.len() >= PAR_COUNT_MIN_POINTS {
+        rayon::current_num_threads().clamp(1, ok)
     } else {
         1
     };
-    let counted: Vec<Vec<(usize, Vec<u32>)>> = points
-        .par_chunks(points.len().div_ceil(parts))
-        .map(|part| {
-            // Cells of the first and last rows the part reaches, per grid (`cell_of` is
-            // monotonic in y).
-            let (ylo, yhi) = part
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-                    (a.min(p.y), b.max(p.y))
-                });
-            let mut windows: Vec<(usize, Vec<u32>)> = ok
-                .iter()
-                .map(|g| {
-                    let (j0, j1) = if parts == 1 {
-                        (0, g.ny - 1)
-                    } else {
-                        (
-                            g.cell_of(Point::new(0.0, ylo)).1,
-                            g.cell_of(Point::new(0.0, yhi)).1,
-                        )
-                    };
-                    (j0 * g.nx, vec![0u32; (j1 + 1 - j0) * g.nx])
-                })
-                .collect();
-            // Block by block, each grid over the whole block (the block stays in the cache,
-            // and the inner loop keeps one grid's constants in registers).
-            for block in part.chunks(COUNT_BLOCK) {
-                for (g, (offset, w)) in ok.iter().zip(windows.iter_mut()) {
-                    for &p in block {
-                        let (i, j) = g.cell_of(p);
-                        w[g.index(i, j) - *offset] += 1;
-                    }
+    let mut groups: Vec<Vec<&mut OccupancyGrid>> = (0..threads).map(|_| Vec::new()).collect();
+    for (k, g) in grids.iter_mut().filter_map(|g| g.as_mut().ok()).enumerate() {
+        groups[k % threads].push(g);
+    }
+    groups.into_par_iter().for_each(|mut group| {
+        // Block by block, each grid over the whole block (the block stays in the cache, and
+        // the inner loop keeps one grid's constants in registers).
+        for block in points.chunks(COUNT_BLOCK) {
+            for g in group.iter_mut() {
+                for &p in block {
+                    let (i, j) = g.cell_of(p);
+                    let c = g.index(i, j);
+                    g.counts[c] += 1;
                 }
             }
-            windows
-        })
-        .collect();
-    let mut grids_ok = grids.iter_mut().filter_map(|g| g.as_mut().ok());
-    let mut sums: Vec<&mut OccupancyGrid> = grids_ok.by_ref().collect();
-    for windows in counted {
-        for (g, (offset, w)) in sums.iter_mut().zip(windows) {
-            if w.len() == g.counts.len() {
-                g.counts = w;
-                continue;
-            }
-            for (c, n) in g.counts[offset..offset + w.len()].iter_mut().zip(w) {
-                *c += n;
-            }
         }
-    }
+    });
     grids
 }
 
