@@ -693,6 +693,8 @@ fn link_ends(set: &CurveSet, radius: &[f64], h: f64, report: &mut CornerReport) 
 
 /// Tracing an end stops when fewer input points than this lie ahead of the step in its disc.
 const MARCH_MIN_AHEAD: usize = 2;
+/// Where the march's disc holds too few points, it looks again this many times as wide.
+const MARCH_SPARSE_GROWTH: f64 = 2.0;
 
 /// Closes an open curve whose two free ends face each other across a gap of at most
 /// `max(8h, 4r)` when the curve is at least ten times longer than the gap: a closed curve cut
@@ -818,7 +820,10 @@ pub fn refine(
 /// of the forks) is cut off, and the curve is traced on from the cut: steps of ½ cell along the
 /// tangent, each re-centred on the input points of a disc of radius `max(r, 1.5h)` across the
 /// curve, the tangent turned towards each step, until fewer than [`MARCH_MIN_AHEAD`] points
-/// lie ahead (at most `4·reach`), and, where the points lie close to the line, a last step
+/// lie ahead (at most `4·reach`; where the disc holds too few, a disc twice as wide is taken
+/// if its points lie along the line, so that the march crosses sparse stretches: a Hershey A
+/// sampled with 10× varying density got its sparse apex back, 0.0310 → 0.0243 of the
+/// diagonal, nothing else changed on the shared cases), and, where the points lie close to the line, a last step
 /// along the tangent of twice the mean projection of the points still ahead in the disc.
 fn extend_ends(
     set: &mut CurveSet,
@@ -875,17 +880,34 @@ fn extend_ends(
             for _ in 0..max_steps {
                 let q0 = p + t * step;
                 let nrm = t.perp();
-                let (mut sum, mut cnt, mut ahead) = (0.0, 0usize, 0usize);
-                index.for_each_near(q0, rho, |x| {
-                    let d = x - q0;
-                    sum += d.dot(nrm);
-                    cnt += 1;
-                    if d.dot(t) > 0.0 {
-                        ahead += 1;
-                    }
-                });
+                let disc = |rho: f64| {
+                    let (mut sum, mut sum2, mut cnt, mut ahead) = (0.0, 0.0, 0usize, 0usize);
+                    index.for_each_near(q0, rho, |x| {
+                        let d = x - q0;
+                        sum += d.dot(nrm);
+                        sum2 += d.dot(nrm).powi(2);
+                        cnt += 1;
+                        if d.dot(t) > 0.0 {
+                            ahead += 1;
+                        }
+                    });
+                    (sum, sum2, cnt, ahead)
+                };
+                let (mut sum, _, mut cnt, ahead) = disc(rho);
                 if cnt < 3 || ahead < MARCH_MIN_AHEAD {
-                    break;
+                    // Sparse stretch: a disc of twice the radius, taken only when its points
+                    // lie along the line (lateral RMS under a third of its radius; points
+                    // spread evenly over a disc have half its radius: background).
+                    let wide = MARCH_SPARSE_GROWTH * rho;
+                    let (s, s2, c, a) = disc(wide);
+                    let along = c >= 3 && {
+                        let mean = s / c as f64;
+                        (s2 / c as f64 - mean * mean).max(0.0).sqrt() < wide / 3.0
+                    };
+                    if !along || a < MARCH_MIN_AHEAD {
+                        break;
+                    }
+                    (sum, cnt) = (s, c);
                 }
                 let q = q0 + nrm * (sum / cnt as f64);
                 let Some(t_new) = (q - p).normalized() else {
