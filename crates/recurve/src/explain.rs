@@ -126,6 +126,13 @@ impl Reconstruction {
                 e.bend
             )
         });
+        if self.interpolation.crust {
+            line(format!(
+                "  too few samples for the grid (its curves passed within a cell of under {:.0} % \
+                 of them): the curves join every sample to its neighbours (NN-crust)",
+                100.0 * crate::stages::interpolate::CRUST_MIN_COVERED
+            ));
+        }
         if let Some(r) = &self.stats.ridge {
             line(format!(
                 "  ridge split: the noise spans {:.1} cells, so a second pass emptied {} cells \
@@ -135,12 +142,22 @@ impl Reconstruction {
             ));
         }
         let closed = self.curves.iter().filter(|c| c.closed).count();
-        line(format!(
-            "result: {} curves ({closed} closed); {} points ({:.1} %) discarded as outliers",
-            self.curves.len(),
-            self.stats.outlier_points,
-            100.0 * self.stats.outlier_points as f64 / self.stats.input_points.max(1) as f64
-        ));
+        line(if self.interpolation.crust {
+            format!(
+                "result: {} curves ({closed} closed) through all {} points (the grid stages had \
+                 discarded {})",
+                self.curves.len(),
+                self.stats.input_points,
+                self.stats.outlier_points
+            )
+        } else {
+            format!(
+                "result: {} curves ({closed} closed); {} points ({:.1} %) discarded as outliers",
+                self.curves.len(),
+                self.stats.outlier_points,
+                100.0 * self.stats.outlier_points as f64 / self.stats.input_points.max(1) as f64
+            )
+        });
         s
     }
 }

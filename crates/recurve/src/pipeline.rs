@@ -574,6 +574,15 @@ impl Pipeline {
         } else {
             (refined_curves.clone(), Default::default())
         };
+        let (mut final_curves, mut interpolation) = (final_curves, interpolation);
+        if p.interpolate_clean {
+            interpolation.crust = interpolate::sparse_fallback(
+                &mut final_curves,
+                &normalized.points,
+                grid.h,
+                estimates.expected_outliers,
+            );
+        }
         lap(&mut t.interpolate);
 
         let curves = to_output(&final_curves, &normalized);

@@ -62,6 +62,10 @@ pub struct InterpolationReport {
     pub applied: bool,
     /// Points assigned to curves.
     pub points_used: usize,
+    /// `true` when the samples were too few for the grid and the curves are their NN-crust
+    /// (see [`sparse_fallback`]).
+    #[serde(default)]
+    pub crust: bool,
 }
 
 /// A sample farther than this many cells from the chord of its neighbours in curve order
@@ -252,6 +256,71 @@ fn sharpen(items: &mut Vec<(f64, Point)>, closed: bool) {
     }
     for (offset, (at, item)) in insert.into_iter().enumerate() {
         items.insert(at + offset, item);
+    }
+}
+
+/// Inputs of at most this many points are checked by [`sparse_fallback`].
+pub const CRUST_MAX_POINTS: usize = 1000;
+/// ... and of at least this many: three or four points fit a triangle, a polyline or a
+/// quadrilateral equally well, and are left without a curve.
+pub const CRUST_MIN_POINTS: usize = 5;
+/// [`sparse_fallback`] takes the crust when the grid's curves pass within a cell of less than
+/// this fraction of the points.
+pub const CRUST_MIN_COVERED: f64 = 0.75;
+/// ... and the data hold fewer expected outliers than this fraction of the points.
+pub const CRUST_MAX_OUTLIERS: f64 = 0.05;
+
+/// The grid's curves `set`, or the NN-crust of all `points` ([`super::crust`]) when the grid
+/// could not represent them: few points ([`CRUST_MIN_POINTS`] to [`CRUST_MAX_POINTS`]), hardly any outliers
+/// expected (`expected_outliers` under [`CRUST_MAX_OUTLIERS`] of them), and the curves
+/// passing within a cell of fewer than [`CRUST_MIN_COVERED`] of the points, while the crust
+/// passes through all of them as curves (no sample with more than two edges). Returns
+/// whether the crust was taken.
+///
+/// A dozen samples of a curve leave the grid 4–6 cells per side and the band in pieces:
+/// a noise-free 8-point square came out as a tiny loop with 5 of its 8 points discarded as
+/// outliers; 10- and 12-point ellipses at 0.28–0.51 of the diagonal, now at the polygon's
+/// chord error.
+pub fn sparse_fallback(
+    set: &mut CurveSet,
+    points: &[Point],
+    h: f64,
+    expected_outliers: f64,
+) -> bool {
+    let n = points.len();
+    if !(CRUST_MIN_POINTS..=CRUST_MAX_POINTS).contains(&n)
+        || expected_outliers >= CRUST_MAX_OUTLIERS * n as f64
+    {
+        return false;
+    }
+    // O(points · edges), for at most CRUST_MAX_POINTS points.
+    let edges: Vec<(Point, Point)> = set
+        .curves
+        .iter()
+        .flat_map(|c| {
+            let k = c.verts.len();
+            let m = if c.closed { k } else { k.saturating_sub(1) };
+            (0..m).map(move |i| (c.verts[i], c.verts[(i + 1) % k]))
+        })
+        .map(|(a, b)| (set.vertices[a as usize], set.vertices[b as usize]))
+        .collect();
+    let covered = points
+        .iter()
+        .filter(|p| {
+            edges
+                .iter()
+                .any(|&(a, b)| p.dist2_to_segment(a, b) <= h * h)
+        })
+        .count();
+    if covered as f64 >= CRUST_MIN_COVERED * n as f64 {
+        return false;
+    }
+    match super::crust::nn_crust(points) {
+        Some(c) => {
+            *set = c;
+            true
+        }
+        None => false,
     }
 }
 
@@ -496,6 +565,50 @@ mod tests {
         // A clean ellipse: nothing but samples.
         let (rec, pts) = run(0.0, 300);
         assert_eq!(rec.curves[0].points.len(), pts.len());
+    }
+
+    #[test]
+    fn samples_too_few_for_the_grid_are_joined_by_their_crust() {
+        // 8 points of a square and 10 of an ellipse: before the fallback the square came
+        // out as a tiny loop (5 points discarded) and the ellipse as two pieces (0.28).
+        let square: Vec<Point> = [
+            (0, 0),
+            (1, 0),
+            (2, 0),
+            (2, 1),
+            (2, 2),
+            (1, 2),
+            (0, 2),
+            (0, 1),
+        ]
+        .iter()
+        .map(|&(x, y)| Point::new(x as f64, y as f64))
+        .collect();
+        let ellipse = synth::generate(&SynthParams {
+            n: 10,
+            noise: 0.0,
+            seed: 1,
+            ..SynthParams::new(Shape::Ellipse)
+        })
+        .unwrap()
+        .points;
+        for pts in [square, ellipse] {
+            let rec = Pipeline::new(Params::default()).run(&pts).unwrap();
+            rec.validate().unwrap();
+            assert!(rec.interpolation.crust, "{:?}", rec.interpolation);
+            assert_eq!(rec.curves.len(), 1);
+            let c = &rec.curves[0];
+            assert!(c.closed);
+            assert_eq!(c.points.len(), pts.len());
+            let scale = rec.params.unit.max(1.0);
+            for q in &c.points {
+                let d = pts.iter().map(|p| p.dist(*q)).fold(f64::INFINITY, f64::min);
+                assert!(d < 1e-9 * scale, "{q:?} is {d} from every sample");
+            }
+        }
+        // Enough samples for the grid: no fallback.
+        let (rec, _) = run(0.0, 300);
+        assert!(!rec.interpolation.crust);
     }
 
     #[test]

@@ -8,6 +8,7 @@ pub mod bridge;
 pub mod components;
 pub mod corners;
 pub mod crossing;
+pub mod crust;
 pub mod density;
 pub mod estimate;
 pub mod grid;
