@@ -128,8 +128,10 @@ impl Reconstruction {
         });
         if self.interpolation.crust {
             line(format!(
-                "  too few samples for the grid (its curves passed within a cell of under {:.0} % \
-                 of them): the curves join every sample to its neighbours (NN-crust)",
+                "  samples sparse for the grid (at least {} cells apart, or its curves within a \
+                 cell of under {:.0} % of them), and they form curves: each sample is joined \
+                 to its neighbours (NN-crust)",
+                crate::stages::projection::SPARSE_SPACING_CELLS,
                 100.0 * crate::stages::interpolate::CRUST_MIN_COVERED
             ));
         }

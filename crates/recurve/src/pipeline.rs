@@ -581,6 +581,7 @@ impl Pipeline {
                 &normalized.points,
                 grid.h,
                 estimates.expected_outliers,
+                estimates.spacing,
             );
         }
         lap(&mut t.interpolate);

@@ -271,21 +271,34 @@ pub const CRUST_MIN_COVERED: f64 = 0.75;
 pub const CRUST_MAX_OUTLIERS: f64 = 0.05;
 
 /// The grid's curves `set`, or the NN-crust of all `points` ([`super::crust`]) when the grid
-/// could not represent them: few points ([`CRUST_MIN_POINTS`] to [`CRUST_MAX_POINTS`]), hardly any outliers
-/// expected (`expected_outliers` under [`CRUST_MAX_OUTLIERS`] of them), and the curves
-/// passing within a cell of fewer than [`CRUST_MIN_COVERED`] of the points, while the crust
-/// passes through all of them as curves (no sample with more than two edges). Returns
-/// whether the crust was taken.
+/// cannot represent them. Returns whether the crust was taken. It is, for
+/// [`CRUST_MIN_POINTS`] to [`CRUST_MAX_POINTS`] points with hardly any outliers expected
+/// (`expected_outliers` under [`CRUST_MAX_OUTLIERS`] of them), when
+/// - the samples are sparse (median spacing at least
+///   [`SPARSE_SPACING_CELLS`](super::projection::SPARSE_SPACING_CELLS) of the cell `h`, the
+///   refit's notion of sparse), or the grid's curves pass within a cell of fewer than
+///   [`CRUST_MIN_COVERED`] of the points, and
+/// - the crust passes through all of them as curves (no sample with more than two edges; on
+///   noisy or cluttered points some sample gets three).
 ///
-/// A dozen samples of a curve leave the grid 4–6 cells per side and the band in pieces:
-/// a noise-free 8-point square came out as a tiny loop with 5 of its 8 points discarded as
-/// outliers; 10- and 12-point ellipses at 0.28–0.51 of the diagonal, now at the polygon's
-/// chord error.
+/// The crust's corners that fall between two samples are restored as in the interpolated
+/// polylines (`sharpen`).
+///
+/// A dozen samples of a curve leave the grid 4–6 cells per side and the band in pieces: a
+/// noise-free 8-point square came out as a tiny loop with 5 of its 8 points discarded as
+/// outliers; noise-free 10- and 12-point ellipses at 0.28–0.51 of the diagonal and 16- to
+/// 30-point rectangles at 0.08–0.17. Now the ellipses are at their polygons' chord error
+/// (0.022–0.035) and the rectangles of 16 points or more exact. On the shared cases the three
+/// sparse ellipses take the crust with the same scores; nothing else takes it. Sparse noisy
+/// ellipses (20–100 points, 0.5–2 % noise): 20 points at 1 % and 2 % noise 0.042 → 0.022 and
+/// 0.077 → 0.043, 50 points at 0.5 % 0.0119 → 0.0126, the others unchanged. Sparse stars
+/// are not helped: at their tips the crust gives a sample three edges.
 pub fn sparse_fallback(
     set: &mut CurveSet,
     points: &[Point],
     h: f64,
     expected_outliers: f64,
+    spacing: f64,
 ) -> bool {
     let n = points.len();
     if !(CRUST_MIN_POINTS..=CRUST_MAX_POINTS).contains(&n)
@@ -312,16 +325,34 @@ pub fn sparse_fallback(
                 .any(|&(a, b)| p.dist2_to_segment(a, b) <= h * h)
         })
         .count();
-    if covered as f64 >= CRUST_MIN_COVERED * n as f64 {
+    let sparse = spacing >= super::projection::SPARSE_SPACING_CELLS * h;
+    if !sparse && covered as f64 >= CRUST_MIN_COVERED * n as f64 {
         return false;
     }
-    match super::crust::nn_crust(points) {
-        Some(c) => {
-            *set = c;
-            true
-        }
-        None => false,
+    let Some(crust) = super::crust::nn_crust(points) else {
+        return false;
+    };
+    // The crust runs through the samples as the interpolated polylines do: the corners that
+    // fall between two of them are restored the same way (`sharpen`).
+    let mut vertices = Vec::with_capacity(crust.vertices.len());
+    let mut curves = Vec::with_capacity(crust.curves.len());
+    for c in &crust.curves {
+        let mut items: Vec<(f64, Point)> = c
+            .verts
+            .iter()
+            .map(|&v| (0.0, crust.vertices[v as usize]))
+            .collect();
+        sharpen(&mut items, c.closed);
+        let first = vertices.len() as u32;
+        vertices.extend(items.iter().map(|&(_, p)| p));
+        curves.push(CurveRef {
+            segment: c.segment,
+            verts: (first..vertices.len() as u32).collect(),
+            closed: c.closed,
+        });
     }
+    *set = CurveSet { vertices, curves };
+    true
 }
 
 /// Stage 10c: the curves of `set` through the kept samples when they are clean (module doc);
@@ -606,8 +637,27 @@ mod tests {
                 assert!(d < 1e-9 * scale, "{q:?} is {d} from every sample");
             }
         }
-        // Enough samples for the grid: no fallback.
-        let (rec, _) = run(0.0, 300);
+        // A 20-point rectangle: its corners, which no sample hits, restored on the crust.
+        let rect = synth::generate(&SynthParams {
+            n: 20,
+            noise: 0.0,
+            seed: 1,
+            ..SynthParams::new(Shape::Rectangle)
+        })
+        .unwrap();
+        let rec = Pipeline::new(Params::default()).run(&rect.points).unwrap();
+        assert!(rec.interpolation.crust, "{:?}", rec.interpolation);
+        let tol = 1e-9 * rec.params.unit.max(1.0);
+        for &k in &rect.corners {
+            let d = rec.curves[0]
+                .points
+                .iter()
+                .map(|p| p.dist(k))
+                .fold(f64::INFINITY, f64::min);
+            assert!(d < tol, "corner {k:?} is {d} from every vertex");
+        }
+        // Noisy samples: the crust gives some sample three edges, the grid's curves stay.
+        let (rec, _) = run(0.01, 800);
         assert!(!rec.interpolation.crust);
     }
 
