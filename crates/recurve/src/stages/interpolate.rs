@@ -565,6 +565,19 @@ mod tests {
         assert!(rec.interpolation.applied, "{:?}", rec.interpolation);
     }
 
+    /// Every corner is a vertex of the first curve, to rounding.
+    fn assert_corners_are_vertices(rec: &crate::Reconstruction, corners: &[Point]) {
+        let tol = 1e-9 * rec.params.unit.max(1.0);
+        for &k in corners {
+            let d = rec.curves[0]
+                .points
+                .iter()
+                .map(|p| p.dist(k))
+                .fold(f64::INFINITY, f64::min);
+            assert!(d < tol, "corner {k:?} is {d} from every vertex");
+        }
+    }
+
     #[test]
     fn clean_corners_between_samples_come_back_and_round_curves_stay_round() {
         // Noise-free rectangles and stars: every corner is a vertex again (none of the
@@ -583,15 +596,7 @@ mod tests {
             .unwrap();
             let rec = Pipeline::new(Params::default()).run(&case.points).unwrap();
             assert!(rec.interpolation.applied);
-            let tol = 1e-9 * rec.params.unit.max(1.0);
-            for &k in &case.corners {
-                let d = rec.curves[0]
-                    .points
-                    .iter()
-                    .map(|p| p.dist(k))
-                    .fold(f64::INFINITY, f64::min);
-                assert!(d < tol, "{shape:?}: corner {k:?} is {d} from every vertex");
-            }
+            assert_corners_are_vertices(&rec, &case.corners);
         }
         // A clean ellipse: nothing but samples.
         let (rec, pts) = run(0.0, 300);
@@ -647,15 +652,7 @@ mod tests {
         .unwrap();
         let rec = Pipeline::new(Params::default()).run(&rect.points).unwrap();
         assert!(rec.interpolation.crust, "{:?}", rec.interpolation);
-        let tol = 1e-9 * rec.params.unit.max(1.0);
-        for &k in &rect.corners {
-            let d = rec.curves[0]
-                .points
-                .iter()
-                .map(|p| p.dist(k))
-                .fold(f64::INFINITY, f64::min);
-            assert!(d < tol, "corner {k:?} is {d} from every vertex");
-        }
+        assert_corners_are_vertices(&rec, &rect.corners);
         // Noisy samples: the crust gives some sample three edges, the grid's curves stay.
         let (rec, _) = run(0.01, 800);
         assert!(!rec.interpolation.crust);
