@@ -205,13 +205,9 @@ pub(crate) fn build_counts(
     depth: usize,
     max_cells: usize,
 ) -> Result<OccupancyGrid> {
-    let mut grid = empty(extent, depth, max_cells)?;
-    for &p in points {
-        let (i, j) = grid.cell_of(p);
-        let c = grid.index(i, j);
-        grid.counts[c] += 1;
-    }
-    Ok(grid)
+    build_counts_many(points, extent, &[depth], max_cells)
+        .pop()
+        .unwrap_or_else(|| empty(extent, depth, max_cells))
 }
 
 /// [`build_counts`] for several depths in one pass over the points: each point is binned at

@@ -306,28 +306,26 @@ pub fn sparse_fallback(
     {
         return false;
     }
-    // O(points · edges), for at most CRUST_MAX_POINTS points.
-    let edges: Vec<(Point, Point)> = set
-        .curves
-        .iter()
-        .flat_map(|c| {
-            let k = c.verts.len();
-            let m = if c.closed { k } else { k.saturating_sub(1) };
-            (0..m).map(move |i| (c.verts[i], c.verts[(i + 1) % k]))
-        })
-        .map(|(a, b)| (set.vertices[a as usize], set.vertices[b as usize]))
-        .collect();
-    let covered = points
-        .iter()
-        .filter(|p| {
-            edges
-                .iter()
-                .any(|&(a, b)| p.dist2_to_segment(a, b) <= h * h)
-        })
-        .count();
     let sparse = spacing >= super::projection::SPARSE_SPACING_CELLS * h;
-    if !sparse && covered as f64 >= CRUST_MIN_COVERED * n as f64 {
-        return false;
+    if !sparse {
+        // O(points · edges), for at most CRUST_MAX_POINTS points.
+        let edges: Vec<(Point, Point)> = set
+            .curves
+            .iter()
+            .flat_map(CurveRef::edges)
+            .map(|(a, b)| (set.vertices[a as usize], set.vertices[b as usize]))
+            .collect();
+        let covered = points
+            .iter()
+            .filter(|p| {
+                edges
+                    .iter()
+                    .any(|&(a, b)| p.dist2_to_segment(a, b) <= h * h)
+            })
+            .count();
+        if covered as f64 >= CRUST_MIN_COVERED * n as f64 {
+            return false;
+        }
     }
     let Some(crust) = super::crust::nn_crust(points) else {
         return false;
@@ -395,11 +393,9 @@ pub fn interpolate(
     let mut samples: Vec<(Point, u32, f64)> = Vec::new();
     for (ci, c) in set.curves.iter().enumerate() {
         let n = c.verts.len();
-        let edges = if c.closed { n } else { n.saturating_sub(1) };
         let mut t = 0.0;
-        for k in 0..edges {
-            let a = set.vertices[c.verts[k] as usize];
-            let b = set.vertices[c.verts[(k + 1) % n] as usize];
+        for (a, b) in c.edges() {
+            let (a, b) = (set.vertices[a as usize], set.vertices[b as usize]);
             let len = a.dist(b);
             let m = (len / (0.25 * h)).ceil().max(1.0) as usize;
             for s in 0..m {

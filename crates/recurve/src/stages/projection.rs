@@ -56,6 +56,16 @@ pub struct CurveRef {
     pub closed: bool,
 }
 
+impl CurveRef {
+    /// The curve's edges as pairs of vertex indices, in order (a closed curve's last edge
+    /// back to its first vertex included).
+    pub fn edges(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        let n = self.verts.len();
+        let m = if self.closed { n } else { n.saturating_sub(1) };
+        (0..m).map(move |k| (self.verts[k], self.verts[(k + 1) % n]))
+    }
+}
+
 impl CurveSet {
     /// Length of the open polyline through the vertices `verts` (indices into
     /// [`CurveSet::vertices`]).
@@ -69,13 +79,9 @@ impl CurveSet {
     /// Number of curve edges incident to each vertex.
     pub fn incidence(&self) -> Vec<u32> {
         let mut inc = vec![0u32; self.vertices.len()];
-        for c in &self.curves {
-            let n = c.verts.len();
-            let m = if c.closed { n } else { n.saturating_sub(1) };
-            for k in 0..m {
-                inc[c.verts[k] as usize] += 1;
-                inc[c.verts[(k + 1) % n] as usize] += 1;
-            }
+        for (a, b) in self.curves.iter().flat_map(CurveRef::edges) {
+            inc[a as usize] += 1;
+            inc[b as usize] += 1;
         }
         inc
     }
