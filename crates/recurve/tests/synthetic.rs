@@ -217,13 +217,66 @@ fn synthetic_run(
 }
 
 /// [`synthetic_run`] with Stage 10b's refitted arms on or off and the ridge split of Stage 2c
-/// on or off: Hausdorff distance, mean corner error and corners restored.
+/// on or off: Hausdorff distance, mean corner error and corners restored. The corners between
+/// pieces (`stages::pieces`, added later) are off in both runs: they take the corners the
+/// vertex arms leave, and would blur what these tests measure.
 fn refit_run(shape: Shape, noise: f64, seed: u64, refit: bool, ridge: bool) -> (f64, f64, usize) {
     let r = synthetic_run(shape, noise, seed, |p| {
         p.corners.refit_arms = refit;
+        p.corners.piece_corners = false;
         p.ridge.enabled = ridge;
     });
     (r.hausdorff, r.corner_err, r.corners)
+}
+
+#[test]
+fn corners_between_pieces_come_back_on_gears_and_smooth_curves_get_none() {
+    // Stage 10b's corners between straight pieces of the points (`stages::pieces`): on a
+    // 1 %-noise 12-tooth gear, whose corners are closer together than the vertex arms'
+    // window, corners must be restored and come closer (mean corner error), the Hausdorff
+    // distance must not grow; on noisy ellipses and sines no corner may appear. Measured
+    // when written (sums over 3 seeds): corners 0 → 16, corner error 0.0265 → 0.0246,
+    // Hausdorff 0.0402 → 0.0402.
+    let run = |shape: Shape, noise: f64, seed: u64, on: bool| {
+        synthetic_run(shape, noise, seed, |p| p.corners.piece_corners = on)
+    };
+    let (mut h_on, mut h_off, mut e_on, mut e_off, mut c_on, mut c_off) =
+        (0.0, 0.0, 0.0, 0.0, 0, 0);
+    for seed in 1..=3 {
+        let on = run(Shape::Gear, 0.01, seed, true);
+        let off = run(Shape::Gear, 0.01, seed, false);
+        h_on += on.hausdorff;
+        h_off += off.hausdorff;
+        e_on += on.corner_err;
+        e_off += off.corner_err;
+        c_on += on.corners;
+        c_off += off.corners;
+    }
+    assert!(
+        c_on >= c_off + 10,
+        "gear corners {c_on} with pieces, {c_off} without"
+    );
+    assert!(
+        e_on < e_off,
+        "gear corner error {e_on:.4} with pieces, {e_off:.4} without"
+    );
+    assert!(
+        h_on <= h_off * 1.02,
+        "gear Hausdorff {h_on:.4} with pieces, {h_off:.4} without"
+    );
+    for shape in [Shape::Ellipse, Shape::Sine] {
+        for noise in [0.01, 0.02] {
+            for seed in 1..=3 {
+                let on = run(shape.clone(), noise, seed, true);
+                let off = run(shape.clone(), noise, seed, false);
+                assert_eq!(
+                    on.corners, off.corners,
+                    "{shape:?} noise {noise} seed {seed}: corners {} vs {}",
+                    on.corners, off.corners
+                );
+            }
+        }
+    }
 }
 
 #[test]

@@ -26,6 +26,13 @@
 //! intersection. `ε = max(2h, 1.5·r)` and `L = ε + max(3h, 2·r)`, with `r` the inscribed
 //! radius at the vertex and `h` the cell side.
 //!
+//! **Corners between pieces.** Where corners follow each other closer than the window `L`
+//! (gear teeth, a bar's end, short glyph strokes), the scale test fails at every vertex. The
+//! points along each curve are then also split into straight pieces (see
+//! [`crate::stages::pieces`]), and the corners between consecutive pieces that no vertex-arm
+//! corner already took are tested like the others, with the pieces as arms, plus the evidence
+//! for a corner against a smooth bend ([`PIECE_CORNER_EVIDENCE`]).
+//!
 //! **Spurs (off by default).** Open curves from a junction to a free end shorter than
 //! `ξ + 2r(J)` can be removed first: medial-axis branches towards the corners of a wide band
 //! that pruning kept. Curves left meeting end to end are joined. Measured worse overall (see
@@ -62,6 +69,7 @@
 use rayon::prelude::*;
 
 use crate::geom::Point;
+use crate::stages::pieces;
 use crate::stages::projection::CurveSet;
 pub use crate::stages::projection::PointIndex;
 
@@ -107,6 +115,10 @@ pub struct CornerParams {
     /// "spur" is often the tip of a real sharp notch, and removing it raised the Hausdorff
     /// distance there and on two outlier cases (outlier-case median 0.042 → 0.055).
     pub drop_spurs: bool,
+    /// Also look for corners between straight pieces of the points (see
+    /// [`crate::stages::pieces`]) where the vertex arms found none. Default `true`.
+    #[serde(default = "yes")]
+    pub piece_corners: bool,
 }
 
 /// `true`, the serde default of fields added after a format was published.
@@ -131,6 +143,7 @@ impl Default for CornerParams {
             join_crossings: true,
             drop_links: true,
             drop_spurs: false,
+            piece_corners: true,
         }
     }
 }
@@ -154,6 +167,10 @@ pub struct CornerReport {
     pub links_dropped: usize,
     /// Short spurs removed.
     pub spurs_dropped: usize,
+    /// Of [`corners`](Self::corners), those found between straight pieces of the points (see
+    /// [`crate::stages::pieces`]).
+    #[serde(default)]
+    pub piece_corners: usize,
 }
 
 /// Radius, in cells, of the discs of the apex density test (or twice the better model's RMS
@@ -187,6 +204,30 @@ type Accepted = (usize, Point, Point, Point, f64, f64);
 
 /// Smallest number of vertices a parallel task takes.
 const PAR_MIN_LEN: usize = 64;
+
+/// Evidence (in units of the noise variance: twice a log-likelihood ratio, see
+/// [`pieces::corner_evidence`]) that decides a corner between pieces: it must beat a smooth
+/// cubic by more than this, and the best fillet must not beat it by this much. 10 is "very
+/// strong" on the scale of Kass & Raftery (1995). Measured on the shared cases and on
+/// synthetic shapes (8 shapes × 3 noise levels × 3 seeds, with and without outliers): `ln n`
+/// against the cubic (the BIC's 4–6 here) let through corners on 2 %-noise ellipses, and
+/// without the fillet test the crests of 1 %- and 2 %-noise sines became corners (evidence
+/// 22 and 82 against the cubic, 17 for a fillet); the 1 %-noise 12-tooth gear's accepted
+/// corners have 10–37 against the cubic and at most 2 for a fillet.
+pub const PIECE_CORNER_EVIDENCE: f64 = 10.0;
+
+/// Smallest evidence per point for a corner between pieces against the smooth cubic (see
+/// [`PIECE_CORNER_EVIDENCE`]): the cubic's RMS misfit must reach about a third of the noise
+/// width. The total evidence grows with the number of points for any bend a corner
+/// approximates to within the noise; with many points, the ends of a 2 %-noise ellipse and a
+/// 1 %-noise sine's crest passed (14–18 from 220–320 points: 0.04–0.08 per point, and no
+/// fillet fitting better by more than 3), while the accepted corners of the 1 %-noise gear
+/// have 0.12–0.21 per point (one has 0.06). Chosen from those measurements.
+pub const PIECE_CORNER_EFFECT: f64 = 0.1;
+
+/// At most about this many points are binned for [`pieces::fit`] (every `k`-th point of
+/// each cell beyond it).
+const PIECES_MAX_POINTS: usize = 50_000;
 
 /// Total-least-squares line through `pts`: (centroid, unit direction), or `None`.
 fn fit_line(pts: &[Point]) -> Option<(Point, Point)> {
@@ -1230,21 +1271,9 @@ fn restore(
     let cand: Vec<Option<Candidate>> = found.iter().map(|c| c.map(|c| c.1)).collect();
     // Local maxima of the angle within ±eps, each tested against the points (read-only, in
     // parallel; collected in order). None: not a local maximum; Some(None): rejected.
-    let test = |k: usize| -> Option<Option<Accepted>> {
-        let (x, eps, len, arm_a, arm_b) = cand[k]?;
-        let mut is_max = true;
-        let mut o = 1isize;
-        while (o as usize) < n && arc(k, o) <= eps {
-            for kk in [at(k as isize + o), at(k as isize - o)] {
-                if angle[kk] > angle[k] || (angle[kk] == angle[k] && kk < k) {
-                    is_max = false;
-                }
-            }
-            o += 1;
-        }
-        if !is_max {
-            return None;
-        }
+    // Model test on the input points near a corner at vertex k with apex x (see `passes`
+    // below); `None` when the curve is too short for the window.
+    let model_test = |k: usize, x: Point, eps: f64, len: f64, arm_a: Point, arm_b: Point| -> bool {
         // Model test on the input points near the corner: the local curve over ±len, in order.
         let reach = |sign: isize| {
             let mut o = 0isize;
@@ -1255,7 +1284,7 @@ fn restore(
         };
         let (back, fwd) = (reach(-1), reach(1));
         if closed && back + fwd + 1 > n as isize {
-            return None;
+            return false;
         }
         let ordered: Vec<Point> = (-back..=fwd)
             .map(|o| pos[verts[at(k as isize + o)] as usize])
@@ -1332,6 +1361,25 @@ fn restore(
             let near_apex = cx >= APEX_DENSITY * 0.5 * (ca + cb);
             !(m < 5 || e_corner >= MODEL_GAIN * e_curve || !near_apex)
         };
+        passes(x, arm_a, arm_b)
+    };
+    let test = |k: usize| -> Option<Option<Accepted>> {
+        let (x, eps, len, arm_a, arm_b) = cand[k]?;
+        let passes =
+            |x: Point, arm_a: Point, arm_b: Point| model_test(k, x, eps, len, arm_a, arm_b);
+        let mut is_max = true;
+        let mut o = 1isize;
+        while (o as usize) < n && arc(k, o) <= eps {
+            for kk in [at(k as isize + o), at(k as isize - o)] {
+                if angle[kk] > angle[k] || (angle[kk] == angle[k] && kk < k) {
+                    is_max = false;
+                }
+            }
+            o += 1;
+        }
+        if !is_max {
+            return None;
+        }
         if passes(x, arm_a, arm_b) {
             // Accepted, but with its apex off the points: the refitted corner, unless its
             // counts refute its apex (it replaces a corner kept anyway, see `apex_on_points`).
@@ -1360,6 +1408,15 @@ fn restore(
         .map(test)
         .collect();
     let mut remove = vec![false; n];
+    // An accepted corner at vertex k replaces the vertices within `eps` of it.
+    let mark_removed = |remove: &mut [bool], k: usize, eps: f64| {
+        let mut o = 1isize;
+        while (o as usize) < n && arc(k, o) < eps {
+            remove[at(k as isize + o)] = true;
+            remove[at(k as isize - o)] = true;
+            o += 1;
+        }
+    };
     let mut replace: Vec<Accepted> = Vec::new();
     for t in tested.into_iter().flatten() {
         let Some((k, x, arm_a, arm_b, eps, len)) = t else {
@@ -1367,13 +1424,77 @@ fn restore(
             continue;
         };
         report.corners += 1;
-        let mut o = 1isize;
-        while (o as usize) < n && arc(k, o) < eps {
-            remove[at(k as isize + o)] = true;
-            remove[at(k as isize - o)] = true;
-            o += 1;
-        }
+        mark_removed(&mut remove, k, eps);
         replace.push((k, x, arm_a, arm_b, eps, len));
+    }
+    // Corners between straight pieces of the points (see `stages::pieces`), where the
+    // vertex arms found none: corners closer together than the vertex arms' window.
+    if p.piece_corners {
+        if let Some(sigma) = noise.filter(|&s| s > 0.0) {
+            let sigma = sigma.max(0.5 * h);
+            let stride = index.len().div_ceil(PIECES_MAX_POINTS).max(1);
+            let band = ARM_BAND_SIGMAS * sigma;
+            let pieces = pieces::fit(pos, verts, closed, index, band, sigma, stride);
+            let fit_sigma = pieces.as_ref().map_or(sigma, |pc| pc.sigma);
+            let found = pieces.map_or_else(Vec::new, |pc| {
+                pieces::corners(pos, verts, closed, &pc.pieces, p.min_angle_deg.to_radians())
+            });
+            // Arc from vertex `a` forward to vertex `b` (wrapping on a closed curve).
+            let forward = |a: usize, b: usize| -> f64 {
+                if b >= a {
+                    s[b] - s[a]
+                } else if closed {
+                    total - s[a] + s[b]
+                } else {
+                    0.0
+                }
+            };
+            for c in found {
+                let k = c.vertex;
+                let v = verts[k] as usize;
+                if inc[v] >= 3 {
+                    continue;
+                }
+                let r = radius.get(v).copied().unwrap_or(h);
+                let eps0 = (2.0 * h).max(EPS_RADII * r);
+                let len0 = eps0 + (3.0 * h).max(2.0 * r);
+                let reach = forward(c.from, k).min(forward(k, c.to));
+                let eps = eps0.min(0.5 * reach);
+                let len = len0.min(0.5 * reach);
+                if !(len > 0.0) || c.apex.dist(pos[v]) > 2.0 * eps0 {
+                    continue;
+                }
+                if !closed && (s[k] < len || total - s[k] < len) {
+                    continue;
+                }
+                let taken = replace.iter().any(|a| {
+                    let d = forward(a.0, k).min(forward(k, a.0));
+                    d < eps.max(a.4)
+                });
+                if taken {
+                    continue;
+                }
+                // The tests of the vertex arms' corners (two lines fit the nearby points better
+                // than the curve; the apex lies on the points), and the evidence against a
+                // smooth bend (see `pieces::corner_evidence`).
+                let accepted = model_test(k, c.apex, eps, len, c.arm_a, c.arm_b)
+                    && apex_on_points(index, c.apex, c.arm_a, c.arm_b, noise, h, false)
+                    && pieces::corner_evidence(index, &c, 0.8 * reach, band, fit_sigma, stride)
+                        .is_some_and(|e| {
+                            e.against_smooth > PIECE_CORNER_EVIDENCE
+                                && e.against_smooth > PIECE_CORNER_EFFECT * e.points as f64
+                                && e.for_rounding < PIECE_CORNER_EVIDENCE
+                        });
+                if !accepted {
+                    report.rejected += 1;
+                    continue;
+                }
+                report.corners += 1;
+                report.piece_corners += 1;
+                mark_removed(&mut remove, k, eps);
+                replace.push((k, c.apex, c.arm_a, c.arm_b, eps, len));
+            }
+        }
     }
     for &(k, x, arm_a, arm_b, eps, len) in &replace {
         remove[k] = false;

@@ -17,6 +17,7 @@ pub mod medial_axis;
 pub mod normalize;
 pub mod normals;
 pub mod partition;
+pub mod pieces;
 pub mod projection;
 pub mod prune;
 pub mod ridge;

@@ -520,6 +520,16 @@ impl<'a> PointIndex<'a> {
         (i0, i1, j0, j1)
     }
 
+    /// Number of indexed points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether no point is indexed.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
     /// Calls `f` for every kept point strictly within `r` of `q`.
     pub fn for_each_near(&self, q: Point, r: f64, mut f: impl FnMut(Point)) {
         self.for_each_cell_near(q, r, |cell| cell.points().for_each(&mut f));
