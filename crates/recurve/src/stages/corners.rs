@@ -1477,15 +1477,24 @@ fn restore(
                 // The evidence against a smooth bend (see `pieces::corner_evidence`; on thinned
                 // points, so first), and the tests of the vertex arms' corners (the apex lies
                 // on the points; two lines fit the nearby points better than the curve).
-                let accepted =
-                    pieces::corner_evidence(index, &c, 0.8 * reach, band, fit_sigma, stride)
-                        .is_some_and(|e| {
-                            e.against_smooth > PIECE_CORNER_EVIDENCE
-                                && e.against_smooth > PIECE_CORNER_EFFECT * e.points as f64
-                                && e.for_rounding < PIECE_CORNER_EVIDENCE
-                        })
-                        && apex_on_points(index, c.apex, c.arm_a, c.arm_b, noise, h, false)
-                        && model_test(k, c.apex, eps, len, c.arm_a, c.arm_b);
+                let beats_smooth = |against: f64, points: usize| {
+                    against > PIECE_CORNER_EVIDENCE && against > PIECE_CORNER_EFFECT * points as f64
+                };
+                let evidence = pieces::corner_evidence(
+                    index,
+                    &c,
+                    0.8 * reach,
+                    band,
+                    fit_sigma,
+                    stride,
+                    beats_smooth,
+                );
+                let accepted = evidence.is_some_and(|e| {
+                    beats_smooth(e.against_smooth, e.points)
+                        && e.for_rounding.is_some_and(|r| r < PIECE_CORNER_EVIDENCE)
+                }) && apex_on_points(
+                    index, c.apex, c.arm_a, c.arm_b, noise, h, false,
+                ) && model_test(k, c.apex, eps, len, c.arm_a, c.arm_b);
                 if !accepted {
                     report.rejected += 1;
                     continue;

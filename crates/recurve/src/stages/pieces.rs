@@ -361,7 +361,8 @@ pub fn corners(
 ///   round at a radius the points resolve: a 2 %-noise sine's crest, whose straight flanks
 ///   beat any cubic over the arms' reach (evidence 82 against smooth), is a fillet.
 ///
-/// Both are likelihood-ratio statistics in units of `noise²`.
+/// Both are likelihood-ratio statistics in units of `noise²`. The second is measured only when
+/// `rounding_if(against_smooth, points)` holds.
 pub fn corner_evidence(
     index: &PointIndex,
     c: &PieceCorner,
@@ -369,6 +370,7 @@ pub fn corner_evidence(
     band: f64,
     noise: f64,
     stride: usize,
+    rounding_if: impl Fn(f64, usize) -> bool,
 ) -> Option<Evidence> {
     let (ua, ub) = (-c.dir_a, c.dir_b);
     let m = (ua + ub).normalized()?;
@@ -437,6 +439,15 @@ pub fn corner_evidence(
         smooth += dist(&k, x, y).powi(2).min(cap);
         corner += (r * r).min(cap);
     }
+    let n2 = noise * noise;
+    let against_smooth = (smooth - corner) / n2;
+    if !rounding_if(against_smooth, used.len()) {
+        return Some(Evidence {
+            against_smooth,
+            for_rounding: None,
+            points: used.len(),
+        });
+    }
     // Fillets: the same arms joined by a circular arc of radius ρ tangent to both (ρ = 0 is
     // the corner), ρ on a geometric grid up to where the tangent points reach `reach`.
     let sin_half = ub.dot(e).clamp(1e-6, 1.0); // sine of the half-angle between the arms
@@ -486,10 +497,9 @@ pub fn corner_evidence(
             rounded = rounded.min(fillet(rho, depth * j as f64 / FILLET_SHIFTS as f64));
         }
     }
-    let n2 = noise * noise;
     Some(Evidence {
-        against_smooth: (smooth - corner) / n2,
-        for_rounding: (corner - rounded) / n2,
+        against_smooth,
+        for_rounding: Some((corner - rounded) / n2),
         points: used.len(),
     })
 }
@@ -511,8 +521,9 @@ pub struct Evidence {
     /// the corner fits better.
     pub against_smooth: f64,
     /// The corner's squared distances minus the best fillet's (never negative): large where
-    /// the bend is round at a radius the points resolve.
-    pub for_rounding: f64,
+    /// the bend is round at a radius the points resolve. `None` where the caller's
+    /// `rounding_if` declined it (the fillets are the dear part).
+    pub for_rounding: Option<f64>,
     /// Points compared.
     pub points: usize,
 }
@@ -739,7 +750,7 @@ mod tests {
                 c.turn.to_degrees()
             );
             // The evidence for a corner is overwhelming here.
-            let ev = corner_evidence(&index, c, 0.15, 3.0 * sigma, sigma, 1).unwrap();
+            let ev = corner_evidence(&index, c, 0.15, 3.0 * sigma, sigma, 1, |_, _| true).unwrap();
             assert!(ev.against_smooth > 100.0 && ev.points > 500, "{ev:?}");
         }
     }
@@ -771,9 +782,9 @@ mod tests {
             from: 0,
             to: 0,
         };
-        let ev = corner_evidence(&index, &bend, 0.15, 3.0 * sigma, sigma, 1).unwrap();
+        let ev = corner_evidence(&index, &bend, 0.15, 3.0 * sigma, sigma, 1, |_, _| true).unwrap();
         assert!(ev.against_smooth < 0.0 && ev.points > 200, "{ev:?}");
-        assert!(ev.for_rounding > 10.0, "{ev:?}");
+        assert!(ev.for_rounding.unwrap() > 10.0, "{ev:?}");
     }
 
     #[test]
@@ -818,15 +829,15 @@ mod tests {
             let g = grid::build(pts, Point::new(1.0, 1.0), 60, 1 << 20).unwrap();
             let c = components::segment_with(&g, &Params::default(), 0.0);
             let index = PointIndex::new(pts, &g, &c);
-            corner_evidence(&index, &at, 0.25, 3.0 * sigma, sigma, 1).unwrap()
+            corner_evidence(&index, &at, 0.25, 3.0 * sigma, sigma, 1, |_, _| true).unwrap()
         };
         let sharp = evidence(&shape(0.0));
         let round = evidence(&shape(0.05));
         assert!(
-            sharp.for_rounding < 10.0 && sharp.against_smooth > 10.0,
+            sharp.for_rounding.unwrap() < 10.0 && sharp.against_smooth > 10.0,
             "{sharp:?}"
         );
-        assert!(round.for_rounding > 10.0, "{round:?}");
+        assert!(round.for_rounding.unwrap() > 10.0, "{round:?}");
     }
 
     /// Moments of points along the polyline `corners` (closed), `per_unit` per unit length,
