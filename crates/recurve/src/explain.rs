@@ -143,6 +143,13 @@ impl Reconstruction {
                 r.noise_cells, r.cells, r.points, p.all.ridge.threshold, r.radius
             ));
         }
+        if self.stats.corners_restored > 0 {
+            line(format!(
+                "  corners: {} restored, {} of them between straight pieces of the points (corners \
+                 closer together than the arms' window)",
+                self.stats.corners_restored, self.stats.piece_corners
+            ));
+        }
         let closed = self.curves.iter().filter(|c| c.closed).count();
         line(if self.interpolation.crust {
             format!(

@@ -132,6 +132,10 @@ pub struct Stats {
     pub empty_neighbourhoods: usize,
     /// Corners restored (Stage 10b).
     pub corners_restored: usize,
+    /// Of [`corners_restored`](Self::corners_restored), those found between straight pieces of
+    /// the points (see [`crate::stages::pieces`]).
+    #[serde(default)]
+    pub piece_corners: usize,
     /// Open ends extended (Stage 10b).
     pub ends_extended: usize,
     /// Noisy open ends moved back to where the sample counts put them (Stage 10b).
@@ -609,6 +613,7 @@ impl Pipeline {
             paths: paths.count(),
             empty_neighbourhoods: initial.empty_neighbourhoods,
             corners_restored: corner_report.corners,
+            piece_corners: corner_report.piece_corners,
             ends_extended: corner_report.ends_extended,
             ends_trimmed: corner_report.ends_trimmed,
             ends_linked: corner_report.ends_linked,
