@@ -33,6 +33,11 @@
 //! corner already took are tested like the others, with the pieces as arms, plus the evidence
 //! for a corner against a smooth bend ([`PIECE_CORNER_EVIDENCE`]).
 //!
+//! **Refining pass.** Every restored corner is then looked at once more (vertex arms only,
+//! candidates within `ε` of a restored apex, one per apex): with its arms straightened, the
+//! arms no longer run into the rounding, and the apex moves to where they meet
+//! ([`CornerParams::refine_pass`]).
+//!
 //! **Spurs (off by default).** Open curves from a junction to a free end shorter than
 //! `ξ + 2r(J)` can be removed first: medial-axis branches towards the corners of a wide band
 //! that pruning kept. Curves left meeting end to end are joined. Measured worse overall (see
@@ -119,6 +124,14 @@ pub struct CornerParams {
     /// [`crate::stages::pieces`]) where the vertex arms found none. Default `true`.
     #[serde(default = "yes")]
     pub piece_corners: bool,
+    /// Look once more at every restored corner, on the curve with its arms straightened, and
+    /// move its apex to where the vertex arms now meet. Default `true`: on the shared cases
+    /// the noise-free glyph R went 0.0019 → 0.0012 (its wedge corner's apex had stayed
+    /// 0.006 of the unit box off), corner recall 0.637 → 0.640; on 144 synthetic cases the
+    /// stars' mean recall went 0.317 → 0.417, one 2 %-noise spiral (wrong before) 0.124 →
+    /// 0.137.
+    #[serde(default = "yes")]
+    pub refine_pass: bool,
 }
 
 /// `true`, the serde default of fields added after a format was published.
@@ -144,6 +157,7 @@ impl Default for CornerParams {
             drop_links: true,
             drop_spurs: false,
             piece_corners: true,
+            refine_pass: true,
         }
     }
 }
@@ -835,7 +849,7 @@ pub fn refine(
         curves: Vec::with_capacity(work.curves.len()),
     };
     for c in &work.curves {
-        let verts = restore(
+        let (verts, apexes) = restore(
             &mut out.vertices,
             &c.verts,
             c.closed,
@@ -845,8 +859,29 @@ pub fn refine(
             h,
             noise,
             p,
+            None,
             &mut report,
         );
+        // The refining pass: with the arms straightened into each restored corner, the vertex
+        // arms no longer run into its rounding, and the apex moves to where they meet.
+        let verts = if p.refine_pass && !apexes.is_empty() {
+            restore(
+                &mut out.vertices,
+                &verts,
+                c.closed,
+                radius,
+                &inc,
+                index,
+                h,
+                noise,
+                p,
+                Some(&apexes),
+                &mut report,
+            )
+            .0
+        } else {
+            verts
+        };
         out.curves.push(crate::stages::projection::CurveRef {
             segment: c.segment,
             verts,
@@ -1141,11 +1176,12 @@ fn restore(
     h: f64,
     noise: Option<f64>,
     p: &CornerParams,
+    refine_near: Option<&[Point]>,
     report: &mut CornerReport,
-) -> Vec<u32> {
+) -> (Vec<u32>, Vec<Point>) {
     let n = verts.len();
     if n < 8 {
-        return verts.to_vec();
+        return (verts.to_vec(), Vec::new());
     }
     let at = |k: isize| -> usize {
         if closed {
@@ -1262,10 +1298,20 @@ fn restore(
         }
         Some((cos.clamp(-1.0, 1.0).acos(), (x, eps, len, la.0, lb.0)))
     };
+    // A refining pass needs the candidates within their `ε` of a restored apex only (the test
+    // below asks the same).
+    let near_apex = |k: usize| -> bool {
+        refine_near.is_none_or(|apexes| {
+            let v = verts[k] as usize;
+            let r = radius.get(v).copied().unwrap_or(h);
+            let eps = (2.0 * h).max(EPS_RADII * r);
+            apexes.iter().any(|a| a.dist(pos[v]) <= eps)
+        })
+    };
     let found: Vec<Option<(f64, Candidate)>> = (0..n)
         .into_par_iter()
         .with_min_len(PAR_MIN_LEN)
-        .map(candidate)
+        .map(|k| if near_apex(k) { candidate(k) } else { None })
         .collect();
     let angle: Vec<f64> = found.iter().map(|c| c.map_or(0.0, |c| c.0)).collect();
     let cand: Vec<Option<Candidate>> = found.iter().map(|c| c.map(|c| c.1)).collect();
@@ -1365,6 +1411,13 @@ fn restore(
     };
     let test = |k: usize| -> Option<Option<Accepted>> {
         let (x, eps, len, arm_a, arm_b) = cand[k]?;
+        // A refining pass looks again only at the corners restored before.
+        if let Some(apexes) = refine_near {
+            let here = pos[verts[k] as usize];
+            if !apexes.iter().any(|a| a.dist(here) <= eps) {
+                return None;
+            }
+        }
         let passes =
             |x: Point, arm_a: Point, arm_b: Point| model_test(k, x, eps, len, arm_a, arm_b);
         let mut is_max = true;
@@ -1418,18 +1471,33 @@ fn restore(
         }
     };
     let mut replace: Vec<Accepted> = Vec::new();
+    // In a refining pass, each corner restored before is refined at most once (its apex
+    // vertex and the next one beyond the removed rounding can both be local maxima).
+    let mut refined = vec![false; refine_near.map_or(0, <[Point]>::len)];
     for t in tested.into_iter().flatten() {
         let Some((k, x, arm_a, arm_b, eps, len)) = t else {
-            report.rejected += 1;
+            if refine_near.is_none() {
+                report.rejected += 1;
+            }
             continue;
         };
-        report.corners += 1;
+        if let Some(apexes) = refine_near {
+            let here = pos[verts[k] as usize];
+            let nearest = (0..apexes.len())
+                .min_by(|&i, &j| apexes[i].dist2(here).total_cmp(&apexes[j].dist2(here)));
+            match nearest {
+                Some(i) if !refined[i] => refined[i] = true,
+                _ => continue,
+            }
+        } else {
+            report.corners += 1;
+        }
         mark_removed(&mut remove, k, eps);
         replace.push((k, x, arm_a, arm_b, eps, len));
     }
     // Corners between straight pieces of the points (see `stages::pieces`), where the
     // vertex arms found none: corners closer together than the vertex arms' window.
-    if p.piece_corners {
+    if p.piece_corners && refine_near.is_none() {
         if let Some(sigma) = noise.filter(|&s| s > 0.0) {
             let sigma = sigma.max(0.5 * h);
             let stride = index.len().div_ceil(PIECES_MAX_POINTS).max(1);
@@ -1540,10 +1608,11 @@ fn restore(
         }
         kept.push(v);
     }
+    let apexes = replace.iter().map(|r| r.1).collect();
     if kept.len() < if closed { 3 } else { 2 } {
-        return verts.to_vec();
+        return (verts.to_vec(), apexes);
     }
-    kept
+    (kept, apexes)
 }
 
 #[cfg(test)]
