@@ -243,6 +243,14 @@ pub const PIECE_CORNER_EFFECT: f64 = 0.1;
 /// each cell beyond it).
 const PIECES_MAX_POINTS: usize = 50_000;
 
+/// The corner windows at a vertex of inscribed radius `r` (module doc): `ε = max(2h, 1.5·r)`,
+/// the half-width of the rounded part that is skipped, and `L = ε + max(3h, 2·r)`, the reach of
+/// the arms.
+fn window(h: f64, r: f64) -> (f64, f64) {
+    let eps = (2.0 * h).max(EPS_RADII * r);
+    (eps, eps + (3.0 * h).max(2.0 * r))
+}
+
 /// Total-least-squares line through `pts`: (centroid, unit direction), or `None`.
 fn fit_line(pts: &[Point]) -> Option<(Point, Point)> {
     if pts.len() < 2 {
@@ -1229,9 +1237,7 @@ fn restore(
         if inc[v] >= 3 {
             return None;
         }
-        let r = radius.get(v).copied().unwrap_or(h);
-        let eps = (2.0 * h).max(EPS_RADII * r);
-        let len = eps + (3.0 * h).max(2.0 * r);
+        let (eps, len) = window(h, radius.get(v).copied().unwrap_or(h));
         if !closed && (s[k] < len || total - s[k] < len) {
             return None;
         }
@@ -1298,13 +1304,12 @@ fn restore(
         }
         Some((cos.clamp(-1.0, 1.0).acos(), (x, eps, len, la.0, lb.0)))
     };
-    // A refining pass needs the candidates within their `ε` of a restored apex only (the test
-    // below asks the same).
+    // A refining pass looks again only at the corners restored before: candidates within their
+    // `ε` of a restored apex.
     let near_apex = |k: usize| -> bool {
         refine_near.is_none_or(|apexes| {
             let v = verts[k] as usize;
-            let r = radius.get(v).copied().unwrap_or(h);
-            let eps = (2.0 * h).max(EPS_RADII * r);
+            let (eps, _) = window(h, radius.get(v).copied().unwrap_or(h));
             apexes.iter().any(|a| a.dist(pos[v]) <= eps)
         })
     };
@@ -1411,13 +1416,6 @@ fn restore(
     };
     let test = |k: usize| -> Option<Option<Accepted>> {
         let (x, eps, len, arm_a, arm_b) = cand[k]?;
-        // A refining pass looks again only at the corners restored before.
-        if let Some(apexes) = refine_near {
-            let here = pos[verts[k] as usize];
-            if !apexes.iter().any(|a| a.dist(here) <= eps) {
-                return None;
-            }
-        }
         let passes =
             |x: Point, arm_a: Point, arm_b: Point| model_test(k, x, eps, len, arm_a, arm_b);
         let mut is_max = true;
@@ -1523,9 +1521,7 @@ fn restore(
                 if inc[v] >= 3 {
                     continue;
                 }
-                let r = radius.get(v).copied().unwrap_or(h);
-                let eps0 = (2.0 * h).max(EPS_RADII * r);
-                let len0 = eps0 + (3.0 * h).max(2.0 * r);
+                let (eps0, len0) = window(h, radius.get(v).copied().unwrap_or(h));
                 let reach = forward(c.from, k).min(forward(k, c.to));
                 let eps = eps0.min(0.5 * reach);
                 let len = len0.min(0.5 * reach);

@@ -529,7 +529,8 @@ pub struct Evidence {
 }
 
 /// Solves the N×N system `a·x = b` by Gaussian elimination with partial pivoting; `None`
-/// when it is singular.
+/// when it is singular. Written here for the 4×4 normal equations of [`corner_evidence`]: the
+/// crate has no linear-algebra dependency, and one would be heavy for this.
 fn solve<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f64; N]> {
     let scale = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
     for col in 0..N {
@@ -562,16 +563,9 @@ const DEG: usize = 3;
 
 /// Moments of the bins `members` (all about the same origin).
 fn sum(binned: &[Moments], members: &[usize]) -> Moments {
-    let mut m = Moments::default();
-    for &b in members {
-        let x = &binned[b];
-        m.count += x.count;
-        m.sum += x.sum;
-        m.sxx += x.sxx;
-        m.sxy += x.sxy;
-        m.syy += x.syy;
-    }
-    m
+    members
+        .iter()
+        .fold(Moments::default(), |m, &b| m + binned[b])
 }
 
 /// Sum of squared distances of the points of `members` to their total-least-squares line.
@@ -599,25 +593,10 @@ fn split(
     // Prefix sums of the moments along `order`.
     let mut pre = vec![Moments::default(); b + 1];
     for (i, &o) in order.iter().enumerate() {
-        let x = &binned[o];
-        let q = &pre[i];
-        pre[i + 1] = Moments {
-            count: q.count + x.count,
-            sum: q.sum + x.sum,
-            sxx: q.sxx + x.sxx,
-            sxy: q.sxy + x.sxy,
-            syy: q.syy + x.syy,
-        };
+        pre[i + 1] = pre[i] + binned[o];
     }
     let cost = |i: usize, j: usize| -> Option<f64> {
-        let (a, z) = (&pre[i], &pre[j]);
-        let m = Moments {
-            count: z.count - a.count,
-            sum: z.sum - a.sum,
-            sxx: z.sxx - a.sxx,
-            sxy: z.sxy - a.sxy,
-            syy: z.syy - a.syy,
-        };
+        let m = pre[j] - pre[i];
         if m.count < MIN_PIECE_POINTS || arc[j] - arc[i] < min_len {
             return None;
         }

@@ -322,6 +322,34 @@ pub struct Moments {
     pub syy: f64,
 }
 
+/// Moments of the union of two disjoint point sets taken about the same reference.
+impl std::ops::Add for Moments {
+    type Output = Moments;
+    fn add(self, o: Moments) -> Moments {
+        Moments {
+            count: self.count + o.count,
+            sum: self.sum + o.sum,
+            sxx: self.sxx + o.sxx,
+            sxy: self.sxy + o.sxy,
+            syy: self.syy + o.syy,
+        }
+    }
+}
+
+/// Moments of a set minus those of a subset of it, both about the same reference (prefix sums).
+impl std::ops::Sub for Moments {
+    type Output = Moments;
+    fn sub(self, o: Moments) -> Moments {
+        Moments {
+            count: self.count - o.count,
+            sum: self.sum - o.sum,
+            sxx: self.sxx - o.sxx,
+            sxy: self.sxy - o.sxy,
+            syy: self.syy - o.syy,
+        }
+    }
+}
+
 impl Moments {
     /// Adds one point at offset `d = p − q`.
     #[inline]
