@@ -530,6 +530,7 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>, repeat: usize, threads: &[usiz
         "feature",
         "corners",
         "interpolate",
+        "untangle",
         "output",
     ];
     println!(

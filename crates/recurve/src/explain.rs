@@ -150,6 +150,13 @@ impl Reconstruction {
                 self.stats.corners_restored, self.stats.piece_corners
             ));
         }
+        if self.stats.self_crossings_undone > 0 {
+            line(format!(
+                "  self-crossings: {} undone (within {} cells of arc; the vertices between the \
+                 crossing edges visited the other way round)",
+                self.stats.self_crossings_undone, p.all.untangle.max_loop_cells
+            ));
+        }
         let closed = self.curves.iter().filter(|c| c.closed).count();
         line(if self.interpolation.crust {
             format!(

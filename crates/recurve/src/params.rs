@@ -334,6 +334,9 @@ pub struct Params {
     /// see [`crate::stages::interpolate`]). Default `true`.
     #[serde(default = "default_true")]
     pub interpolate_clean: bool,
+    /// Stage 10d: small self-crossing loops cut off the output curves (not in the paper).
+    #[serde(default)]
+    pub untangle: crate::stages::untangle::UntangleParams,
 }
 
 fn default_true() -> bool {
@@ -355,6 +358,7 @@ impl Default for Params {
             feature: Default::default(),
             corners: Default::default(),
             interpolate_clean: true,
+            untangle: Default::default(),
         }
     }
 }

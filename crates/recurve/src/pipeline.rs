@@ -20,6 +20,7 @@ use crate::stages::projection::{self, CurveSet, InitialCurves};
 use crate::stages::prune::{self, PrunedSkeleton};
 use crate::stages::ridge::{self, RidgeSplit};
 use crate::stages::smooth::{self, SmoothedBoundaries};
+use crate::stages::untangle;
 use crate::stages::{corners, normals};
 use std::time::Instant;
 
@@ -89,6 +90,9 @@ pub struct StageTimes {
     pub corners: f64,
     /// Stage 10c.
     pub interpolate: f64,
+    /// Stage 10d.
+    #[serde(default)]
+    pub untangle: f64,
     /// Stage 11.
     pub output: f64,
     /// The first pass, when Stage 2c ran a second one (the other fields are the second's).
@@ -150,6 +154,9 @@ pub struct Stats {
     pub links_dropped: usize,
     /// Short spurs removed (Stage 10b).
     pub spurs_dropped: usize,
+    /// Small self-crossings of the curves undone (Stage 10d, [`crate::stages::untangle`]).
+    #[serde(default)]
+    pub self_crossings_undone: usize,
     /// Stage 2c: the ridge split of the second pass, if one ran (its points are in
     /// `outlier_points` too).
     pub ridge: Option<RidgeSplit>,
@@ -590,6 +597,13 @@ impl Pipeline {
         }
         lap(&mut t.interpolate);
 
+        let crossings_undone = if p.untangle.enabled {
+            untangle::untangle(&mut final_curves, p.untangle.max_loop_cells * grid.h)
+        } else {
+            0
+        };
+        lap(&mut t.untangle);
+
         let curves = to_output(&final_curves, &normalized);
         lap(&mut t.output);
         t.first_pass = ridge_job.map_or(0.0, |j| j.2);
@@ -620,6 +634,7 @@ impl Pipeline {
             crossings_joined: corner_report.crossings_joined,
             links_dropped: corner_report.links_dropped,
             spurs_dropped: corner_report.spurs_dropped,
+            self_crossings_undone: crossings_undone,
             ridge: ridge_split,
             interpolation: interpolation.clone(),
             curves: curves.len(),

@@ -80,3 +80,48 @@ fn explicit_paper_parameters_are_used() {
     assert!(!rec.params.depth_auto);
     rec.validate().unwrap();
 }
+
+/// Proper self-crossings of a polyline (edges whose ends lie strictly on both sides of each
+/// other), counted by brute force.
+fn self_crossings(c: &recurve::Polyline) -> usize {
+    let p = &c.points;
+    let n = p.len();
+    let m = if c.closed { n } else { n.saturating_sub(1) };
+    let orient = |a: recurve::Point, b: recurve::Point, q: recurve::Point| (b - a).cross(q - a);
+    let mut count = 0;
+    for i in 0..m {
+        let (a, b) = (p[i], p[(i + 1) % n]);
+        for j in i + 2..m {
+            if c.closed && i == 0 && j == m - 1 {
+                continue;
+            }
+            let (q, r) = (p[j], p[(j + 1) % n]);
+            if orient(a, b, q) * orient(a, b, r) < 0.0 && orient(q, r, a) * orient(q, r, b) < 0.0 {
+                count += 1;
+            }
+        }
+    }
+    count
+}
+
+#[test]
+fn output_curves_do_not_cross_themselves() {
+    // None of the bundled cases' truth curves crosses itself. Without Stage 10d the default run
+    // leaves proper self-crossings in three of them (the ellipse: 1, the sine with outliers: 2,
+    // the star: 1), loops of a cell or less where vertices moved past each other.
+    let dir = common::bundled_dir();
+    let mut without = 0;
+    for &(name, _, _) in CASES {
+        let case = common::load(&dir.join(name));
+        let rec = Pipeline::new(Params::default()).run(&case.points).unwrap();
+        for c in &rec.curves {
+            assert_eq!(self_crossings(c), 0, "{name}: a curve crosses itself");
+        }
+        let mut p = Params::default();
+        p.untangle.enabled = false;
+        let rec = Pipeline::new(p).run(&case.points).unwrap();
+        without += rec.curves.iter().map(self_crossings).sum::<usize>();
+    }
+    // The test can fail: without the stage the same runs do cross themselves.
+    assert!(without > 0);
+}

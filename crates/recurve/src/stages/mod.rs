@@ -22,3 +22,4 @@ pub mod projection;
 pub mod prune;
 pub mod ridge;
 pub mod smooth;
+pub mod untangle;
