@@ -12,20 +12,22 @@
 //!
 //! Each curve is walked once per pass: for each edge, the edges that start within
 //! [`UntangleParams::max_loop_cells`] cells of arc after it are tested for a proper crossing
-//! (strict orientation signs), or for a collinear overlap that visiting the vertices between
-//! them the other way round shortens (the samples of a straight run taken out of order, which
-//! noise-free interpolated curves showed). A tangle of edges `i` and `j` is undone by a 2-opt
+//! (strict orientation signs), or for a contact (an end of one edge on the other to rounding;
+//! collinear overlaps are such contacts) that visiting the vertices between them the other
+//! way round shortens (the samples of a straight run taken out of order, which noise-free
+//! interpolated curves showed). A tangle of edges `i` and `j` is undone by a 2-opt
 //! move: the vertices `i+1..=j` are visited in reverse order. No vertex moves and none is dropped, so junctions and restored corners stay
-//! where they are, and the curve only gets shorter (which also bounds the passes). Cutting the
-//! loop off at the crossing point instead was tried first: it also dropped the tip of a narrow
+//! where they are, and every move shortens the curve (so no sequence of moves can cycle).
+//! Cutting the loop off at the crossing point instead was tried first: it also dropped the tip of a narrow
 //! wedge whose restored arms cross just short of the apex (noise-free glyph R, Hausdorff
 //! 0.0012 → 0.0039). Passes repeat until one undoes nothing (at most [`MAX_PASSES`]). Cost
 //! O(V·k), k the vertices within the bound of arc (no spatial index: only crossings within a
 //! bounded arc are looked for); 0.3 ms at 1M input points.
 //!
-//! Measured after it on the same cases: 6 curves are not simple, the script and ampersand
-//! loops above and edges that touch to rounding; the noise-free glyph R went 0.0012 → 0.0009
-//! (its restored wedge corner had crossed its own arm), no other score changed.
+//! Measured after it on the same cases: 2 curves are not simple, the script and ampersand
+//! loops above; the noise-free glyph R went 0.0012 → 0.0009 (its restored wedge corner had
+//! crossed its own arm), no other score changed. On the 300 synthetic slices of the Python
+//! package's Dask test it undoes 311 crossings.
 
 use crate::geom::Point;
 use crate::stages::projection::CurveSet;
@@ -69,30 +71,51 @@ fn crossing(a: Point, b: Point, c: Point, d: Point) -> Option<Point> {
 }
 
 /// Whether the edges `a–b` and `c–d` of one curve, `c–d` later, are tangled: they cross
-/// properly, or they lie on one line and overlap where visiting `b..=c` the other way round
-/// makes the curve shorter (samples of a straight run visited out of order; noise-free
-/// interpolated curves do that).
+/// properly, or they touch (an end of one on the other, to rounding: a collinear overlap is
+/// such a contact), and visiting `b..=c` the other way round makes the curve shorter by more
+/// than rounding. Samples of a straight run visited out of order overlap that way (noise-free
+/// interpolated curves showed it); a curve that touches itself at a vertex is not simple
+/// either, and the coordinates' transform back to the input's units can turn the touch into
+/// a crossing.
+///
+/// The shortening is required of crossings too: two crossing edges always shorten in exact
+/// arithmetic, but four nearly collinear points can pass the orientation test both ways
+/// round, and without it a 2-opt move and its inverse alternated for ever (a synthetic star,
+/// found by the Python package's Dask test). Every move shortening the curve by more than
+/// [`SHORTER_EPS`] of the two edges' length, no sequence of moves can cycle.
 fn tangled(a: Point, b: Point, c: Point, d: Point) -> bool {
-    if crossing(a, b, c, d).is_some() {
-        return true;
+    let before = a.dist(b) + c.dist(d);
+    if !(a.dist(c) + b.dist(d) < before * (1.0 - SHORTER_EPS)) {
+        return false;
     }
-    let ab = b - a;
+    crossing(a, b, c, d).is_some()
+        || on_segment(c, a, b)
+        || on_segment(d, a, b)
+        || on_segment(a, c, d)
+        || on_segment(b, c, d)
+}
+
+/// Moves per vertex and pass at most (see `uncross_one_pass`).
+const MOVES_PER_VERTEX: usize = 4;
+
+/// Relative shortening a move of [`tangled`] must reach: far above rounding.
+const SHORTER_EPS: f64 = 1e-9;
+
+/// Whether `p` lies on the segment `a–b` to rounding ([`CONTACT_EPS`] of the lengths'
+/// product off its line, within its extent).
+fn on_segment(p: Point, a: Point, b: Point) -> bool {
+    let (ab, ap) = (b - a, p - a);
     let l2 = ab.dot(ab);
     if !(l2 > 0.0) {
         return false;
     }
-    let tol = COLLINEAR_EPS * l2.sqrt() * (c - a).norm().max((d - a).norm());
-    if ab.cross(c - a).abs() > tol || ab.cross(d - a).abs() > tol {
-        return false;
-    }
-    let (tc, td) = ((c - a).dot(ab) / l2, (d - a).dot(ab) / l2);
-    let overlap = tc.max(td).min(1.0) - tc.min(td).max(0.0);
-    overlap > 0.0 && a.dist(c) + b.dist(d) < a.dist(b) + c.dist(d)
+    let t = ap.dot(ab);
+    ab.cross(ap).abs() <= CONTACT_EPS * l2.sqrt() * ap.norm() && t >= 0.0 && t <= l2
 }
 
-/// Relative tolerance of the collinearity test of [`tangled`] (cross product against the
-/// lengths' product): rounding only.
-const COLLINEAR_EPS: f64 = 1e-9;
+/// Relative tolerance of [`on_segment`] (cross product against the lengths' product):
+/// rounding only.
+const CONTACT_EPS: f64 = 1e-9;
 
 /// Undoes the self-crossings of every curve of `set` whose edges are at most `max_arc`
 /// (unit-box length) of arc apart; returns how many were undone. Only the order of each
@@ -122,7 +145,9 @@ fn uncross_one_pass(set: &mut CurveSet, ci: usize, max_arc: f64) -> usize {
     let mut undone = 0;
     if n >= if closed { 4 } else { 3 } {
         let mut i = 0;
-        while i < edges {
+        // Every move shortens the curve (see `tangled`), so the moves end; the budget only
+        // bounds the time on adversarial input.
+        while i < edges && undone < MOVES_PER_VERTEX * n {
             let pos = |verts: &[u32], k: usize| set.vertices[verts[k % n] as usize];
             let (a, b) = (pos(&verts, i), pos(&verts, i + 1));
             // Edges j = i+2, i+3, … starting within max_arc of arc after edge i's end; a
@@ -258,6 +283,55 @@ mod tests {
         assert_eq!(untangle(&mut s, 10.0), 0);
         let mut s = set_of(&[(0.0, 0.0), (2.0, 0.1), (0.0, 0.2), (2.0, 0.3)], false);
         assert_eq!(untangle(&mut s, 10.0), 0);
+    }
+
+    #[test]
+    fn a_curve_touching_itself_at_a_vertex_is_undone() {
+        // The fourth vertex lies on the first edge.
+        let mut s = set_of(
+            &[(0.0, 0.0), (2.0, 0.0), (2.0, 0.5), (1.0, 0.0), (1.0, -1.0)],
+            false,
+        );
+        assert!(on_segment(
+            Point::new(1.0, 0.0),
+            Point::new(0.0, 0.0),
+            Point::new(2.0, 0.0)
+        ));
+        assert_eq!(untangle(&mut s, 10.0), 1);
+        assert_eq!(s.curves[0].verts, vec![0, 2, 1, 3, 4]);
+    }
+
+    #[test]
+    fn nearly_collinear_edges_do_not_flip_back_and_forth() {
+        // Four points of one straight run, nearly collinear (a synthetic star's edge): a move
+        // and its inverse are never both allowed.
+        let a = Point::new(0.9317518464577241, 0.5882907560814472);
+        let b = Point::new(0.9019192609269162, 0.5878629448955661);
+        let c = Point::new(0.8919653935176807, 0.5877202024632666);
+        let d = Point::new(0.905171975576945, 0.5879095901221532);
+        assert!(!tangled(a, b, c, d) || !tangled(a, c, b, d));
+        let mut s = set_of(
+            &[
+                (1.0, 0.6),
+                (a.x, a.y),
+                (b.x, b.y),
+                (c.x, c.y),
+                (d.x, d.y),
+                (0.8, 0.6),
+            ],
+            false,
+        );
+        let length = |s: &CurveSet| -> f64 {
+            let v = &s.curves[0].verts;
+            v.windows(2)
+                .map(|w| s.vertices[w[0] as usize].dist(s.vertices[w[1] as usize]))
+                .sum()
+        };
+        let before = length(&s);
+        untangle(&mut s, 1.0);
+        assert!(length(&s) <= before);
+        // Settled: a second run finds nothing.
+        assert_eq!(untangle(&mut s, 1.0), 0);
     }
 
     #[test]
