@@ -57,17 +57,11 @@ impl Default for UntangleParams {
 /// Passes over each curve at most (each pass undoes every crossing it meets).
 pub const MAX_PASSES: usize = 8;
 
-/// Crossing point of the segments `a–b` and `c–d` when they cross properly (each one's ends
-/// strictly on both sides of the other's line).
-fn crossing(a: Point, b: Point, c: Point, d: Point) -> Option<Point> {
+/// Whether the segments `a–b` and `c–d` cross properly (each one's ends strictly on both
+/// sides of the other's line).
+fn crosses(a: Point, b: Point, c: Point, d: Point) -> bool {
     let orient = |p: Point, q: Point, r: Point| (q - p).cross(r - p);
-    let (o1, o2) = (orient(a, b, c), orient(a, b, d));
-    let (o3, o4) = (orient(c, d, a), orient(c, d, b));
-    if !(o1 * o2 < 0.0 && o3 * o4 < 0.0) {
-        return None;
-    }
-    let t = o3 / (o3 - o4);
-    Some(a + (b - a) * t)
+    orient(a, b, c) * orient(a, b, d) < 0.0 && orient(c, d, a) * orient(c, d, b) < 0.0
 }
 
 /// Whether the edges `a–b` and `c–d` of one curve, `c–d` later, are tangled: they cross
@@ -88,7 +82,7 @@ fn tangled(a: Point, b: Point, c: Point, d: Point) -> bool {
     if !(a.dist(c) + b.dist(d) < before * (1.0 - SHORTER_EPS)) {
         return false;
     }
-    crossing(a, b, c, d).is_some()
+    crosses(a, b, c, d)
         || on_segment(c, a, b)
         || on_segment(d, a, b)
         || on_segment(a, c, d)
@@ -210,8 +204,7 @@ mod tests {
             .edges()
             .map(|(a, b)| (set.vertices[a as usize], set.vertices[b as usize]))
             .collect();
-        (0..e.len())
-            .all(|i| (i + 1..e.len()).all(|j| crossing(e[i].0, e[i].1, e[j].0, e[j].1).is_none()))
+        (0..e.len()).all(|i| (i + 1..e.len()).all(|j| !crosses(e[i].0, e[i].1, e[j].0, e[j].1)))
     }
 
     #[test]
