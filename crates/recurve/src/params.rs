@@ -334,7 +334,7 @@ pub struct Params {
     /// see [`crate::stages::interpolate`]). Default `true`.
     #[serde(default = "default_true")]
     pub interpolate_clean: bool,
-    /// Stage 10d: small self-crossing loops cut off the output curves (not in the paper).
+    /// Stage 10d: small self-crossings of the output curves undone (not in the paper).
     #[serde(default)]
     pub untangle: crate::stages::untangle::UntangleParams,
 }

@@ -11,4 +11,5 @@ pub(crate) mod sort;
 
 pub use graph::Graph;
 pub use point::{BBox, Point};
+pub(crate) use polyline::two_opt_shortens;
 pub use polyline::Polyline;

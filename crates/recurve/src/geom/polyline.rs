@@ -12,6 +12,16 @@ pub struct Polyline {
     pub points: Vec<Point>,
 }
 
+/// Whether the 2-opt move on the edges `a–b` and `c–d` of a vertex sequence (the vertices from
+/// `b` to `c` visited the other way round, so that the edges become `a–c` and `b–d`) shortens
+/// it by more than `rel` of the two edges' length. Stage 10c orders clean samples with it,
+/// Stage 10d undoes self-crossings; requiring a strict gain keeps a sequence of moves from
+/// cycling.
+pub(crate) fn two_opt_shortens(a: Point, b: Point, c: Point, d: Point, rel: f64) -> bool {
+    let before = a.dist(b) + c.dist(d);
+    a.dist(c) + b.dist(d) < before - rel * before
+}
+
 impl Polyline {
     /// Creates a polyline.
     pub fn new(points: Vec<Point>, closed: bool) -> Self {

@@ -38,7 +38,7 @@
 use rayon::prelude::*;
 
 use crate::geom::kdtree::KdTree;
-use crate::geom::Point;
+use crate::geom::{two_opt_shortens, Point};
 use crate::stages::components::Components;
 use crate::stages::estimate;
 use crate::stages::grid::OccupancyGrid;
@@ -124,7 +124,9 @@ const UNTANGLE_RUN: usize = 6;
 const UNTANGLE_PASSES: usize = 4;
 
 /// Reverses short runs of `items` (samples in parameter order) where that shortens the
-/// polyline: a 2-opt move limited to runs of up to [`UNTANGLE_RUN`] samples.
+/// polyline: a 2-opt move limited to runs of up to [`UNTANGLE_RUN`] samples, made on any
+/// gain (clean samples only; Stage 10d, [`super::untangle`], makes the same move on every
+/// curve, but only where two edges cross or touch).
 ///
 /// Near a corner the parameters come from projections onto a curve that rounds the corner,
 /// so samples on the two arms interleave: the polyline zigzagged back and forth across the
@@ -140,13 +142,12 @@ fn untangle(items: &mut [(f64, Point)], closed: bool) {
     }
     let pass = |v: &mut [(f64, Point)]| {
         let mut changed = false;
-        let d = |a: Point, b: Point| a.dist(b);
         for k in 0..v.len().saturating_sub(3) {
             for m in 2..=UNTANGLE_RUN.min(v.len() - k - 2) {
                 // Reverse v[k + 1 ..= k + m] when that shortens the polyline.
                 let (a, b) = (v[k].1, v[k + 1].1);
                 let (c, e) = (v[k + m].1, v[k + m + 1].1);
-                if d(a, c) + d(b, e) < d(a, b) + d(c, e) - 1e-12 * (d(a, b) + d(c, e)) {
+                if two_opt_shortens(a, b, c, e, 1e-12) {
                     v[k + 1..=k + m].reverse();
                     changed = true;
                 }

@@ -13,23 +13,26 @@
 //! Each curve is walked once per pass: for each edge, the edges that start within
 //! [`UntangleParams::max_loop_cells`] cells of arc after it are tested for a proper crossing
 //! (strict orientation signs), or for a contact (an end of one edge on the other to rounding;
-//! collinear overlaps are such contacts) that visiting the vertices between them the other
-//! way round shortens (the samples of a straight run taken out of order, which noise-free
-//! interpolated curves showed). A tangle of edges `i` and `j` is undone by a 2-opt
-//! move: the vertices `i+1..=j` are visited in reverse order. No vertex moves and none is dropped, so junctions and restored corners stay
-//! where they are, and every move shortens the curve (so no sequence of moves can cycle).
-//! Cutting the loop off at the crossing point instead was tried first: it also dropped the tip of a narrow
-//! wedge whose restored arms cross just short of the apex (noise-free glyph R, Hausdorff
-//! 0.0012 → 0.0039). Passes repeat until one undoes nothing (at most [`MAX_PASSES`]). Cost
-//! O(V·k), k the vertices within the bound of arc (no spatial index: only crossings within a
-//! bounded arc are looked for); 0.3 ms at 1M input points.
+//! collinear overlaps are such contacts) that visiting the vertices between them the other way
+//! round shortens (the samples of a straight run taken out of order, which noise-free
+//! interpolated curves showed). A tangle of edges `i` and `j` is undone by a 2-opt move: the
+//! vertices `i+1..=j` are visited in reverse order. No vertex moves and none is dropped, so
+//! junctions and restored corners stay where they are, and every move shortens the curve (so
+//! no sequence of moves can cycle). Stage 10c's own `untangle` makes the same 2-opt move
+//! (`geom::two_opt_shortens`) on clean samples, on any gain; here it is made on every
+//! curve, but only where two edges cross or touch. Cutting the loop off at the crossing point
+//! instead was tried first: it also dropped the tip of a narrow wedge whose restored arms
+//! cross just short of the apex (noise-free glyph R, Hausdorff 0.0012 → 0.0039). Passes repeat
+//! until one undoes nothing (at most [`MAX_PASSES`]). Cost O(V·k), k the vertices within the
+//! bound of arc (no spatial index: only crossings within a bounded arc are looked for); 0.3 ms
+//! at 1M input points.
 //!
 //! Measured after it on the same cases: 2 curves are not simple, the script and ampersand
 //! loops above; the noise-free glyph R went 0.0012 → 0.0009 (its restored wedge corner had
 //! crossed its own arm), no other score changed. On the 300 synthetic slices of the Python
 //! package's Dask test it undoes 311 crossings.
 
-use crate::geom::Point;
+use crate::geom::{two_opt_shortens, Point};
 use crate::stages::projection::CurveSet;
 
 /// Parameters of Stage 10d.
@@ -78,8 +81,7 @@ fn crosses(a: Point, b: Point, c: Point, d: Point) -> bool {
 /// found by the Python package's Dask test). Every move shortening the curve by more than
 /// [`SHORTER_EPS`] of the two edges' length, no sequence of moves can cycle.
 fn tangled(a: Point, b: Point, c: Point, d: Point) -> bool {
-    let before = a.dist(b) + c.dist(d);
-    if !(a.dist(c) + b.dist(d) < before * (1.0 - SHORTER_EPS)) {
+    if !two_opt_shortens(a, b, c, d, SHORTER_EPS) {
         return false;
     }
     crosses(a, b, c, d)
