@@ -529,6 +529,7 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>, repeat: usize, threads: &[usiz
         "refit",
         "feature",
         "corners",
+        "polygon",
         "interpolate",
         "untangle",
         "output",

@@ -150,6 +150,13 @@ impl Reconstruction {
                 self.stats.corners_restored, self.stats.piece_corners
             ));
         }
+        if self.stats.polygons > 0 {
+            line(format!(
+                "  polygons: {} curves refitted as polygons (straight sides between corners the \
+                 points show, fitting them as well as the curves did)",
+                self.stats.polygons
+            ));
+        }
         if self.stats.self_crossings_undone > 0 {
             line(format!(
                 "  self-crossings: {} undone (within {} cells of arc; the vertices between the \

@@ -330,6 +330,10 @@ pub struct Params {
     pub feature: FeatureParams,
     /// Stage 10b (corner restoration and end extension; not in the paper).
     pub corners: crate::stages::corners::CornerParams,
+    /// Stage 10e: straight-sided curves refitted as polygons (not in the paper; see
+    /// [`crate::stages::polygon`]).
+    #[serde(default)]
+    pub polygon: crate::stages::polygon::PolygonParams,
     /// Stage 10c: run the curves through the samples when they are clean (not in the paper;
     /// see [`crate::stages::interpolate`]). Default `true`.
     #[serde(default = "default_true")]
@@ -357,6 +361,7 @@ impl Default for Params {
             projection: Default::default(),
             feature: Default::default(),
             corners: Default::default(),
+            polygon: Default::default(),
             interpolate_clean: true,
             untangle: Default::default(),
         }

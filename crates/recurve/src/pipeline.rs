@@ -16,6 +16,7 @@ use crate::stages::interpolate::{self, InterpolationReport};
 use crate::stages::medial_axis::{self, Skeleton};
 use crate::stages::normalize::{self, Normalized};
 use crate::stages::partition::{self, Paths};
+use crate::stages::polygon;
 use crate::stages::projection::{self, CurveSet, InitialCurves};
 use crate::stages::prune::{self, PrunedSkeleton};
 use crate::stages::ridge::{self, RidgeSplit};
@@ -88,6 +89,9 @@ pub struct StageTimes {
     pub feature: f64,
     /// Stage 10b.
     pub corners: f64,
+    /// Stage 10e (runs after 10b).
+    #[serde(default)]
+    pub polygon: f64,
     /// Stage 10c.
     pub interpolate: f64,
     /// Stage 10d.
@@ -157,6 +161,9 @@ pub struct Stats {
     /// Small self-crossings of the curves undone (Stage 10d, [`crate::stages::untangle`]).
     #[serde(default)]
     pub self_crossings_undone: usize,
+    /// Curves refitted as polygons (Stage 10e, [`crate::stages::polygon`]).
+    #[serde(default)]
+    pub polygons: usize,
     /// Stage 2c: the ridge split of the second pass, if one ran (its points are in
     /// `outlier_points` too).
     pub ridge: Option<RidgeSplit>,
@@ -204,6 +211,9 @@ pub struct Reconstruction {
     pub smoothed_curves: CurveSet,
     /// Stage 10b: corners restored, open ends extended (unit-box coordinates).
     pub refined_curves: CurveSet,
+    /// Stage 10e: straight-sided curves refitted as polygons (unit-box coordinates; the
+    /// others as in `refined_curves`).
+    pub polygon_curves: CurveSet,
     /// Stage 10c: through the samples when they are clean (unit-box coordinates; a copy of
     /// `refined_curves` otherwise).
     pub final_curves: CurveSet,
@@ -230,6 +240,7 @@ impl Reconstruction {
         self.refit_curves.validate("refit")?;
         self.smoothed_curves.validate("feature")?;
         self.refined_curves.validate("corners")?;
+        self.polygon_curves.validate("polygon")?;
         self.final_curves.validate("interpolate")?;
         for c in &self.curves {
             if c.points.iter().any(|p| !p.is_finite()) {
@@ -574,16 +585,26 @@ impl Pipeline {
         );
         lap(&mut t.corners);
 
+        let (polygon_curves, polygons) = polygon::refit(
+            &refined_curves,
+            &index,
+            grid.h,
+            noise_width,
+            &p.polygon,
+            p.corners.min_angle_deg,
+        );
+        lap(&mut t.polygon);
+
         let (final_curves, interpolation) = if p.interpolate_clean {
             interpolate::interpolate(
-                &refined_curves,
+                &polygon_curves,
                 &normalized.points,
                 &grid,
                 &components,
                 estimates.bend,
             )
         } else {
-            (refined_curves.clone(), Default::default())
+            (polygon_curves.clone(), Default::default())
         };
         let (mut final_curves, mut interpolation) = (final_curves, interpolation);
         if p.interpolate_clean {
@@ -635,6 +656,7 @@ impl Pipeline {
             links_dropped: corner_report.links_dropped,
             spurs_dropped: corner_report.spurs_dropped,
             self_crossings_undone: crossings_undone,
+            polygons,
             ridge: ridge_split,
             interpolation: interpolation.clone(),
             curves: curves.len(),
@@ -672,6 +694,7 @@ impl Pipeline {
             refit_curves,
             smoothed_curves,
             refined_curves,
+            polygon_curves,
             final_curves,
             interpolation,
             curves,

@@ -82,3 +82,31 @@ pub(crate) fn uniform_points(n: usize, height: f64, seed: u64) -> Vec<Point> {
         .map(|_| Point::new(lcg.next_f64(), height * lcg.next_f64()))
         .collect()
 }
+
+/// About Gaussian noise of standard deviation `sigma` (a sum of four uniforms).
+pub(crate) fn gauss(lcg: &mut Lcg, sigma: f64) -> f64 {
+    let s: f64 = (0..4).map(|_| lcg.next_f64()).sum();
+    (s - 2.0) * sigma * 3f64.sqrt()
+}
+
+/// `n` noisy samples of the closed polyline `corners`, evenly spaced by arc length.
+pub(crate) fn noisy_polygon(corners: &[Point], n: usize, sigma: f64, seed: u64) -> Vec<Point> {
+    let lens: Vec<f64> = (0..corners.len())
+        .map(|k| corners[k].dist(corners[(k + 1) % corners.len()]))
+        .collect();
+    let total: f64 = lens.iter().sum();
+    let mut lcg = Lcg(seed);
+    (0..n)
+        .map(|i| {
+            let mut s = total * i as f64 / n as f64;
+            let mut k = 0;
+            while s > lens[k] {
+                s -= lens[k];
+                k += 1;
+            }
+            let (a, b) = (corners[k], corners[(k + 1) % corners.len()]);
+            let p = a + (b - a) * (s / lens[k]);
+            p + Point::new(gauss(&mut lcg, sigma), gauss(&mut lcg, sigma))
+        })
+        .collect()
+}

@@ -180,6 +180,8 @@ struct RunResult {
     corner_err: f64,
     corners: usize,
     curves: usize,
+    recall: f64,
+    polygons: usize,
 }
 
 /// A 3000-point synthetic `shape` with Gaussian `noise` and no outliers, reconstructed with
@@ -213,17 +215,20 @@ fn synthetic_run(
         corner_err: r.corner_err_mean.unwrap_or(0.0),
         corners: rec.stats.corners_restored,
         curves: rec.curves.len(),
+        recall: r.corner_recall.unwrap_or(0.0),
+        polygons: rec.stats.polygons,
     }
 }
 
 /// [`synthetic_run`] with Stage 10b's refitted arms on or off and the ridge split of Stage 2c
 /// on or off: Hausdorff distance, mean corner error and corners restored. The corners between
-/// pieces (`stages::pieces`, added later) are off in both runs: they take the corners the
-/// vertex arms leave, and would blur what these tests measure.
+/// pieces (`stages::pieces`) and the polygons of Stage 10e (both added later) are off in both
+/// runs: they take the corners the vertex arms leave, and would blur what these tests measure.
 fn refit_run(shape: Shape, noise: f64, seed: u64, refit: bool, ridge: bool) -> (f64, f64, usize) {
     let r = synthetic_run(shape, noise, seed, |p| {
         p.corners.refit_arms = refit;
         p.corners.piece_corners = false;
+        p.polygon.enabled = false;
         p.ridge.enabled = ridge;
     });
     (r.hausdorff, r.corner_err, r.corners)
@@ -274,6 +279,50 @@ fn corners_between_pieces_come_back_on_gears_and_smooth_curves_get_none() {
                     "{shape:?} noise {noise} seed {seed}: corners {} vs {}",
                     on.corners, off.corners
                 );
+            }
+        }
+    }
+}
+
+#[test]
+fn straight_sided_shapes_become_polygons_and_smooth_ones_do_not() {
+    // Stage 10e (`stages::polygon`): on 0.5 % and 1 %-noise rectangles, stars and gears (4
+    // seeds each), the polygons must bring the summed Hausdorff distance below 0.8 of the runs
+    // without the stage and raise the mean corner recall; on 1 % and 2 %-noise ellipses and
+    // sines no curve may become a polygon. Measured when written (sums over the 24 runs): Hausdorff
+    // 0.2857 → 0.2145 (0.75), mean recall 0.660 → 0.759, 14 of 24 curves polygons.
+    let run = |shape: Shape, noise: f64, seed: u64, on: bool| {
+        synthetic_run(shape, noise, seed, |p| p.polygon.enabled = on)
+    };
+    let (mut h_on, mut h_off, mut r_on, mut r_off, mut polygons) = (0.0, 0.0, 0.0, 0.0, 0);
+    for shape in [Shape::Rectangle, Shape::Star, Shape::Gear] {
+        for noise in [0.005, 0.01] {
+            for seed in 1..=4 {
+                let on = run(shape.clone(), noise, seed, true);
+                let off = run(shape.clone(), noise, seed, false);
+                assert_eq!(off.polygons, 0);
+                h_on += on.hausdorff;
+                h_off += off.hausdorff;
+                r_on += on.recall;
+                r_off += off.recall;
+                polygons += on.polygons;
+            }
+        }
+    }
+    assert!(polygons > 0);
+    assert!(
+        h_on <= 0.8 * h_off,
+        "summed Hausdorff {h_on:.4} with polygons, {h_off:.4} without"
+    );
+    assert!(
+        r_on > r_off,
+        "corner recall {r_on:.3} with polygons, {r_off:.3} without"
+    );
+    for shape in [Shape::Ellipse, Shape::Sine] {
+        for noise in [0.01, 0.02] {
+            for seed in 1..=3 {
+                let on = run(shape.clone(), noise, seed, true);
+                assert_eq!(on.polygons, 0, "{shape:?} noise {noise} seed {seed}");
             }
         }
     }

@@ -18,6 +18,7 @@ pub mod normalize;
 pub mod normals;
 pub mod partition;
 pub mod pieces;
+pub mod polygon;
 pub mod projection;
 pub mod prune;
 pub mod ridge;

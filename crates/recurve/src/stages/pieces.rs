@@ -64,6 +64,10 @@ pub const CUT_PIECE_RATIO: f64 = 0.25;
 /// turns by 180°, a star's tip by 144°.
 pub const CUT_MAX_TURN_DEG: f64 = 150.0;
 
+/// Relative slack of the dynamic program's pruning (see `split`): far above the rounding of a
+/// piece's residual from prefix sums of moments, far below any cost difference that matters.
+const PRUNE_SLACK: f64 = 1e-9;
+
 /// BIC parameters per piece: the line's offset and direction, and its break.
 const PARAMS_PER_PIECE: f64 = 3.0;
 
@@ -203,51 +207,10 @@ pub fn fit(
                 .sum()
         })
         .collect();
-    let min_len = MIN_PIECE_SIGMAS * noise;
-    let total: usize = binned.iter().map(|m| m.count).sum();
-    if total < 2 * MIN_PIECE_POINTS {
-        return None;
-    }
-    let lambda0 = PARAMS_PER_PIECE * noise * noise * (total as f64).ln();
-    let order: Vec<usize> = (0..bins).collect();
-    let first = split(&binned, &lengths, &order, lambda0, min_len)?;
-    // The first fit's residual per degree of freedom, where it exceeds the noise width.
-    let cost: f64 = first
-        .iter()
-        .map(|&(i, j)| piece_cost(&binned, &order[i..j]))
-        .sum();
-    let dof = total as f64 - PARAMS_PER_PIECE * first.len() as f64;
-    let sigma2 = (cost / dof.max(1.0)).max(0.25 * noise * noise);
-    let lambda = PARAMS_PER_PIECE * sigma2 * (total as f64).ln();
-    let (order, runs) = if closed {
-        // Start again from the middle of the longest piece: no break lies there.
-        let &(i, j) = first
-            .iter()
-            .max_by_key(|&&(i, j)| (j - i, usize::MAX - i))?;
-        let start = (i + j) / 2;
-        let order: Vec<usize> = (0..bins).map(|o| (start + o) % bins).collect();
-        let mut runs = split(&binned, &lengths, &order, lambda, min_len)?;
-        // The first and the last piece meet at the start: one piece.
-        if runs.len() >= 2 {
-            let last = runs.pop()?;
-            runs[0].0 = last.0;
-        }
-        (order, runs)
-    } else {
-        let runs = split(&binned, &lengths, &order, lambda, min_len)?;
-        (order, runs)
-    };
-    let bins_of = |(i, j): (usize, usize)| -> Vec<usize> {
-        if i < j {
-            order[i..j].to_vec()
-        } else {
-            order[i..].iter().chain(&order[..j]).copied().collect()
-        }
-    };
+    let (runs, sigma) = split_bins(&binned, &lengths, closed, noise)?;
     let mut pieces = Vec::with_capacity(runs.len());
-    for &run in &runs {
-        let members = bins_of(run);
-        let m = sum(&binned, &members);
+    for members in &runs {
+        let m = sum(&binned, members);
         let (c, normal, _) = m.line()?;
         let (b0, b1) = (members[0], members[members.len() - 1]);
         let (first, last) = (b0 * group, ((b1 + 1) * group).min(n) - 1);
@@ -262,10 +225,63 @@ pub fn fit(
             count: m.count,
         });
     }
-    Some(Pieces {
-        pieces,
-        sigma: sigma2.sqrt(),
-    })
+    Some(Pieces { pieces, sigma })
+}
+
+/// The dynamic program of [`fit`] on binned points (`binned`: each bin's moments, `lengths`:
+/// its arc), run twice: first with the noise width `noise`, then with the first fit's residual
+/// (a closed curve's second fit starting from the middle of the first's longest piece). The
+/// pieces' bins, in order, and the residual σ (see [`Pieces::sigma`]); `None` when the bins
+/// hold too few points for two pieces.
+pub(crate) fn split_bins(
+    binned: &[Moments],
+    lengths: &[f64],
+    closed: bool,
+    noise: f64,
+) -> Option<(Vec<Vec<usize>>, f64)> {
+    let bins = binned.len();
+    let min_len = MIN_PIECE_SIGMAS * noise;
+    let total: usize = binned.iter().map(|m| m.count).sum();
+    if total < 2 * MIN_PIECE_POINTS {
+        return None;
+    }
+    let lambda0 = PARAMS_PER_PIECE * noise * noise * (total as f64).ln();
+    let order: Vec<usize> = (0..bins).collect();
+    let first = split(binned, lengths, &order, lambda0, min_len)?;
+    // The first fit's residual per degree of freedom, where it exceeds the noise width.
+    let cost: f64 = first
+        .iter()
+        .map(|&(i, j)| piece_cost(binned, &order[i..j]))
+        .sum();
+    let dof = total as f64 - PARAMS_PER_PIECE * first.len() as f64;
+    let sigma2 = (cost / dof.max(1.0)).max(0.25 * noise * noise);
+    let lambda = PARAMS_PER_PIECE * sigma2 * (total as f64).ln();
+    let (order, runs) = if closed {
+        // Start again from the middle of the longest piece: no break lies there.
+        let &(i, j) = first
+            .iter()
+            .max_by_key(|&&(i, j)| (j - i, usize::MAX - i))?;
+        let start = (i + j) / 2;
+        let order: Vec<usize> = (0..bins).map(|o| (start + o) % bins).collect();
+        let mut runs = split(binned, lengths, &order, lambda, min_len)?;
+        // The first and the last piece meet at the start: one piece.
+        if runs.len() >= 2 {
+            let last = runs.pop()?;
+            runs[0].0 = last.0;
+        }
+        (order, runs)
+    } else {
+        let runs = split(binned, lengths, &order, lambda, min_len)?;
+        (order, runs)
+    };
+    let bins_of = |(i, j): (usize, usize)| -> Vec<usize> {
+        if i < j {
+            order[i..j].to_vec()
+        } else {
+            order[i..].iter().chain(&order[..j]).copied().collect()
+        }
+    };
+    Some((runs.into_iter().map(bins_of).collect(), sigma2.sqrt()))
 }
 
 /// The corners between consecutive `pieces` of a curve (`verts` into `pos`) that turn by at
@@ -531,7 +547,7 @@ pub struct Evidence {
 /// Solves the N×N system `a·x = b` by Gaussian elimination with partial pivoting; `None`
 /// when it is singular. Written here for the 4×4 normal equations of [`corner_evidence`]: the
 /// crate has no linear-algebra dependency, and one would be heavy for this.
-fn solve<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f64; N]> {
+pub(crate) fn solve<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f64; N]> {
     let scale = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
     for col in 0..N {
         let piv = (col..N).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
@@ -562,7 +578,7 @@ fn solve<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f64; 
 const DEG: usize = 3;
 
 /// Moments of the bins `members` (all about the same origin).
-fn sum(binned: &[Moments], members: &[usize]) -> Moments {
+pub(crate) fn sum(binned: &[Moments], members: &[usize]) -> Moments {
     members
         .iter()
         .fold(Moments::default(), |m, &b| m + binned[b])
@@ -606,16 +622,26 @@ fn split(
     let mut from = vec![usize::MAX; b + 1];
     best[0] = 0.0;
     for j in 1..=b {
-        // Pieces ending at j, longest first; a piece shorter than MIN_PIECE_POINTS is skipped.
-        for i in 0..j {
-            if !best[i].is_finite() {
-                continue;
-            }
+        // Pieces ending at j, shortest first; a piece with fewer than MIN_PIECE_POINTS points
+        // or shorter than `min_len` is skipped. A piece's cost only grows as it grows (its
+        // points' residual about their best line cannot fall when points are added), so once
+        // the cost alone, with the penalty, reaches the best split so far, no longer piece can
+        // beat it: the search stops there (a slack far above rounding keeps the comparison
+        // safe). The result is the one of trying every piece, longest first, the first best
+        // kept: ties go to the longer piece. Measured on the 1M-point glyph (one thread): Stage
+        // 10e 0.088 s → 0.063 s, Stage 10b 0.046 s → 0.035 s, the same curves.
+        for i in (0..j).rev() {
             let Some(c) = cost(i, j) else {
                 continue;
             };
+            if c + lambda - PRUNE_SLACK * (c + lambda) >= best[j] {
+                break;
+            }
+            if !best[i].is_finite() {
+                continue;
+            }
             let f = best[i] + c + lambda;
-            if f < best[j] {
+            if f < best[j] || (f == best[j] && i < from[j]) {
                 best[j] = f;
                 from[j] = i;
             }
@@ -642,7 +668,7 @@ mod tests {
     use super::*;
     use crate::params::Params;
     use crate::stages::{components, grid};
-    use crate::test_util::Lcg;
+    use crate::test_util::{gauss, noisy_polygon, Lcg};
 
     /// The corners of the axis-aligned square of side `side` from `(lo, lo)`, counter-clockwise.
     fn square(lo: f64, side: f64) -> [Point; 4] {
@@ -653,34 +679,6 @@ mod tests {
             Point::new(hi, hi),
             Point::new(lo, hi),
         ]
-    }
-
-    /// About Gaussian noise of standard deviation `sigma` (a sum of four uniforms).
-    fn gauss(lcg: &mut Lcg, sigma: f64) -> f64 {
-        let s: f64 = (0..4).map(|_| lcg.next_f64()).sum();
-        (s - 2.0) * sigma * 3f64.sqrt()
-    }
-
-    /// `n` noisy samples of the closed polyline `corners`, evenly spaced by arc length.
-    fn noisy_polygon(corners: &[Point], n: usize, sigma: f64, seed: u64) -> Vec<Point> {
-        let lens: Vec<f64> = (0..corners.len())
-            .map(|k| corners[k].dist(corners[(k + 1) % corners.len()]))
-            .collect();
-        let total: f64 = lens.iter().sum();
-        let mut lcg = Lcg(seed);
-        (0..n)
-            .map(|i| {
-                let mut s = total * i as f64 / n as f64;
-                let mut k = 0;
-                while s > lens[k] {
-                    s -= lens[k];
-                    k += 1;
-                }
-                let (a, b) = (corners[k], corners[(k + 1) % corners.len()]);
-                let p = a + (b - a) * (s / lens[k]);
-                p + Point::new(gauss(&mut lcg, sigma), gauss(&mut lcg, sigma))
-            })
-            .collect()
     }
 
     #[test]

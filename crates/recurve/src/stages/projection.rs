@@ -37,7 +37,7 @@ use crate::stages::prune::PrunedSkeleton;
 
 /// Curves as index lists into one shared vertex pool, so that paths meeting at a junction
 /// share that vertex (Stages 9–10).
-#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CurveSet {
     /// Vertex positions (unit-box coordinates).
     pub vertices: Vec<Point>,
@@ -585,7 +585,7 @@ impl<'a> PointIndex<'a> {
     /// bounding box of its points and iterates over those within the disc. A caller whose
     /// per-point work depends on what lies near the cell (the corner test's nearby curve
     /// edges) can narrow it once per cell.
-    pub fn for_each_cell_near(&self, q: Point, r: f64, mut f: impl FnMut(NearCell<'_>)) {
+    pub fn for_each_cell_near<'s>(&'s self, q: Point, r: f64, mut f: impl FnMut(NearCell<'s>)) {
         let r2 = r * r;
         self.for_each_cell_in(self.cell_range(q, r), |_, _, a| {
             // A cell whose points' box lies outside the disc has no point inside it (the
@@ -795,7 +795,13 @@ pub struct NearCell<'b> {
     r2: f64,
 }
 
-impl NearCell<'_> {
+impl<'b> NearCell<'b> {
+    /// All the cell's kept points, in input order (within the query disc or not).
+    #[inline]
+    pub fn all_points(&self) -> &'b [Point] {
+        self.points
+    }
+
     /// The cell's kept points strictly within the query disc, in input order.
     #[inline]
     pub fn points(&self) -> impl Iterator<Item = Point> + '_ {
