@@ -49,7 +49,7 @@
 //! # Ok::<(), recurve::synth::SynthError>(())
 //! ```
 
-use crate::geom::{BBox, Point, Polyline};
+use crate::geom::{arc_lengths, point_at_arc, BBox, Point, Polyline};
 use crate::metrics::MetricsError;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -916,15 +916,7 @@ fn sample_curves(curves: &[Polyline], n: usize, sampling: Sampling, phase: f64) 
     // cum[i][e] = arc length of curve i up to its vertex e (one entry per edge end).
     let cum: Vec<Vec<f64>> = curves
         .iter()
-        .map(|c| {
-            let mut acc = vec![0.0];
-            let mut s = 0.0;
-            for (a, b) in c.edges() {
-                s += a.dist(b);
-                acc.push(s);
-            }
-            acc
-        })
+        .map(|c| arc_lengths(&c.points, c.closed))
         .collect();
     let lengths: Vec<f64> = cum
         .iter()
@@ -947,28 +939,14 @@ fn sample_curves(curves: &[Polyline], n: usize, sampling: Sampling, phase: f64) 
         let ci = live[k];
         let len = lengths[ci];
         let u = arc_at_mass(((m - offset) / len).clamp(0.0, 1.0), sampling);
-        out.push(point_at(&curves[ci], &cum[ci], u * len));
+        out.push(point_at_arc(
+            &curves[ci].points,
+            curves[ci].closed,
+            &cum[ci],
+            u * len,
+        ));
     }
     out
-}
-
-/// The point at arc length `s` along `curve` (`cum` as in [`sample_curves`]).
-/// `curve` must have at least one edge (callers skip zero-length curves).
-fn point_at(curve: &Polyline, cum: &[f64], s: f64) -> Point {
-    let edges = cum.len() - 1;
-    let e = cum
-        .partition_point(|&c| c <= s)
-        .saturating_sub(1)
-        .min(edges - 1);
-    let a = curve.points[e];
-    let b = curve.points[(e + 1) % curve.points.len()];
-    let len = cum[e + 1] - cum[e];
-    let t = if len > 0.0 {
-        ((s - cum[e]) / len).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    a.lerp(b, t)
 }
 
 #[cfg(test)]

@@ -1,6 +1,8 @@
 //! Fixtures shared by the unit tests of several stages.
 
 use crate::geom::Point;
+use crate::params::Params;
+use crate::stages::components::{self, Components};
 use crate::stages::grid::{self, OccupancyGrid};
 
 /// A grid drawn as text: `rows[0]` is the top row, `'#'` puts one point in the centre of that
@@ -109,4 +111,12 @@ pub(crate) fn noisy_polygon(corners: &[Point], n: usize, sigma: f64, seed: u64) 
             p + Point::new(gauss(&mut lcg, sigma), gauss(&mut lcg, sigma))
         })
         .collect()
+}
+
+/// The grid (40 cells per side of the unit box) and segments that index `pts` for
+/// `PointIndex::new(pts, &grid, &components)`.
+pub(crate) fn indexed(pts: &[Point]) -> (OccupancyGrid, Components) {
+    let g = grid::build(pts, Point::new(1.0, 1.0), 40, 1 << 20).expect("a small test grid");
+    let c = components::segment_with(&g, &Params::default(), 0.0);
+    (g, c)
 }

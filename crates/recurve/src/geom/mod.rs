@@ -11,5 +11,5 @@ pub(crate) mod sort;
 
 pub use graph::Graph;
 pub use point::{BBox, Point};
-pub(crate) use polyline::two_opt_shortens;
 pub use polyline::Polyline;
+pub(crate) use polyline::{arc_lengths, line_intersection, point_at_arc, two_opt_shortens};

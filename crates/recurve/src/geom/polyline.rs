@@ -22,6 +22,55 @@ pub(crate) fn two_opt_shortens(a: Point, b: Point, c: Point, d: Point, rel: f64)
     a.dist(c) + b.dist(d) < before - rel * before
 }
 
+/// Where the line through `p` along `d` meets the line through `q` along `e` (directions
+/// need not be unit), or `None` when they are parallel to within 1e-9 (the cross product of
+/// the directions). Stage 10b's corners and Stage 10e's polygons place their apexes with it.
+pub(crate) fn line_intersection(p: Point, d: Point, q: Point, e: Point) -> Option<Point> {
+    let den = d.cross(e);
+    if den.abs() < 1e-9 {
+        return None;
+    }
+    Some(p + d * ((q - p).cross(e) / den))
+}
+
+/// Cumulative arc length at each vertex of `points` (and, `closed`, back at the first): one
+/// entry more than there are edges.
+pub(crate) fn arc_lengths(points: &[Point], closed: bool) -> Vec<f64> {
+    let n = points.len();
+    let edges = if closed { n } else { n.saturating_sub(1) };
+    let mut cum = Vec::with_capacity(edges + 1);
+    cum.push(0.0);
+    for k in 0..edges {
+        let d = points[k].dist(points[(k + 1) % n]);
+        cum.push(cum[k] + d);
+    }
+    cum
+}
+
+/// The point at arc length `s` along `points` (`cum` from [`arc_lengths`], at least one edge):
+/// a closed polyline wraps an `s` outside `[0, total]`, an open one clamps it.
+pub(crate) fn point_at_arc(points: &[Point], closed: bool, cum: &[f64], s: f64) -> Point {
+    let edges = cum.len() - 1;
+    let total = cum[edges];
+    let s = if closed && total > 0.0 && !(0.0..=total).contains(&s) {
+        s.rem_euclid(total)
+    } else {
+        s.clamp(0.0, total)
+    };
+    let e = cum
+        .partition_point(|&c| c <= s)
+        .saturating_sub(1)
+        .min(edges - 1);
+    let (a, b) = (points[e], points[(e + 1) % points.len()]);
+    let len = cum[e + 1] - cum[e];
+    let t = if len > 0.0 {
+        ((s - cum[e]) / len).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    a.lerp(b, t)
+}
+
 impl Polyline {
     /// Creates a polyline.
     pub fn new(points: Vec<Point>, closed: bool) -> Self {

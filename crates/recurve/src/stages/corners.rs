@@ -73,7 +73,7 @@
 
 use rayon::prelude::*;
 
-use crate::geom::Point;
+use crate::geom::{line_intersection, Point};
 use crate::stages::pieces;
 use crate::stages::projection::CurveSet;
 pub use crate::stages::projection::PointIndex;
@@ -269,16 +269,6 @@ fn fit_line(pts: &[Point]) -> Option<(Point, Point)> {
     Some((c, Point::new(theta.cos(), theta.sin())))
 }
 
-/// Intersection of two lines given as (point, direction).
-fn intersect(a: (Point, Point), b: (Point, Point)) -> Option<Point> {
-    let den = a.1.cross(b.1);
-    if den.abs() < 1e-9 {
-        return None;
-    }
-    let t = (b.0 - a.0).cross(b.1) / den;
-    Some(a.0 + a.1 * t)
-}
-
 /// Refits a corner's two arm lines to the input points (k-lines: each point within `reach`
 /// of the apex `x` goes to the nearer arm line, within `band` of it and on its side of the
 /// apex; each line is refitted to its points by total least squares; three rounds; written
@@ -323,7 +313,7 @@ fn fit_arms(
         let ub = lb.1.perp();
         let ua = if ua.dot(da) >= 0.0 { ua } else { -ua };
         let ub = if ub.dot(db) >= 0.0 { ub } else { -ub };
-        x = intersect((pa, ua), (pb, ub))?;
+        x = line_intersection(pa, ua, pb, ub)?;
         da = ua;
         db = ub;
         ca = pa;
@@ -1288,7 +1278,7 @@ fn restore(
         if cos > min_cos {
             return None;
         }
-        let x = intersect(la, lb)?;
+        let x = line_intersection(la.0, la.1, lb.0, lb.1)?;
         if x.dist(pos[v]) > 2.0 * eps {
             return None;
         }

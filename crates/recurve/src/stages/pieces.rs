@@ -41,7 +41,7 @@
 
 use rayon::prelude::*;
 
-use crate::geom::Point;
+use crate::geom::{line_intersection, Point};
 use crate::stages::projection::{Moments, PointIndex};
 
 /// At most this many bins per curve (consecutive vertices are grouped beyond it): the
@@ -330,12 +330,9 @@ pub fn corners(
         if turn < min_turn {
             continue;
         }
-        let den = a.dir.cross(b.dir);
-        if den.abs() < 1e-9 {
+        let Some(apex) = line_intersection(a.centroid, a.dir, b.centroid, b.dir) else {
             continue;
-        }
-        let t = (b.centroid - a.centroid).cross(b.dir) / den;
-        let apex = a.centroid + a.dir * t;
+        };
         // The nearest vertex between the middles of the two pieces (following the curve).
         let mid = |q: &Piece| {
             let len = (q.last + n - q.first) % n;
@@ -668,7 +665,7 @@ mod tests {
     use super::*;
     use crate::params::Params;
     use crate::stages::{components, grid};
-    use crate::test_util::{gauss, noisy_polygon, Lcg};
+    use crate::test_util::{gauss, indexed, noisy_polygon, Lcg};
 
     /// The corners of the axis-aligned square of side `side` from `(lo, lo)`, counter-clockwise.
     fn square(lo: f64, side: f64) -> [Point; 4] {
@@ -686,8 +683,7 @@ mod tests {
         let sq = square(0.3, 0.4);
         let sigma = 0.01;
         let pts = noisy_polygon(&sq, 4000, sigma, 7);
-        let g = grid::build(&pts, Point::new(1.0, 1.0), 40, 1 << 20).unwrap();
-        let c = components::segment_with(&g, &Params::default(), 0.0);
+        let (g, c) = indexed(&pts);
         let index = PointIndex::new(&pts, &g, &c);
         // The current curve: a circle through the sides' middles region (corners cut by
         // 0.05 of the 0.2 half-side), in 160 vertices.
@@ -745,8 +741,7 @@ mod tests {
                 Point::new(0.3 + r * t.cos(), 0.3 + r * t.sin())
             })
             .collect();
-        let g = grid::build(&pts, Point::new(1.0, 1.0), 40, 1 << 20).unwrap();
-        let c = components::segment_with(&g, &Params::default(), 0.0);
+        let (g, c) = indexed(&pts);
         let index = PointIndex::new(&pts, &g, &c);
         let bend = PieceCorner {
             vertex: 0,

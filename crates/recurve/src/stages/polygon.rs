@@ -74,7 +74,7 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 
-use crate::geom::Point;
+use crate::geom::{arc_lengths, line_intersection, point_at_arc, Point};
 use crate::stages::corners::{PIECE_CORNER_EFFECT, PIECE_CORNER_EVIDENCE};
 use crate::stages::pieces;
 use crate::stages::projection::{CurveRef, CurveSet, Moments, PointIndex};
@@ -373,7 +373,7 @@ fn refit_once(
     stride: usize,
     min_turn: f64,
 ) -> Option<(Vec<(Point, bool)>, f64)> {
-    let cum = arcs(poly, closed);
+    let cum = arc_lengths(poly, closed);
     let total = *cum.last()?;
     let band = CAP_SIGMAS * sigma;
     // Bins of half a band of arc, as `pieces::fit` takes them, at most `pieces::MAX_BINS`.
@@ -405,8 +405,8 @@ fn refit_once(
         let m = pieces::sum(&binned, members);
         let (c, normal, _) = m.line()?;
         let (b0, b1) = (members[0], members[members.len() - 1]);
-        let start = point_at(poly, closed, &cum, edges[b0]);
-        let end = point_at(poly, closed, &cum, edges[b1 + 1]);
+        let start = point_at_arc(poly, closed, &cum, edges[b0]);
+        let end = point_at_arc(poly, closed, &cum, edges[b1 + 1]);
         let dir = normal.perp();
         let dir = if dir.dot(end - start) >= 0.0 {
             dir
@@ -480,8 +480,8 @@ fn refit_once(
         let shortest = inner
             .filter_map(|i| {
                 let (a, b) = (
-                    meet(&lines[(i + m - 1) % m], &lines[i])?,
-                    meet(&lines[i], &lines[(i + 1) % m])?,
+                    lines[(i + m - 1) % m].meet(&lines[i])?,
+                    lines[i].meet(&lines[(i + 1) % m])?,
                 );
                 Some((i, a.dist(b)))
             })
@@ -506,16 +506,12 @@ struct Line {
     count: usize,
 }
 
-/// Where the lines of `a` and `b` meet, unless they are parallel to rounding.
-fn meet(a: &Line, b: &Line) -> Option<Point> {
-    let den = a.dir.cross(b.dir);
-    (den.abs() > 1e-9).then(|| {
-        let t = (b.centroid - a.centroid).cross(b.dir) / den;
-        a.centroid + a.dir * t
-    })
-}
-
 impl Line {
+    /// Where the lines of `self` and `b` meet, unless they are parallel to rounding.
+    fn meet(&self, b: &Line) -> Option<Point> {
+        line_intersection(self.centroid, self.dir, b.centroid, b.dir)
+    }
+
     /// The foot of `q` on the line.
     fn foot(&self, q: Point) -> Point {
         self.centroid + self.dir * (q - self.centroid).dot(self.dir)
@@ -548,7 +544,7 @@ fn vertices_of(
     };
     for (i, j) in joints {
         let (a, b) = (&lines[i], &lines[j]);
-        match meet(a, b) {
+        match a.meet(b) {
             Some(x) if x.dist(a.end.mid(b.start)) <= reach => out.push((x, true)),
             _ => {
                 out.push((a.foot(a.end), false));
@@ -561,41 +557,6 @@ fn vertices_of(
     }
     out.dedup_by(|a, b| a.0.dist2(b.0) == 0.0);
     (out.len() >= if closed { 3 } else { 2 }).then_some(out)
-}
-
-/// Cumulative arc length at each vertex of `poly` (and, closed, back at the first).
-fn arcs(poly: &[Point], closed: bool) -> Vec<f64> {
-    let n = poly.len();
-    let edges = if closed { n } else { n.saturating_sub(1) };
-    let mut cum = Vec::with_capacity(edges + 1);
-    cum.push(0.0);
-    for k in 0..edges {
-        let d = poly[k].dist(poly[(k + 1) % n]);
-        cum.push(cum[k] + d);
-    }
-    cum
-}
-
-/// The point at arc length `s` along `poly` (`cum` from [`arcs`]; clamped to the ends).
-fn point_at(poly: &[Point], closed: bool, cum: &[f64], s: f64) -> Point {
-    let n = poly.len();
-    let total = cum[cum.len() - 1];
-    let s = if closed && total > 0.0 {
-        s.rem_euclid(total)
-    } else {
-        s.clamp(0.0, total)
-    };
-    let e = cum
-        .partition_point(|&c| c <= s)
-        .saturating_sub(1)
-        .min(cum.len().saturating_sub(2));
-    let (a, b) = (poly[e], poly[(e + 1) % n]);
-    let len = cum[e + 1] - cum[e];
-    if len > 0.0 {
-        a + (b - a) * ((s - cum[e]) / len)
-    } else {
-        a
-    }
 }
 
 /// The vertices of `curve` kept greedily at least `gap` apart (an open curve's last one
@@ -717,16 +678,7 @@ fn for_each_near(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::Params;
-    use crate::stages::{components, grid};
-    use crate::test_util::{gauss, noisy_polygon, Lcg};
-
-    /// The points' index on a 40-cell grid of the unit box.
-    fn indexed(pts: &[Point]) -> (grid::OccupancyGrid, components::Components) {
-        let g = grid::build(pts, Point::new(1.0, 1.0), 40, 1 << 20).unwrap();
-        let c = components::segment_with(&g, &Params::default(), 0.0);
-        (g, c)
-    }
+    use crate::test_util::{gauss, indexed, noisy_polygon, Lcg};
 
     /// Stage 10e with default parameters (corners of 25°) on `set` over the points `pts`.
     fn refit_points(pts: &[Point], set: &CurveSet, sigma: f64) -> (CurveSet, usize) {
@@ -936,18 +888,18 @@ mod tests {
     #[test]
     fn arc_positions_and_resampling_agree() {
         let sq = regular(4, 0.2 * 2f64.sqrt());
-        let cum = arcs(&sq, true);
+        let cum = arc_lengths(&sq, true);
         assert_eq!(cum.len(), 5);
         assert!((cum[4] - 1.6).abs() < 1e-12);
-        let half = point_at(&sq, true, &cum, 0.2);
+        let half = point_at_arc(&sq, true, &cum, 0.2);
         assert!(half.dist(sq[0].mid(sq[1])) < 1e-12);
-        assert!(point_at(&sq, true, &cum, 1.6 + 0.2).dist(half) < 1e-12);
+        assert!(point_at_arc(&sq, true, &cum, 1.6 + 0.2).dist(half) < 1e-12);
         let dense = resample(&sq, true, 0.03);
         assert!(dense
             .windows(2)
             .all(|w| w[0].0.dist(w[1].0) <= 0.03 + 1e-12));
         for &(q, s) in &dense {
-            assert!(point_at(&sq, true, &cum, s).dist(q) < 1e-12);
+            assert!(point_at_arc(&sq, true, &cum, s).dist(q) < 1e-12);
         }
     }
 }

@@ -1067,6 +1067,7 @@ mod tests {
     use super::*;
     use crate::params::Params;
     use crate::stages::{components, grid, medial_axis, partition, prune};
+    use crate::test_util::indexed;
 
     #[test]
     fn disc_and_union_moments_equal_point_by_point_sums() {
@@ -1079,8 +1080,7 @@ mod tests {
             let x = 0.05 + 0.9 * rnd();
             pts.push(Point::new(x, 0.4 + 0.2 * rnd() + 0.1 * (6.0 * x).sin()));
         }
-        let g = grid::build(&pts, Point::new(1.0, 1.0), 40, 1 << 20).unwrap();
-        let c = components::segment_with(&g, &Params::default(), 0.0);
+        let (g, c) = indexed(&pts);
         let index = PointIndex::new(&pts, &g, &c);
         for k in 0..300 {
             let q = Point::new(rnd(), 0.3 + 0.4 * rnd());
