@@ -71,22 +71,23 @@ def test_same_curves_as_the_cli(cli, tmp_path, name):
         )
         report = recurve.evaluate(curves, d / "truth.json",
                                   points=recurve.read_points(d / "points.xy"), meta=d / "meta.json")
-        # The CLI reads the curves back from its JSON file, and serde_json's default float
-        # parser may be one unit in the last place off: the figures agree to 1e-12.
-        assert_close(report, cli_report)
+        # The CLI reads the curves back from its JSON file. serde_json writes shortest
+        # round-trip decimals and, with its `float_roundtrip` feature, parses them back
+        # exactly, so the figures are equal, not merely close: a near-zero corner angle
+        # (an arccos of a cosine near 1) turns one unit in the last place of a coordinate
+        # into 1e-6 degrees, which is why the default parser is not enough.
+        assert_same_report(report, cli_report)
 
 
-def assert_close(a, b, where="report"):
-    if isinstance(a, float) and isinstance(b, (int, float)):
-        assert a == pytest.approx(b, rel=1e-12, abs=1e-15), where
-    elif isinstance(a, dict):
+def assert_same_report(a, b, where="report"):
+    if isinstance(a, dict):
         assert isinstance(b, dict) and a.keys() == b.keys(), where
         for k in a:
-            assert_close(a[k], b[k], f"{where}.{k}")
+            assert_same_report(a[k], b[k], f"{where}.{k}")
     elif isinstance(a, list):
         assert isinstance(b, list) and len(a) == len(b), where
         for k, (x, y) in enumerate(zip(a, b)):
-            assert_close(x, y, f"{where}[{k}]")
+            assert_same_report(x, y, f"{where}[{k}]")
     else:
         assert a == b, where
 
