@@ -209,6 +209,7 @@ impl Fit<'_, '_> {
                 self.width,
                 self.stride,
                 self.min_turn,
+                self.width.max(0.5 * self.h),
             )?;
             (poly, apex) = next.into_iter().unzip();
             self.width = fit_sigma;
@@ -372,6 +373,7 @@ fn refit_once(
     sigma: f64,
     stride: usize,
     min_turn: f64,
+    support_radius: f64,
 ) -> Option<(Vec<(Point, bool)>, f64)> {
     let cum = arc_lengths(poly, closed);
     let total = *cum.last()?;
@@ -469,8 +471,12 @@ fn refit_once(
     lines.retain(|_| kept.next().unwrap_or(true));
     // A side between two apexes shorter than a piece may be is a cut corner too (its piece
     // spans enough arc of the curve before, but its line meets its neighbours' close
-    // together): the shortest goes first, until none is left.
+    // together): the shortest goes first, until none is left. Only where its neighbours'
+    // lines meet on the points, though: a short side whose neighbours meet in a spike outside
+    // them (a gear tooth's tip, about 4 noise widths long at 1 % noise, between flanks
+    // converging by 20°) is a side.
     let min_side = pieces::MIN_PIECE_SIGMAS * sigma;
+    let support = |q: Point| index.moments_near(q, support_radius).count as f64;
     loop {
         let m = lines.len();
         if m < if closed { 4 } else { 3 } {
@@ -479,13 +485,15 @@ fn refit_once(
         let inner = if closed { 0..m } else { 1..m - 1 };
         let shortest = inner
             .filter_map(|i| {
-                let (a, b) = (
-                    lines[(i + m - 1) % m].meet(&lines[i])?,
-                    lines[i].meet(&lines[(i + 1) % m])?,
-                );
-                Some((i, a.dist(b)))
+                let (prev, next) = (&lines[(i + m - 1) % m], &lines[(i + 1) % m]);
+                let (a, b) = (prev.meet(&lines[i])?, lines[i].meet(next)?);
+                let len = a.dist(b);
+                if len >= min_side {
+                    return None;
+                }
+                let apex = prev.meet(next)?;
+                (support(apex) >= APEX_SUPPORT * support(a.mid(b))).then_some((i, len))
             })
-            .filter(|&(_, len)| len < min_side)
             .min_by(|a, b| a.1.total_cmp(&b.1));
         let Some((i, _)) = shortest else {
             break;
