@@ -75,8 +75,8 @@ use rayon::prelude::*;
 
 use crate::geom::{line_intersection, Point};
 use crate::stages::pieces;
-use crate::stages::projection::CurveSet;
 pub use crate::stages::projection::PointIndex;
+use crate::stages::projection::{CurveRef, CurveSet};
 
 /// Parameters of corner restoration and end extension.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -499,33 +499,43 @@ pub fn drop_spurs(set: &CurveSet, radius: &[f64], xi: f64, report: &mut CornerRe
     out
 }
 
-/// Removes open curves from one junction to another shorter than `ξ` (`xi`, unit-box units):
-/// where two curves touch (a glyph's stroke meeting a counter's outline within the noise), the
-/// band is one, its medial axis joins the two outlines by a short link, and the link makes
-/// both curves run into junctions. A true stroke between two junctions is longer than the
-/// pruning length (what pruning would have removed at a free end is not kept between
+/// Removes stretches of curve from one junction to another shorter than `ξ` (`xi`, unit-box
+/// units): where two curves touch (a glyph's stroke meeting a counter's outline within the
+/// noise), the band is one, its medial axis joins the two outlines by a short link, and the
+/// link makes both curves run into junctions. A true stroke between two junctions is longer
+/// than the pruning length (what pruning would have removed at a free end is not kept between
 /// junctions either). Run after the crossings are joined (the bridge of an X is such a link
-/// until then). Curves left meeting end to end are joined, and a former junction that a
-/// curve now runs through is dropped from it.
-pub fn drop_links(set: &CurveSet, xi: f64, report: &mut CornerReport) -> CurveSet {
-    let inc = set.incidence();
-    let mut out = CurveSet {
-        vertices: set.vertices.clone(),
-        curves: Vec::with_capacity(set.curves.len()),
+/// until then). A link is a whole open curve, or a stretch inside a longer one: the partition's
+/// longest paths run through links (two links between a glyph's outline and its counter's,
+/// where outliers filled the stroke between them, made one loop of both outlines, and the
+/// two corners the links cut off came out as curves of their own). A link's length is taken
+/// over its vertices at least a cell (`h`) apart ([`CurveSet::coarse_length_of`]): the
+/// refitted vertices of a 0.05-long link between a glyph's outline and its counter wiggled
+/// with the noise to 0.12 of arc, over the 0.116 of `ξ`. Curves left meeting end to end are
+/// joined, and a former junction that a curve now runs through is dropped from it.
+pub fn drop_links(set: &CurveSet, xi: f64, h: f64, report: &mut CornerReport) -> CurveSet {
+    // Links inside longer curves are taken out only where each joined two curves that come
+    // out closed (a glyph's outline and its counter, each a loop again): every junction of
+    // such a link ends on one closed curve. Short stretches between the junctions of a
+    // horse's blurred legs are curves of an open network, and cutting them there left legs
+    // cut off and turns where the outline runs on. At an 8's waist, the stretch along a cusp
+    // between junctions ends at one that all its curves leave (the cusp was cut off, 0.034 →
+    // 0.048).
+    let (with_inner, whole, inner) = cut_links(set, xi, h, true);
+    let inc = with_inner.incidence();
+    let closes = !inner.is_empty()
+        && inner.iter().all(|&v| inc[v as usize] == 2)
+        && with_inner
+            .curves
+            .iter()
+            .all(|c| c.closed || !c.verts.iter().any(|v| inner.contains(v)));
+    let (mut out, former) = if closes {
+        (with_inner, [whole, inner].concat())
+    } else {
+        let (out, whole, _) = cut_links(set, xi, h, false);
+        (out, whole)
     };
-    let mut former = Vec::new();
-    for c in &set.curves {
-        if !c.closed && c.verts.len() >= 2 {
-            let (a, b) = (c.verts[0] as usize, c.verts[c.verts.len() - 1] as usize);
-            if a != b && inc[a] >= 3 && inc[b] >= 3 && set.length_of(&c.verts) < xi {
-                report.links_dropped += 1;
-                former.extend([a as u32, b as u32]);
-                continue;
-            }
-        }
-        out.curves.push(c.clone());
-    }
-    join_end_to_end(&mut out);
+    report.links_dropped += former.len() / 2;
     // A junction lies off the curves, pulled towards the link (as at an X, see
     // `stages::crossing`): where a curve now runs through a former junction, that vertex is
     // dropped, so the curve runs past it. (Dropping its neighbours within one or two cells
@@ -545,6 +555,86 @@ pub fn drop_links(set: &CurveSet, xi: f64, report: &mut CornerReport) -> CurveSe
             .collect();
     }
     out
+}
+
+/// The curves of `set` with the links of [`drop_links`] cut out (whole open curves, and
+/// stretches inside longer curves when `inner`) and joined end to end where that left them
+/// meeting, and the former junctions of the two kinds of links (two per link).
+fn cut_links(set: &CurveSet, xi: f64, h: f64, inner: bool) -> (CurveSet, Vec<u32>, Vec<u32>) {
+    let inc = set.incidence();
+    let mut out = CurveSet {
+        vertices: set.vertices.clone(),
+        curves: Vec::with_capacity(set.curves.len()),
+    };
+    let (mut whole, mut inside) = (Vec::new(), Vec::new());
+    for c in &set.curves {
+        let n = c.verts.len();
+        // Positions of the curve's junction vertices, and whether each edge `k..k+1` is kept.
+        let at: Vec<usize> = (0..n).filter(|&k| inc[c.verts[k] as usize] >= 3).collect();
+        let edges = if c.closed { n } else { n.saturating_sub(1) };
+        let mut kept = vec![true; edges];
+        let pairs = if c.closed {
+            at.len()
+        } else {
+            at.len().saturating_sub(1)
+        };
+        for i in 0..pairs {
+            let (k0, k1) = (at[i], at[(i + 1) % at.len()]);
+            let (a, b) = (c.verts[k0], c.verts[k1]);
+            let span: Vec<u32> = if k1 > k0 {
+                c.verts[k0..=k1].to_vec()
+            } else {
+                // Around the end of a closed curve (or, with one junction, all the way round).
+                c.verts[k0..]
+                    .iter()
+                    .chain(&c.verts[..=k1])
+                    .copied()
+                    .collect()
+            };
+            let is_whole = !c.closed && k0 == 0 && k1 + 1 == n;
+            if (is_whole || inner) && a != b && set.coarse_length_of(&span, h) < xi {
+                if is_whole { &mut whole } else { &mut inside }.extend([a, b]);
+                for e in 0..span.len() - 1 {
+                    kept[(k0 + e) % edges] = false;
+                }
+            }
+        }
+        if kept.iter().all(|&k| k) {
+            out.curves.push(c.clone());
+            continue;
+        }
+        // The runs of kept edges, as open curves; a closed curve's run across its first vertex
+        // is one run.
+        let first_cut = kept.iter().position(|&k| !k).unwrap_or(0);
+        let start = if c.closed { first_cut } else { 0 };
+        let mut run: Vec<u32> = Vec::new();
+        for step in 0..edges {
+            let e = (start + step) % edges;
+            if kept[e] {
+                if run.is_empty() {
+                    run.push(c.verts[e]);
+                }
+                run.push(c.verts[(e + 1) % n]);
+            } else if run.len() >= 2 {
+                out.curves.push(CurveRef {
+                    segment: c.segment,
+                    verts: std::mem::take(&mut run),
+                    closed: false,
+                });
+            } else {
+                run.clear();
+            }
+        }
+        if run.len() >= 2 {
+            out.curves.push(CurveRef {
+                segment: c.segment,
+                verts: run,
+                closed: false,
+            });
+        }
+    }
+    join_end_to_end(&mut out);
+    (out, whole, inside)
 }
 
 /// Joins open curves of `out` that meet end to end at a vertex of incidence 2 (and closes a
@@ -833,7 +923,7 @@ pub fn refine(
         report.crossings_joined = count;
     }
     if p.drop_links {
-        work = drop_links(&work, spur_length, &mut report);
+        work = drop_links(&work, spur_length, h, &mut report);
     }
     if p.extend_ends {
         extend_ends(&mut work, radius, index, h, p.trim_noisy_ends, &mut report);
@@ -1608,6 +1698,71 @@ mod tests {
 
     /// Two closed squares of side 1 at x = 0 and x = 1 + `gap`, and an open curve joining
     /// the right side's midpoint of the first to the left side's midpoint of the second.
+    #[test]
+    fn links_inside_a_longer_curve_are_dropped_and_the_outlines_closed() {
+        // An outline and its counter joined by two links (B–C and D–A, the loop's closing
+        // edge): the partition's loop runs along both, and the two corners the links cut off
+        // are curves of their own.
+        let p = Point::new;
+        let vertices = vec![
+            p(0.5, 2.5), // 0: A, on the outline
+            p(0.5, 0.0),
+            p(4.0, 0.0),
+            p(4.0, 3.5),
+            p(1.5, 3.5), // 4: B, on the outline
+            p(1.5, 3.0), // 5: C, on the counter
+            p(3.0, 3.0),
+            p(3.0, 1.0),
+            p(1.0, 1.0),
+            p(1.0, 2.5), // 9: D, on the counter
+            p(0.5, 3.5), // 10: the outline's corner
+            p(1.0, 3.0), // 11: the counter's corner
+        ];
+        let curve = |verts: Vec<u32>, closed| CurveRef {
+            segment: 0,
+            verts,
+            closed,
+        };
+        let set = CurveSet {
+            vertices,
+            curves: vec![
+                curve((0..10).collect(), true),
+                curve(vec![0, 10, 4], false),
+                curve(vec![9, 11, 5], false),
+            ],
+        };
+        let mut report = CornerReport::default();
+        let out = drop_links(&set, 0.8, 0.0, &mut report);
+        assert_eq!(report.links_dropped, 2);
+        let mut loops: Vec<Vec<u32>> = out
+            .curves
+            .iter()
+            .map(|c| {
+                assert!(c.closed);
+                let mut v = c.verts.clone();
+                v.sort_unstable();
+                v
+            })
+            .collect();
+        loops.sort();
+        // The former junctions are dropped: each outline is its four corners.
+        assert_eq!(loops, vec![vec![1, 2, 3, 10], vec![6, 7, 8, 11]]);
+        // Longer than ξ: both outlines stay one loop.
+        let mut report = CornerReport::default();
+        assert_eq!(drop_links(&set, 0.4, 0.0, &mut report).curves.len(), 3);
+        assert_eq!(report.links_dropped, 0);
+        // With open branches at A and B instead of the outline's corner (a network of open
+        // curves), the cut would leave curves open there: only whole links would go, and
+        // there are none.
+        let mut open = set.clone();
+        open.vertices.push(p(1.5, 4.5));
+        open.curves[1] = curve(vec![0, 10], false);
+        open.curves.push(curve(vec![4, 12], false));
+        let mut report = CornerReport::default();
+        assert_eq!(drop_links(&open, 0.8, 0.0, &mut report), open);
+        assert_eq!(report.links_dropped, 0);
+    }
+
     fn touching_squares(gap: f64) -> CurveSet {
         let square = |x0: f64| {
             vec![
@@ -1645,7 +1800,7 @@ mod tests {
     fn short_links_between_junctions_are_dropped_and_long_ones_kept() {
         let mut report = CornerReport::default();
         let set = touching_squares(0.2);
-        let out = drop_links(&set, 0.5, &mut report);
+        let out = drop_links(&set, 0.5, 0.0, &mut report);
         assert_eq!(report.links_dropped, 1);
         assert_eq!(out.curves.len(), 2);
         // The former junctions (vertices 2 and 11) are dropped from the squares.
@@ -1658,7 +1813,7 @@ mod tests {
         // Longer than ξ: a stroke between two junctions, kept.
         let mut report = CornerReport::default();
         let set = touching_squares(1.0);
-        assert_eq!(drop_links(&set, 0.5, &mut report).curves.len(), 3);
+        assert_eq!(drop_links(&set, 0.5, 0.0, &mut report).curves.len(), 3);
         assert_eq!(report.links_dropped, 0);
     }
 }

@@ -67,6 +67,26 @@ impl CurveRef {
 }
 
 impl CurveSet {
+    /// Length of the open polyline through those of the vertices `verts` that are at least
+    /// `gap` apart (greedily from the first; the last always): the length of the curve the
+    /// vertices follow, without the wiggles of their noise within `gap`.
+    pub fn coarse_length_of(&self, verts: &[u32], gap: f64) -> f64 {
+        let Some((&last, rest)) = verts.split_last() else {
+            return 0.0;
+        };
+        let mut kept = self.vertices[*verts.first().unwrap_or(&last) as usize];
+        let mut total = 0.0;
+        for &v in rest.iter().skip(1) {
+            let q = self.vertices[v as usize];
+            let d = q.dist(kept);
+            if d >= gap {
+                total += d;
+                kept = q;
+            }
+        }
+        total + kept.dist(self.vertices[last as usize])
+    }
+
     /// Length of the open polyline through the vertices `verts` (indices into
     /// [`CurveSet::vertices`]).
     pub fn length_of(&self, verts: &[u32]) -> f64 {
@@ -1068,6 +1088,27 @@ mod tests {
     use crate::params::Params;
     use crate::stages::{components, grid, medial_axis, partition, prune};
     use crate::test_util::indexed;
+
+    #[test]
+    fn coarse_length_skips_the_wiggles_within_the_gap() {
+        // A straight run of length 1 whose vertices zigzag by ±0.02 every 0.01.
+        let vertices: Vec<Point> = (0..=100)
+            .map(|i| Point::new(i as f64 * 0.01, if i % 2 == 0 { 0.0 } else { 0.02 }))
+            .collect();
+        let set = CurveSet {
+            vertices,
+            curves: Vec::new(),
+        };
+        let verts: Vec<u32> = (0..=100).collect();
+        assert!(set.length_of(&verts) > 2.0);
+        let coarse = set.coarse_length_of(&verts, 0.1);
+        // Kept vertices 0.1 apart still alternate by 0.02: about 2 % over.
+        assert!((1.0..1.03).contains(&coarse), "{coarse}");
+        // No gap: the polyline's own length; one or no vertex: nothing.
+        assert_eq!(set.coarse_length_of(&verts, 0.0), set.length_of(&verts));
+        assert_eq!(set.coarse_length_of(&verts[..1], 0.1), 0.0);
+        assert_eq!(set.coarse_length_of(&[], 0.1), 0.0);
+    }
 
     #[test]
     fn disc_and_union_moments_equal_point_by_point_sums() {
