@@ -16,7 +16,10 @@
 //! 2. consecutive pieces turning by less than the corner angle are merged (the split followed
 //!    the noise), and pieces that cut a corner are dropped: those far smaller than both
 //!    neighbours (as in `pieces::corners`), and those whose side, between where its line meets
-//!    its neighbours', is shorter than a piece may be;
+//!    its neighbours', is shorter than a piece may be, where the neighbours' lines meet on the
+//!    points (a gear tooth's tip is about 4 noise widths long at 1 % noise, and its flanks
+//!    meet in a spike outside the points: dropping the tips there left a third of the 1 %-noise
+//!    gear's teeth triangles, 0.0215 and corner recall 0.500, now 0.0189 and 0.688);
 //! 3. consecutive pieces' lines meet at the polygon's vertices (apexes); where they meet
 //!    farther than [`APEX_REACH_SIGMAS`] noise widths from where the pieces end, the polygon
 //!    bevels (joins the pieces' ends instead);
