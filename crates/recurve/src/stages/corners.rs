@@ -546,13 +546,17 @@ pub fn drop_links(set: &CurveSet, xi: f64, h: f64, report: &mut CornerReport) ->
         if n < 4 {
             continue;
         }
-        c.verts = (0..n)
+        let kept: Vec<u32> = (0..n)
             .filter(|&k| {
                 let v = c.verts[k];
                 !(former.contains(&v) && inc[v as usize] == 2 && (c.closed || (k > 0 && k + 1 < n)))
             })
             .map(|k| c.verts[k])
             .collect();
+        // A small loop through several former junctions keeps them rather than collapse.
+        if kept.len() >= if c.closed { 3 } else { 2 } {
+            c.verts = kept;
+        }
     }
     out
 }
@@ -1761,6 +1765,51 @@ mod tests {
         let mut report = CornerReport::default();
         assert_eq!(drop_links(&open, 0.8, 0.0, &mut report), open);
         assert_eq!(report.links_dropped, 0);
+    }
+
+    #[test]
+    fn dropping_links_and_spurs_from_random_curve_networks_keeps_valid_curves() {
+        // Random curves over shared vertices (revisits, loops and repeated junctions
+        // included): the result is a valid curve set and no vertex gains edges. (It found a
+        // loop of four vertices, two of them former junctions, that the dropping of former
+        // junctions collapsed to two.)
+        let mut lcg = crate::test_util::Lcg(7);
+        for _ in 0..5000 {
+            let vertices: Vec<Point> = (0..20)
+                .map(|_| Point::new(lcg.next_f64(), lcg.next_f64()))
+                .collect();
+            let mut curves = Vec::new();
+            for _ in 0..2 + lcg.next_u64() % 5 {
+                let len = 2 + (lcg.next_u64() % 9) as usize;
+                let mut verts = vec![(lcg.next_u64() % 20) as u32];
+                while verts.len() < len {
+                    let v = (lcg.next_u64() % 20) as u32;
+                    if Some(&v) != verts.last() {
+                        verts.push(v);
+                    }
+                }
+                let closed = verts.len() >= 3
+                    && verts[0] != verts[verts.len() - 1]
+                    && lcg.next_u64() % 2 == 0;
+                curves.push(CurveRef {
+                    segment: 0,
+                    verts,
+                    closed,
+                });
+            }
+            let set = CurveSet { vertices, curves };
+            let before = set.incidence();
+            let mut report = CornerReport::default();
+            let out = drop_links(&set, lcg.next_f64(), 0.1 * lcg.next_f64(), &mut report);
+            out.validate("10b links").unwrap();
+            let after = out.incidence();
+            assert!(before.iter().zip(&after).all(|(b, a)| a <= b));
+            // Spurs likewise (a radius per vertex).
+            let radius: Vec<f64> = (0..20).map(|_| 0.1 * lcg.next_f64()).collect();
+            let out = drop_spurs(&set, &radius, lcg.next_f64(), &mut report);
+            out.validate("10b spurs").unwrap();
+            assert!(before.iter().zip(&out.incidence()).all(|(b, a)| a <= b));
+        }
     }
 
     fn touching_squares(gap: f64) -> CurveSet {
