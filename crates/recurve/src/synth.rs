@@ -952,6 +952,7 @@ fn sample_curves(curves: &[Polyline], n: usize, sampling: Sampling, phase: f64) 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_util::sorted_bits;
 
     fn params(shape: Shape) -> SynthParams {
         SynthParams::new(shape)
@@ -1161,12 +1162,7 @@ mod tests {
         let mut all = parts.noisy.clone();
         all.extend(&parts.outliers);
         assert_ne!(c.points, all);
-        let key = |q: &Point| (q.x.to_bits(), q.y.to_bits());
-        let mut a: Vec<_> = c.points.iter().map(key).collect();
-        let mut b: Vec<_> = all.iter().map(key).collect();
-        a.sort_unstable();
-        b.sort_unstable();
-        assert_eq!(a, b);
+        assert_eq!(sorted_bits(&c.points), sorted_bits(&all));
     }
 
     #[test]

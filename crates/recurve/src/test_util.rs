@@ -113,6 +113,35 @@ pub(crate) fn noisy_polygon(corners: &[Point], n: usize, sigma: f64, seed: u64) 
         .collect()
 }
 
+/// `n` noisy samples of the arc of radius `radius` about `centre` from angle 0 to `angle`
+/// (radians), evenly spaced by angle (the last one short of `angle`), with Gaussian noise of
+/// `sigma` across it.
+pub(crate) fn noisy_arc(
+    centre: Point,
+    radius: f64,
+    angle: f64,
+    n: usize,
+    sigma: f64,
+    seed: u64,
+) -> Vec<Point> {
+    let mut lcg = Lcg(seed);
+    (0..n)
+        .map(|i| {
+            let t = angle * i as f64 / n as f64;
+            let r = radius + gauss(&mut lcg, sigma);
+            Point::new(centre.x + r * t.cos(), centre.y + r * t.sin())
+        })
+        .collect()
+}
+
+/// The points' exact coordinates (bit patterns), sorted: two point sets are the same
+/// multiset when these are equal.
+pub(crate) fn sorted_bits(pts: &[Point]) -> Vec<(u64, u64)> {
+    let mut bits: Vec<_> = pts.iter().map(|p| (p.x.to_bits(), p.y.to_bits())).collect();
+    bits.sort_unstable();
+    bits
+}
+
 /// The grid (40 cells per side of the unit box) and segments that index `pts` for
 /// `PointIndex::new(pts, &grid, &components)`.
 pub(crate) fn indexed(pts: &[Point]) -> (OccupancyGrid, Components) {

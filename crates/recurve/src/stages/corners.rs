@@ -523,12 +523,12 @@ pub fn drop_links(set: &CurveSet, xi: f64, h: f64, report: &mut CornerReport) ->
     // 0.048).
     let (with_inner, whole, inner) = cut_links(set, xi, h, true);
     let inc = with_inner.incidence();
-    let closes = !inner.is_empty()
-        && inner.iter().all(|&v| inc[v as usize] == 2)
+    let closes = inner.iter().all(|&v| inc[v as usize] == 2)
         && with_inner
             .curves
             .iter()
             .all(|c| c.closed || !c.verts.iter().any(|v| inner.contains(v)));
+    // Without inner links, `with_inner` is already the cut of the whole ones.
     let (mut out, former) = if closes {
         (with_inner, [whole, inner].concat())
     } else {

@@ -665,7 +665,7 @@ mod tests {
     use super::*;
     use crate::params::Params;
     use crate::stages::{components, grid};
-    use crate::test_util::{gauss, indexed, noisy_polygon, Lcg};
+    use crate::test_util::{gauss, indexed, noisy_arc, noisy_polygon, Lcg};
 
     /// The corners of the axis-aligned square of side `side` from `(lo, lo)`, counter-clockwise.
     fn square(lo: f64, side: f64) -> [Point; 4] {
@@ -733,14 +733,14 @@ mod tests {
         // A quarter circle of radius 0.2 turning 90°, with the polygon vertex two pieces
         // would give it: the intersection of its end tangents.
         let sigma = 0.01;
-        let mut lcg = Lcg(11);
-        let pts: Vec<Point> = (0..2000)
-            .map(|i| {
-                let t = std::f64::consts::FRAC_PI_2 * i as f64 / 2000.0;
-                let r = 0.2 + gauss(&mut lcg, sigma);
-                Point::new(0.3 + r * t.cos(), 0.3 + r * t.sin())
-            })
-            .collect();
+        let pts = noisy_arc(
+            Point::new(0.3, 0.3),
+            0.2,
+            std::f64::consts::FRAC_PI_2,
+            2000,
+            sigma,
+            11,
+        );
         let (g, c) = indexed(&pts);
         let index = PointIndex::new(&pts, &g, &c);
         let bend = PieceCorner {

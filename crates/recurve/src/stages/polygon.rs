@@ -191,6 +191,12 @@ struct Fit<'a, 'b> {
 }
 
 impl Fit<'_, '_> {
+    /// Radius of the discs whose point counts say whether a vertex lies on the points: the
+    /// noise width, at least half a cell.
+    fn disc_radius(&self) -> f64 {
+        self.width.max(0.5 * self.h)
+    }
+
     /// The polygon refitted to the points along `curve` in `iterations` passes of
     /// [`refit_once`], when the points show it (see [`Fit::is_polygon`]).
     fn polygon_of(
@@ -212,7 +218,7 @@ impl Fit<'_, '_> {
                 self.width,
                 self.stride,
                 self.min_turn,
-                self.width.max(0.5 * self.h),
+                self.disc_radius(),
             )?;
             (poly, apex) = next.into_iter().unzip();
             self.width = fit_sigma;
@@ -251,7 +257,7 @@ impl Fit<'_, '_> {
             .map(|k| (poly[(k + n - 1) % n], poly[k], poly[(k + 1) % n]))
             .collect();
         // The points near the apexes and near the middles of their sides (cheap: first).
-        let rho = self.width.max(0.5 * self.h);
+        let rho = self.disc_radius();
         let count = |q: Point| self.index.moments_near(q, rho).count;
         let at_apex: usize = corners.iter().map(|c| 2 * count(c.1)).sum();
         let at_sides: usize = corners
@@ -689,7 +695,7 @@ fn for_each_near(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_util::{gauss, indexed, noisy_polygon, Lcg};
+    use crate::test_util::{indexed, noisy_arc, noisy_polygon, sorted_bits, Lcg};
 
     /// Stage 10e with default parameters (corners of 25°) on `set` over the points `pts`.
     fn refit_points(pts: &[Point], set: &CurveSet, sigma: f64) -> (CurveSet, usize) {
@@ -808,14 +814,8 @@ mod tests {
     #[test]
     fn a_noisy_circle_stays_a_curve() {
         for (sigma, seed) in [(0.005, 1), (0.01, 2), (0.02, 3)] {
-            let mut lcg = Lcg(seed);
-            let pts: Vec<Point> = (0..4000)
-                .map(|i| {
-                    let t = std::f64::consts::TAU * i as f64 / 4000.0;
-                    let r = 0.3 + gauss(&mut lcg, sigma);
-                    Point::new(0.5 + r * t.cos(), 0.5 + r * t.sin())
-                })
-                .collect();
+            let centre = Point::new(0.5, 0.5);
+            let pts = noisy_arc(centre, 0.3, std::f64::consts::TAU, 4000, sigma, seed);
             let set = closed_set(circle(0.3, 200));
             let (out, count) = refit_points(&pts, &set, sigma);
             assert_eq!(count, 0, "noise {sigma}");
@@ -888,12 +888,7 @@ mod tests {
             .filter(|&q| brute(&a, q).min(brute(&b, q)) < reach * reach)
             .collect();
         assert_eq!(seen.len(), expected.len());
-        let key = |p: &Point| (p.x.to_bits(), p.y.to_bits());
-        let mut s: Vec<_> = seen.iter().map(key).collect();
-        let mut e: Vec<_> = expected.iter().map(key).collect();
-        s.sort_unstable();
-        e.sort_unstable();
-        assert_eq!(s, e);
+        assert_eq!(sorted_bits(&seen), sorted_bits(&expected));
     }
 
     #[test]
