@@ -533,6 +533,7 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>, repeat: usize, threads: &[usiz
         "interpolate",
         "untangle",
         "output",
+        "doubled",
     ];
     println!(
         "| points | threads | total (s) | parse | {} | write | Mpoints/s | peak MiB | bytes/point | d |",

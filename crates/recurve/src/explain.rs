@@ -164,6 +164,28 @@ impl Reconstruction {
                 self.stats.self_crossings_undone, p.all.untangle.max_loop_cells
             ));
         }
+        for t in &self.stats.doubled.tests {
+            if !t.doubled() {
+                continue;
+            }
+            line(format!(
+                "  doubled band: curve {} has two bands of points ({} points, means {:.1} widths \
+                 apart, density between them {:.2} of that on them, fit gain {:.0} over a \
+                 penalty of {:.0}): {}",
+                t.curve,
+                t.points,
+                t.separation,
+                t.dip,
+                t.gain,
+                t.penalty,
+                if t.split {
+                    "split into two curves by rerunning the pipeline on each band's points"
+                        .to_string()
+                } else {
+                    format!("left whole ({})", t.note)
+                }
+            ));
+        }
         let closed = self.curves.iter().filter(|c| c.closed).count();
         line(if self.interpolation.crust {
             format!(

@@ -341,6 +341,10 @@ pub struct Params {
     /// Stage 10d: small self-crossings of the output curves undone (not in the paper).
     #[serde(default)]
     pub untangle: crate::stages::untangle::UntangleParams,
+    /// Stage 12: closed curves whose points form two bands split into two curves (not in the
+    /// paper; see [`crate::stages::doubled`]).
+    #[serde(default)]
+    pub doubled: crate::stages::doubled::DoubledParams,
 }
 
 fn default_true() -> bool {
@@ -364,6 +368,7 @@ impl Default for Params {
             polygon: Default::default(),
             interpolate_clean: true,
             untangle: Default::default(),
+            doubled: Default::default(),
         }
     }
 }

@@ -5,11 +5,13 @@ use crate::error::{Error, InvariantError, Result};
 use crate::geom::bucket_grid::BucketGrid;
 use crate::geom::{Point, Polyline};
 use crate::limits::{self, ResourceEstimate};
+use crate::metrics::curveset::CurveSet as Nearest;
 use crate::params::Params;
 use crate::stages::boundary::{self, Boundaries};
 use crate::stages::bridge::{self, Bridges};
 use crate::stages::components::{self, Components};
 use crate::stages::density::{self, DepthChoice, DepthRule};
+use crate::stages::doubled::{self, DoubledBands};
 use crate::stages::estimate::{self, Estimates};
 use crate::stages::grid::{self, OccupancyGrid};
 use crate::stages::interpolate::{self, InterpolationReport};
@@ -102,6 +104,9 @@ pub struct StageTimes {
     /// The first pass, when Stage 2c ran a second one (the other fields are the second's).
     #[serde(default)]
     pub first_pass: f64,
+    /// Stage 12: the doubled-band test and any split's reruns.
+    #[serde(default)]
+    pub doubled: f64,
     /// All stages (both passes).
     pub total: f64,
 }
@@ -164,6 +169,13 @@ pub struct Stats {
     /// Curves refitted as polygons (Stage 10e, [`crate::stages::polygon`]).
     #[serde(default)]
     pub polygons: usize,
+    /// Closed curves split into two (Stage 12, [`crate::stages::doubled`]).
+    #[serde(default)]
+    pub doubled_split: usize,
+    /// Stage 12's tests (the curves the two-band model fitted better than its penalty) and
+    /// splits.
+    #[serde(default)]
+    pub doubled: DoubledBands,
     /// Stage 2c: the ridge split of the second pass, if one ran (its points are in
     /// `outlier_points` too).
     pub ridge: Option<RidgeSplit>,
@@ -219,7 +231,8 @@ pub struct Reconstruction {
     pub final_curves: CurveSet,
     /// What Stage 10c measured and did.
     pub interpolation: InterpolationReport,
-    /// Stage 11: the result, in input coordinates.
+    /// Stage 11: the result, in input coordinates (with Stage 12's splits: a split curve is
+    /// replaced by the two curves of its reruns, appended at the end).
     pub curves: Vec<Polyline>,
     /// Counts and timings.
     pub stats: Stats,
@@ -337,6 +350,54 @@ impl Reconstruction {
 /// of about this many points (see `run_pass`).
 const NOISE_PROBE_POINTS: usize = 250_000;
 
+/// The longest curve of a run on `points`, when it is closed.
+fn closed_curve_of(
+    rerun: &Pipeline,
+    points: &[Point],
+    only: bool,
+) -> std::result::Result<Polyline, String> {
+    let rec = rerun
+        .run(points)
+        .map_err(|e| format!("a rerun failed: {e}"))?;
+    if only && rec.curves.len() != 1 {
+        return Err(format!("a rerun returned {} curves", rec.curves.len()));
+    }
+    let longest = rec
+        .curves
+        .into_iter()
+        .max_by(|a, b| a.length().total_cmp(&b.length()))
+        .ok_or("a rerun returned no curve")?;
+    if !longest.closed {
+        return Err("a rerun's curve is open".into());
+    }
+    Ok(longest)
+}
+
+/// Steps 1–3 of Stage 12 ([`doubled`]) on one curve's band points, split by the windows'
+/// midlines into `left` and `right`: the two closed curves, or why not. `sigma`: the noise
+/// width of the run that merged them (the curves' sampling step for the nearest-curve query).
+fn split_band(
+    rerun: &Pipeline,
+    left: &[Point],
+    right: &[Point],
+    sigma: f64,
+) -> std::result::Result<[Polyline; 2], String> {
+    let first = [
+        closed_curve_of(rerun, left, false)?,
+        closed_curve_of(rerun, right, false)?,
+    ];
+    let pair = Nearest::new(&first, 0.5 * sigma);
+    let both: Vec<Point> = left.iter().chain(right).copied().collect();
+    let mut sides = [Vec::new(), Vec::new()];
+    for (hit, &q) in pair.query(&both).iter().zip(&both) {
+        sides[pair.arc_position(hit.seg, hit.t).0].push(q);
+    }
+    Ok([
+        closed_curve_of(rerun, &sides[0], true)?,
+        closed_curve_of(rerun, &sides[1], true)?,
+    ])
+}
+
 /// What the first pass hands to the second pass of the ridge split.
 struct FirstPass {
     normalized: Normalized,
@@ -375,7 +436,102 @@ impl Pipeline {
     /// (both before anything of that size is allocated), and the errors of
     /// [`normalize::normalize`] for unusable points. Never panics on any input.
     pub fn run(&self, points: &[Point]) -> Result<Reconstruction> {
-        self.run_pass(points, None)
+        let mut rec = self.run_pass(points, None)?;
+        if self.params.doubled.enabled {
+            let t0 = Instant::now();
+            self.split_doubled(&mut rec, points);
+            rec.stats.seconds.doubled = t0.elapsed().as_secs_f64();
+            rec.stats.seconds.total += rec.stats.seconds.doubled;
+        }
+        Ok(rec)
+    }
+
+    /// Stage 12 ([`doubled`]): tests every closed output curve of `rec` for a doubled band and
+    /// replaces each one that is by the curves of two reruns on its points. A rerun that
+    /// fails, or returns anything but one closed curve, leaves the curve as it was.
+    fn split_doubled(&self, rec: &mut Reconstruction, points: &[Point]) {
+        let Some(noise) = rec.params.estimates.noise_width else {
+            return;
+        };
+        let sigma = rec.normalized.transform.inverse_len(noise);
+        if rec.curves.is_empty() || !(sigma > 0.0 && sigma.is_finite()) {
+            return;
+        }
+        // Samples every half noise width: the query tests the segments of the nearest samples
+        // and their neighbours, so the samples must be about as fine as the segments.
+        let set = Nearest::new(&rec.curves, 0.5 * sigma);
+        let stride = points.len().div_ceil(doubled::MAX_TEST_POINTS).max(1);
+        let sample: Vec<Point> = points.iter().step_by(stride).copied().collect();
+        let near = doubled::offsets(&set, &sample);
+        let band = doubled::BAND_SIGMAS * sigma;
+        let mut tests = Vec::new();
+        for (ci, c) in rec.curves.iter().enumerate() {
+            if !c.closed || c.points.len() < 8 {
+                continue;
+            }
+            let st: Vec<(f64, f64)> = near
+                .of
+                .iter()
+                .filter(|o| o.0 == ci && o.2.abs() < band)
+                .map(|o| (o.1, o.2))
+                .collect();
+            if let Some(t) = doubled::test_band(ci, &st, set.lengths[ci], sigma) {
+                if t.gain > t.penalty {
+                    tests.push(t);
+                }
+            }
+        }
+        if !tests.iter().any(|t| t.doubled()) {
+            rec.stats.doubled = DoubledBands { tests, split: 0 };
+            return;
+        }
+        // The flagged curves' points (all of them, not every k-th), by nearest curve.
+        let all = doubled::offsets(&set, points);
+        let mut sub = self.params.clone();
+        sub.doubled.enabled = false;
+        let rerun = Pipeline::new(sub);
+        let mut replaced = vec![false; rec.curves.len()];
+        let mut added = Vec::new();
+        for t in tests.iter_mut().filter(|t| t.doubled()) {
+            let ci = t.curve;
+            let length = set.lengths[ci];
+            let (mut left, mut right) = (Vec::new(), Vec::new());
+            // The band's points only: the points farther out were outliers of this curve in
+            // the first run too, and a rerun on one side's share of them can route its curve
+            // through their clusters.
+            for (o, &q) in all.of.iter().zip(points) {
+                if o.0 == ci && o.2.abs() < band {
+                    if o.2 > t.midlines[t.window_of(o.1, length)] {
+                        left.push(q);
+                    } else {
+                        right.push(q);
+                    }
+                }
+            }
+            match split_band(&rerun, &left, &right, sigma) {
+                Ok(pair) => {
+                    t.split = true;
+                    replaced[ci] = true;
+                    added.extend(pair);
+                }
+                Err(why) => t.note = why,
+            }
+        }
+        let split = added.len() / 2;
+        if split > 0 {
+            let mut curves: Vec<Polyline> = rec
+                .curves
+                .iter()
+                .zip(&replaced)
+                .filter(|(_, r)| !**r)
+                .map(|(c, _)| c.clone())
+                .collect();
+            curves.extend(added);
+            rec.curves = curves;
+            rec.stats.curves = rec.curves.len();
+            rec.stats.doubled_split = split;
+        }
+        rec.stats.doubled = DoubledBands { tests, split };
     }
 
     /// One pass of the pipeline; `first` is set on the second pass of the ridge split
@@ -657,6 +813,8 @@ impl Pipeline {
             spurs_dropped: corner_report.spurs_dropped,
             self_crossings_undone: crossings_undone,
             polygons,
+            doubled_split: 0,
+            doubled: DoubledBands::default(),
             ridge: ridge_split,
             interpolation: interpolation.clone(),
             curves: curves.len(),

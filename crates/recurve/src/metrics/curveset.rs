@@ -39,7 +39,7 @@ impl SampleTree {
 
 /// Result of a segment-exact query: distance, segment index and parameter on it.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Hit {
+pub(crate) struct Hit {
     /// Distance to the set (absolute units).
     pub dist: f64,
     /// Index of the segment holding the nearest point.
@@ -49,7 +49,7 @@ pub(super) struct Hit {
 }
 
 /// Polylines as segments plus dense samples; see `score.py CurveSet`.
-pub(super) struct CurveSet {
+pub(crate) struct CurveSet {
     pub curves: Vec<Polyline>,
     a: Vec<Point>,
     ab: Vec<Point>,
@@ -348,6 +348,11 @@ impl CurveSet {
             }
         });
         out
+    }
+
+    /// The end points of segment `seg`, in the curve's direction.
+    pub fn segment(&self, seg: usize) -> (Point, Point) {
+        (self.a[seg], self.a[seg] + self.ab[seg])
     }
 
     /// (curve index, arc length along that curve) of a point on a segment.

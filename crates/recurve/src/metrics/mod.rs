@@ -27,7 +27,7 @@
 //! Parsing helpers read the benchmark's files as `score.py` does: [`parse_recon`],
 //! [`load_truth_json`], [`parse_points_xy`], [`CaseInfo::from_meta_json`], [`meta_has_truth`].
 
-mod curveset;
+pub(crate) mod curveset;
 mod parse;
 mod stats;
 

@@ -10,6 +10,7 @@ pub mod corners;
 pub mod crossing;
 pub mod crust;
 pub mod density;
+pub mod doubled;
 pub mod estimate;
 pub mod grid;
 pub mod interpolate;
