@@ -374,19 +374,19 @@ fn closed_curve_of(
 }
 
 /// Steps 1–3 of Stage 12 ([`doubled`]) on one curve's band points, split by the windows'
-/// midlines into `left` and `right`: the two closed curves, or why not. `sigma`: the noise
-/// width of the run that merged them (the curves' sampling step for the nearest-curve query).
+/// midlines into `left` and `right`: the two closed curves, or why not. `step`: the curves'
+/// sampling step for the nearest-curve query.
 fn split_band(
     rerun: &Pipeline,
     left: &[Point],
     right: &[Point],
-    sigma: f64,
+    step: f64,
 ) -> std::result::Result<[Polyline; 2], String> {
     let first = [
         closed_curve_of(rerun, left, false)?,
         closed_curve_of(rerun, right, false)?,
     ];
-    let pair = Nearest::new(&first, 0.5 * sigma);
+    let pair = Nearest::new(&first, step);
     let both: Vec<Point> = left.iter().chain(right).copied().collect();
     let mut sides = [Vec::new(), Vec::new()];
     for (hit, &q) in pair.query(&both).iter().zip(&both) {
@@ -454,12 +454,22 @@ impl Pipeline {
             return;
         };
         let sigma = rec.normalized.transform.inverse_len(noise);
-        if rec.curves.is_empty() || !(sigma > 0.0 && sigma.is_finite()) {
+        // Clean samples (Stage 10c ran the curves through them) have no band to split: their
+        // offsets from the curves are all about zero.
+        if rec.curves.is_empty()
+            || !(sigma > 0.0 && sigma.is_finite())
+            || rec.interpolation.applied
+            || rec.interpolation.crust
+        {
             return;
         }
         // Samples every half noise width: the query tests the segments of the nearest samples
-        // and their neighbours, so the samples must be about as fine as the segments.
-        let set = Nearest::new(&rec.curves, 0.5 * sigma);
+        // and their neighbours, so the samples must be about as fine as the segments. At least
+        // 1/MAX_SAMPLES_PER_LENGTH of the curves' length: on noise-free points the width is
+        // tiny, and a noise-free rectangle's 3M samples took 0.9 s.
+        let length: f64 = rec.curves.iter().map(Polyline::length).sum();
+        let step = (0.5 * sigma).max(length / doubled::MAX_SAMPLES);
+        let set = Nearest::new(&rec.curves, step);
         let stride = points.len().div_ceil(doubled::MAX_TEST_POINTS).max(1);
         let sample: Vec<Point> = points.iter().step_by(stride).copied().collect();
         let near = doubled::offsets(&set, &sample);
@@ -508,7 +518,7 @@ impl Pipeline {
                     }
                 }
             }
-            match split_band(&rerun, &left, &right, sigma) {
+            match split_band(&rerun, &left, &right, step) {
                 Ok(pair) => {
                     t.split = true;
                     replaced[ci] = true;

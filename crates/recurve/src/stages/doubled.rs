@@ -52,14 +52,17 @@
 //! the right topology, 6 of 6 corners (the first runs alone: 0.028, a stray piece and 5 of
 //! 6 corners).
 //!
-//! Open curves are not tested: an open curve that runs along a band and back (as the
+//! Clean samples are not tested (where Stage 10c ran the curves through them, their offsets
+//! are all about zero). Open curves are not tested: an open curve that runs along a band and back (as the
 //! uneven-density rectangle's does) shows the same two offsets, and splitting it helps
 //! nothing.
 //!
-//! Cost: the tests read at most [`MAX_TEST_POINTS`] points (every `k`-th): 8–20 ms on the
-//! shared cases of 3000–6000 points (a third to a half of their whole run: the nearest-curve
-//! query about 3–6 ms, the two EM fits the rest), 16 ms at 1M points. A split reruns the
-//! pipeline four times on that curve's points (the 5000-point nut: 0.10 s in all).
+//! Cost: the tests read at most [`MAX_TEST_POINTS`] points (every `k`-th), and a curve's EM
+//! fits first run on [`PRETEST_POINTS`] of its band points. On the shared cases of 3000–6000
+//! points the stage takes 5–30 ms (the nearest-curve query about 7 ms, the EM fits 1–6 ms per
+//! curve): their median library time went 0.0124 → 0.0210 s, the total over the 70 cases
+//! 1.47 → 2.11 s (one session, `recurve bench quality`). At 1M points it takes 17 ms. A split
+//! reruns the pipeline four times on that curve's points (the 5000-point nut: 0.12 s in all).
 
 use crate::geom::Point;
 use crate::metrics::curveset::CurveSet;
@@ -119,6 +122,20 @@ pub const MAX_DIP: f64 = 0.55;
 /// passes with a gain 4.5 times its penalty; with 20 000 the tests of a 1M-point glyph's two
 /// curves took 44 ms.
 pub const MAX_TEST_POINTS: usize = 8_000;
+
+/// Points of the pretest (see [`test_band`]).
+pub const PRETEST_POINTS: usize = 1500;
+
+/// The full test runs when the pretest's gain reaches this fraction of its penalty. One band
+/// gains about a χ² with two degrees of freedom per window (about the windows' count), so
+/// about `1/ln n` of its penalty (0.14 at 1500 points); the nuts' bands gained 1.7–13 times
+/// their penalties on all their points, and a gain grows with the points, the penalty with
+/// their logarithm.
+pub const PRETEST_GAIN: f64 = 0.25;
+
+/// Most samples of the output curves for the nearest-curve query (see
+/// `Pipeline::split_doubled`).
+pub const MAX_SAMPLES: f64 = 50_000.0;
 
 /// EM iterations of each model at most.
 const EM_ITERATIONS: usize = 60;
@@ -226,6 +243,21 @@ fn normal_pdf(x: f64, mean: f64, sd: f64) -> f64 {
 /// The test of one curve of `length` from its band points' `(arc length, signed offset)`
 /// (`|offset| < BAND_SIGMAS · sigma`); `None` under [`MIN_POINTS`].
 pub fn test_band(curve: usize, st: &[(f64, f64)], length: f64, sigma: f64) -> Option<BandTest> {
+    // A pretest on every k-th point: the EM fits are the dear part, and most curves are one
+    // band, whose gain stays far under the penalty on any share of its points.
+    if st.len() > 2 * PRETEST_POINTS {
+        let stride = st.len().div_ceil(PRETEST_POINTS);
+        let sub: Vec<(f64, f64)> = st.iter().step_by(stride).copied().collect();
+        let pre = fit_band(curve, &sub, length, sigma)?;
+        if pre.gain < PRETEST_GAIN * pre.penalty {
+            return Some(pre);
+        }
+    }
+    fit_band(curve, st, length, sigma)
+}
+
+/// [`test_band`] on all of `st`.
+fn fit_band(curve: usize, st: &[(f64, f64)], length: f64, sigma: f64) -> Option<BandTest> {
     let n = st.len();
     if n < MIN_POINTS || !(sigma > 0.0) || !(length > 0.0) {
         return None;
@@ -513,6 +545,19 @@ mod tests {
         p.doubled.enabled = false;
         let merged = Pipeline::new(p).run(&pts).expect("runs");
         assert_eq!(merged.curves.len(), 1);
+    }
+
+    #[test]
+    fn many_points_of_one_band_are_decided_on_the_pretest_and_two_bands_on_all() {
+        let one = offsets_of(20_000, |r| gauss(r, 0.01));
+        let t = test_of(&one, 0.01);
+        assert!(t.points <= PRETEST_POINTS && !t.doubled(), "{t:?}");
+        let two = offsets_of(20_000, |r| {
+            let side = if r.next_f64() < 0.5 { -0.0175 } else { 0.0175 };
+            side + gauss(r, 0.01)
+        });
+        let t = test_of(&two, 0.02);
+        assert!(t.points > 10_000 && t.doubled(), "{t:?}");
     }
 
     #[test]
