@@ -179,8 +179,11 @@ impl Reconstruction {
                 t.gain,
                 t.penalty,
                 if t.split {
-                    "split into two curves by rerunning the pipeline on each band's points"
-                        .to_string()
+                    format!(
+                        "split into two curves by rerunning the pipeline on each band's points \
+                         (the reruns discarded {} points as outliers)",
+                        t.rerun_outliers
+                    )
                 } else {
                     format!("left whole ({})", t.note)
                 }

@@ -350,12 +350,13 @@ impl Reconstruction {
 /// of about this many points (see `run_pass`).
 const NOISE_PROBE_POINTS: usize = 250_000;
 
-/// The longest curve of a run on `points`, when it is closed.
+/// The longest curve of a run on `points`, when it is closed (`only`: and the only one), and
+/// the points the run discarded as outliers.
 fn closed_curve_of(
     rerun: &Pipeline,
     points: &[Point],
     only: bool,
-) -> std::result::Result<Polyline, String> {
+) -> std::result::Result<(Polyline, usize), String> {
     let rec = rerun
         .run(points)
         .map_err(|e| format!("a rerun failed: {e}"))?;
@@ -370,21 +371,22 @@ fn closed_curve_of(
     if !longest.closed {
         return Err("a rerun's curve is open".into());
     }
-    Ok(longest)
+    Ok((longest, rec.stats.outlier_points))
 }
 
 /// Steps 1–3 of Stage 12 ([`doubled`]) on one curve's band points, split by the windows'
-/// midlines into `left` and `right`: the two closed curves, or why not. `step`: the curves'
-/// sampling step for the nearest-curve query.
+/// midlines into `left` and `right`: the two closed curves and the points the second runs
+/// discarded as outliers, or why not. `step`: the curves' sampling step for the nearest-curve
+/// query.
 fn split_band(
     rerun: &Pipeline,
     left: &[Point],
     right: &[Point],
     step: f64,
-) -> std::result::Result<[Polyline; 2], String> {
+) -> std::result::Result<([Polyline; 2], usize), String> {
     let first = [
-        closed_curve_of(rerun, left, false)?,
-        closed_curve_of(rerun, right, false)?,
+        closed_curve_of(rerun, left, false)?.0,
+        closed_curve_of(rerun, right, false)?.0,
     ];
     let pair = Nearest::new(&first, step);
     let both: Vec<Point> = left.iter().chain(right).copied().collect();
@@ -392,10 +394,9 @@ fn split_band(
     for (hit, &q) in pair.query(&both).iter().zip(&both) {
         sides[pair.arc_position(hit.seg, hit.t).0].push(q);
     }
-    Ok([
-        closed_curve_of(rerun, &sides[0], true)?,
-        closed_curve_of(rerun, &sides[1], true)?,
-    ])
+    let (a, out_a) = closed_curve_of(rerun, &sides[0], true)?;
+    let (b, out_b) = closed_curve_of(rerun, &sides[1], true)?;
+    Ok(([a, b], out_a + out_b))
 }
 
 /// What the first pass hands to the second pass of the ridge split.
@@ -464,9 +465,8 @@ impl Pipeline {
             return;
         }
         // Samples every half noise width: the query tests the segments of the nearest samples
-        // and their neighbours, so the samples must be about as fine as the segments. At least
-        // 1/MAX_SAMPLES_PER_LENGTH of the curves' length: on noise-free points the width is
-        // tiny, and a noise-free rectangle's 3M samples took 0.9 s.
+        // and their neighbours, so the samples must be about as fine as the segments. At most
+        // `doubled::MAX_SAMPLES` of them in all (the width can be tiny).
         let length: f64 = rec.curves.iter().map(Polyline::length).sum();
         let step = (0.5 * sigma).max(length / doubled::MAX_SAMPLES);
         let set = Nearest::new(&rec.curves, step);
@@ -519,8 +519,9 @@ impl Pipeline {
                 }
             }
             match split_band(&rerun, &left, &right, step) {
-                Ok(pair) => {
+                Ok((pair, outliers)) => {
                     t.split = true;
+                    t.rerun_outliers = outliers;
                     replaced[ci] = true;
                     added.extend(pair);
                 }

@@ -172,6 +172,9 @@ pub struct BandTest {
     pub midlines: Vec<f64>,
     /// Whether the split was tried and kept.
     pub split: bool,
+    /// Points the second reruns of a kept split discarded as outliers (not in
+    /// `stats.outlier_points`, which counts the first run's).
+    pub rerun_outliers: usize,
     /// Why a flagged curve was not split (empty when it was, or when it was not flagged).
     pub note: String,
 }
@@ -422,6 +425,7 @@ fn fit_band(curve: usize, st: &[(f64, f64)], length: f64, sigma: f64) -> Option<
         width_two: sd2,
         midlines: (0..nb).map(|w| 0.5 * (m1[w] + m2[w])).collect(),
         split: false,
+        rerun_outliers: 0,
         note: String::new(),
     })
 }
@@ -528,6 +532,8 @@ mod tests {
         );
         assert_eq!(rec.curves.len(), 2);
         assert!(rec.curves.iter().all(|c| c.closed));
+        assert_eq!(rec.stats.curves, 2);
+        assert!(rec.explain().contains("split into two curves"));
         // One curve is the circle, the other reaches the hexagon's corners.
         let radii = |c: &crate::Polyline| {
             let r: Vec<f64> = c.points.iter().map(|p| p.norm()).collect();
