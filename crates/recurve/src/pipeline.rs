@@ -480,7 +480,6 @@ impl Pipeline {
                 continue;
             }
             let st: Vec<(f64, f64)> = near
-                .of
                 .iter()
                 .filter(|o| o.0 == ci && o.2.abs() < band)
                 .map(|o| (o.1, o.2))
@@ -496,7 +495,11 @@ impl Pipeline {
             return;
         }
         // The flagged curves' points (all of them, not every k-th), by nearest curve.
-        let all = doubled::offsets(&set, points);
+        let all = if stride == 1 {
+            near
+        } else {
+            doubled::offsets(&set, points)
+        };
         let mut sub = self.params.clone();
         sub.doubled.enabled = false;
         let rerun = Pipeline::new(sub);
@@ -509,7 +512,7 @@ impl Pipeline {
             // The band's points only: the points farther out were outliers of this curve in
             // the first run too, and a rerun on one side's share of them can route its curve
             // through their clusters.
-            for (o, &q) in all.of.iter().zip(points) {
+            for (o, &q) in all.iter().zip(points) {
                 if o.0 == ci && o.2.abs() < band {
                     if o.2 > t.midlines[t.window_of(o.1, length)] {
                         left.push(q);

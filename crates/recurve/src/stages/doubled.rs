@@ -211,17 +211,10 @@ fn window_index(s: f64, length: f64, windows: usize) -> usize {
     (((s / length) * windows as f64).floor().max(0.0) as usize).min(windows - 1)
 }
 
-/// Signed offsets: for every point, the curve it is nearest to, its arc length on it and its
-/// signed distance (positive on the left of the curve's direction).
-pub struct Offsets {
-    /// `(curve, arc length, signed distance)` per point.
-    pub of: Vec<(usize, f64, f64)>,
-}
-
-/// The nearest curve of `set` (built from `curves`) for every point of `points`.
-pub(crate) fn offsets(set: &CurveSet, points: &[Point]) -> Offsets {
-    let hits = set.query(points);
-    let of = hits
+/// Signed offsets: for every point of `points`, the curve of `set` it is nearest to, its arc
+/// length on it and its signed distance (positive on the left of the curve's direction).
+pub(crate) fn offsets(set: &CurveSet, points: &[Point]) -> Vec<(usize, f64, f64)> {
+    set.query(points)
         .iter()
         .zip(points)
         .map(|(h, &q)| {
@@ -234,8 +227,7 @@ pub(crate) fn offsets(set: &CurveSet, points: &[Point]) -> Offsets {
             };
             (ci, s, side * h.dist)
         })
-        .collect();
-    Offsets { of }
+        .collect()
 }
 
 fn normal_pdf(x: f64, mean: f64, sd: f64) -> f64 {
@@ -504,14 +496,14 @@ mod tests {
             .collect();
         let sigma = 0.01 * (2.0f64.powi(2) + 3.0f64).sqrt();
         let mut pts = crate::test_util::noisy_polygon(&hex, 2500, sigma, seed);
-        let mut rng = Lcg(seed + 1);
-        pts.extend((0..2500).map(|k| {
-            let a = std::f64::consts::TAU * k as f64 / 2500.0;
-            Point::new(
-                0.8 * a.cos() + gauss(&mut rng, sigma),
-                0.8 * a.sin() + gauss(&mut rng, sigma),
-            )
-        }));
+        pts.extend(crate::test_util::noisy_arc(
+            Point::ZERO,
+            0.8,
+            std::f64::consts::TAU,
+            2500,
+            sigma,
+            seed + 1,
+        ));
         pts
     }
 
