@@ -534,6 +534,7 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>, repeat: usize, threads: &[usiz
         "untangle",
         "output",
         "doubled",
+        "ring",
     ];
     println!(
         "| points | threads | total (s) | parse | {} | write | Mpoints/s | peak MiB | bytes/point | d |",

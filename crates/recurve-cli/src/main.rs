@@ -128,6 +128,10 @@ pub(crate) struct PipelineArgs {
     /// Skip open-end extension (Stage 10b; not in the paper).
     #[arg(long)]
     pub no_end_extension: bool,
+    /// Skip the ring model (Stage 13; not in the paper): keep the grid pipeline's curves even
+    /// where one closed curve fitted to the points explains them better.
+    #[arg(long)]
+    pub no_ring: bool,
     /// Refuse inputs with more points than this (checked while reading).
     #[arg(long, default_value_t = recurve::GridParams::DEFAULT_MAX_POINTS)]
     pub max_points: usize,
@@ -152,6 +156,7 @@ impl PipelineArgs {
         }
         params.corners.restore_corners = !self.no_corners;
         params.corners.extend_ends = !self.no_end_extension;
+        params.ring.enabled = !self.no_ring;
         params
     }
 }

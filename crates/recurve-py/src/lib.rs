@@ -88,7 +88,7 @@ type Reconstructed<'py> = (
 /// Reconstructs curves from an `(N, 2)` float array; the parameters are the CLI's (`None`
 /// = derived from the data). The GIL is released while the pipeline runs.
 #[pyfunction]
-#[pyo3(signature = (points, depth, tau, xi, iterations, corners, end_extension))]
+#[pyo3(signature = (points, depth, tau, xi, iterations, corners, end_extension, ring))]
 // One argument per CLI flag: the Python wrapper passes them by name.
 #[allow(clippy::too_many_arguments)]
 fn reconstruct<'py>(
@@ -100,6 +100,7 @@ fn reconstruct<'py>(
     iterations: usize,
     corners: bool,
     end_extension: bool,
+    ring: bool,
 ) -> PyResult<Reconstructed<'py>> {
     let pts = points_of(points)?;
     let mut params = Params::default().with_xi(xi).with_iterations(iterations);
@@ -111,6 +112,7 @@ fn reconstruct<'py>(
     }
     params.corners.restore_corners = corners;
     params.corners.extend_ends = end_extension;
+    params.ring.enabled = ring;
     let (curves, used, stats, explanation) = py
         .detach(move || -> recurve::Result<_> {
             let rec = Pipeline::new(params).run(&pts)?;

@@ -62,6 +62,19 @@ def test_corner_and_end_switches_reach_the_library(star):
     assert off.stats["corners_restored"] == 0
 
 
+def test_the_ring_switch_reaches_the_library():
+    # 12 % noise fills the ellipse: the ring model (Stage 13) replaces the grid's curves.
+    blob = recurve.synth("ellipse", n=2000, noise=0.12, seed=2)
+    on = recurve.reconstruct(blob.points)
+    off = recurve.reconstruct(blob.points, ring=False)
+    assert on.params["all"]["ring"]["enabled"] is True
+    assert off.params["all"]["ring"]["enabled"] is False
+    assert on.stats["ring"]["choice"] == "ring" and off.stats["ring"] is None
+    assert len(on) == 1 and on[0].closed
+    assert "ring model" in on.explanation
+    assert recurve.evaluate(on, blob.truth)["hausdorff"] < recurve.evaluate(off, blob.truth)["hausdorff"]
+
+
 def test_every_float_dtype_and_order_gives_the_same_curves(star):
     ref = recurve.reconstruct(star.points)
     for v in [np.asfortranarray(star.points), star.points.astype(">f8"), star.points.tolist()]:

@@ -164,6 +164,9 @@ impl Reconstruction {
                 self.stats.self_crossings_undone, p.all.untangle.max_loop_cells
             ));
         }
+        if let Some(r) = &self.stats.ring {
+            line(ring_line(r));
+        }
         for t in &self.stats.doubled.tests {
             if !t.doubled() {
                 continue;
@@ -208,6 +211,64 @@ impl Reconstruction {
         });
         s
     }
+}
+
+/// Stage 13's line of [`Reconstruction::explain`].
+fn ring_line(r: &crate::stages::ring::RingFit) -> String {
+    use crate::stages::ring::{MAX_EXTRA_BACKGROUND, MIN_OPENING, PRETEST_WIDTH};
+    let (Some(ll), Some(bg)) = (r.ring_loglik, r.ring_background) else {
+        return format!(
+            "  ring model: one closed curve fitted to {} points, stopped after its coarse round \
+             ({} EM iterations): width {:.4}, over {PRETEST_WIDTH} times the curves' {:.4}; the \
+             curves kept",
+            r.points, r.iterations, r.ring_sigma, r.curves_sigma
+        );
+    };
+    use crate::stages::ring::ModelChoice;
+    let verdict = match r.choice {
+        ModelChoice::Ring => "the ring replaced the curves".to_string(),
+        ModelChoice::Chain => format!(
+            "an open chain fitted the same way is the better model (log-likelihood {:.0}, \
+             {:.0} degrees of freedom against the ring's {:.0}) and replaced the curves",
+            r.chain_loglik.unwrap_or(f64::NAN),
+            r.chain_dof.unwrap_or(f64::NAN),
+            r.ring_dof
+        ),
+        ModelChoice::Curves if r.chain_beats_ring() => format!(
+            "an open chain fitted the same way is the better model (log-likelihood {:.0}), but \
+             it does not beat the curves; the curves kept",
+            r.chain_loglik.unwrap_or(f64::NAN)
+        ),
+        ModelChoice::Curves if ll <= r.curves_loglik => {
+            "the curves explain the points better; kept".to_string()
+        }
+        ModelChoice::Curves if r.ring_sigma > r.curves_sigma => {
+            "the ring fits only by widening its band; the curves kept".to_string()
+        }
+        ModelChoice::Curves if bg > r.curves_background + MAX_EXTRA_BACKGROUND => {
+            "the ring fits only by calling more points background; the curves kept".to_string()
+        }
+        ModelChoice::Curves => format!(
+            "the ring opens only {:.1} widths (under {MIN_OPENING}: an open curve traced there \
+             and back); the curves kept",
+            r.opening
+        ),
+    };
+    format!(
+        "  ring model: one closed curve of {} nodes fitted to {} points ({} EM iterations): \
+         log-likelihood {ll:.0} against the curves' {:.0} over {} points, width {:.4} against {:.4}, background \
+         {:.1} % against {:.1} %, opening {:.1} widths: {verdict}",
+        r.nodes,
+        r.points,
+        r.iterations,
+        r.curves_loglik,
+        r.scored,
+        r.ring_sigma,
+        r.curves_sigma,
+        100.0 * bg,
+        100.0 * r.curves_background,
+        r.opening,
+    )
 }
 
 #[cfg(test)]

@@ -345,6 +345,10 @@ pub struct Params {
     /// paper; see [`crate::stages::doubled`]).
     #[serde(default)]
     pub doubled: crate::stages::doubled::DoubledParams,
+    /// Stage 13: one closed curve fitted as a model, kept where it explains the points better
+    /// than the pipeline's curves (not in the paper; see [`crate::stages::ring`]).
+    #[serde(default)]
+    pub ring: crate::stages::ring::RingParams,
 }
 
 fn default_true() -> bool {
@@ -369,6 +373,7 @@ impl Default for Params {
             interpolate_clean: true,
             untangle: Default::default(),
             doubled: Default::default(),
+            ring: Default::default(),
         }
     }
 }

@@ -3,7 +3,7 @@
 
 use crate::error::{Error, InvariantError, Result};
 use crate::geom::bucket_grid::BucketGrid;
-use crate::geom::{Point, Polyline};
+use crate::geom::{BBox, Point, Polyline};
 use crate::limits::{self, ResourceEstimate};
 use crate::metrics::curveset::CurveSet as Nearest;
 use crate::params::Params;
@@ -22,6 +22,7 @@ use crate::stages::polygon;
 use crate::stages::projection::{self, CurveSet, InitialCurves};
 use crate::stages::prune::{self, PrunedSkeleton};
 use crate::stages::ridge::{self, RidgeSplit};
+use crate::stages::ring::{self, RingFit};
 use crate::stages::smooth::{self, SmoothedBoundaries};
 use crate::stages::untangle;
 use crate::stages::{corners, normals};
@@ -107,6 +108,9 @@ pub struct StageTimes {
     /// Stage 12: the doubled-band test and any split's reruns.
     #[serde(default)]
     pub doubled: f64,
+    /// Stage 13: the ring fit and both candidates' scores.
+    #[serde(default)]
+    pub ring: f64,
     /// All stages (both passes).
     pub total: f64,
 }
@@ -176,6 +180,9 @@ pub struct Stats {
     /// splits.
     #[serde(default)]
     pub doubled: DoubledBands,
+    /// Stage 13: the ring fitted and both candidates' scores, when the stage ran.
+    #[serde(default)]
+    pub ring: Option<RingFit>,
     /// Stage 2c: the ridge split of the second pass, if one ran (its points are in
     /// `outlier_points` too).
     pub ridge: Option<RidgeSplit>,
@@ -444,6 +451,12 @@ impl Pipeline {
             rec.stats.seconds.doubled = t0.elapsed().as_secs_f64();
             rec.stats.seconds.total += rec.stats.seconds.doubled;
         }
+        if self.params.ring.enabled {
+            let t0 = Instant::now();
+            self.fit_ring(&mut rec, points);
+            rec.stats.seconds.ring = t0.elapsed().as_secs_f64();
+            rec.stats.seconds.total += rec.stats.seconds.ring;
+        }
         Ok(rec)
     }
 
@@ -546,6 +559,136 @@ impl Pipeline {
             rec.stats.doubled_split = split;
         }
         rec.stats.doubled = DoubledBands { tests, split };
+    }
+
+    /// Stage 13 ([`ring`]): fits one closed curve to the points and replaces the output curves
+    /// by it where it is the better model.
+    fn fit_ring(&self, rec: &mut Reconstruction, points: &[Point]) {
+        let Some(noise) = rec.params.estimates.noise_width else {
+            return;
+        };
+        let sigma = rec.normalized.transform.inverse_len(noise);
+        let Some(bbox) = BBox::of(points) else {
+            return;
+        };
+        if rec.curves.len() > ring::MAX_CURVES
+            || rec.interpolation.applied
+            || rec.interpolation.crust
+            || !(sigma >= ring::MIN_NOISE_FRACTION * bbox.diagonal() && sigma.is_finite())
+        {
+            return;
+        }
+        let stride = points.len().div_ceil(ring::MAX_POINTS).max(1);
+        let sample: Vec<Point> = points.iter().step_by(stride).copied().collect();
+        let area = bbox.width() * bbox.height();
+        let stride = sample.len().div_ceil(ring::SCORE_POINTS).max(1);
+        let scored: Vec<Point> = sample.iter().step_by(stride).copied().collect();
+        // The curves are scored first: the ring may not be wider than they are, and its fit
+        // stops early where it comes out much wider. Curves with no length (or none at all)
+        // explain nothing: every point background.
+        let c = ring::mixture_loglik(&scored, &rec.curves, sigma, area).unwrap_or(ring::Score {
+            loglik: scored.len() as f64 * -area.ln(),
+            sigma: f64::INFINITY,
+            background: 1.0,
+        });
+        // The ring of the first node count, which stops after its coarse round where it is
+        // much wider than the curves.
+        let [many, few] = ring::NODE_COUNTS;
+        let Some(first) = ring::fit(&sample, c.sigma, many) else {
+            return;
+        };
+        let mut fit = RingFit {
+            points: sample.len(),
+            scored: scored.len(),
+            iterations: first.iterations,
+            curves_loglik: c.loglik,
+            curves_sigma: c.sigma,
+            curves_background: c.background,
+            ring_sigma: first.sigma,
+            nodes: many,
+            ..RingFit::default()
+        };
+        if !first.complete {
+            rec.stats.ring = Some(fit);
+            return;
+        }
+        // All candidates are scored from one width, the first ring's or the estimate,
+        // whichever is wider: the scores' EM stops at a tolerance, and runs started from
+        // different widths stop at slightly different ones.
+        let sigma0 = first.sigma.max(sigma);
+        if let Some(again) = ring::mixture_loglik(&scored, &rec.curves, sigma0, area) {
+            fit.curves_loglik = again.loglik;
+            fit.curves_sigma = again.sigma;
+            fit.curves_background = again.background;
+        }
+        let score = |m: &ring::Ring, closed: bool| -> Option<(Polyline, ring::Score)> {
+            let curve = Polyline::new(m.nodes.clone(), closed);
+            let s = ring::mixture_loglik(&scored, std::slice::from_ref(&curve), sigma0, area)?;
+            Some((curve, s))
+        };
+        // The ring of the other node count (the one with the better AIC is kept) and the
+        // chain are fitted only where the first ring explains the points better than the
+        // curves and is not much wider: elsewhere neither model can win.
+        let first_score = score(&first, true);
+        let competitive = first_score.as_ref().is_some_and(|(_, s)| {
+            s.loglik > fit.curves_loglik && s.sigma <= ring::PRETEST_WIDTH * fit.curves_sigma
+        });
+        let second = if competitive {
+            ring::fit(&sample, f64::INFINITY, few)
+        } else {
+            None
+        };
+        let Some((ring_curve, r, kept)) = first_score
+            .map(|(c, s)| (c, s, &first))
+            .into_iter()
+            .chain(
+                second
+                    .as_ref()
+                    .and_then(|m| score(m, true).map(|(c, s)| (c, s, m))),
+            )
+            .max_by(|a, b| (a.1.loglik - a.2.dof).total_cmp(&(b.1.loglik - b.2.dof)))
+        else {
+            rec.stats.ring = Some(fit);
+            return;
+        };
+        fit.nodes = kept.nodes.len();
+        fit.iterations = kept.iterations;
+        fit.ring_loglik = Some(r.loglik);
+        fit.ring_sigma = r.sigma;
+        fit.ring_background = Some(r.background);
+        fit.ring_dof = kept.dof;
+        fit.uncrossed = kept.uncrossed;
+        fit.opening = ring::opening(&kept.nodes, r.sigma);
+        // The open alternative, where the ring explains the points better than the curves: a
+        // ring run along an open curve and back can fit its noisy band better than the curve.
+        let mut chain_curve = None;
+        if competitive && r.loglik > fit.curves_loglik {
+            let chain = ring::fit_chain(&sample, fit.nodes);
+            if let Some((m, (curve, s))) = chain
+                .as_ref()
+                .and_then(|m| score(m, false).map(|cs| (m, cs)))
+            {
+                fit.chain_loglik = Some(s.loglik);
+                fit.chain_sigma = Some(s.sigma);
+                fit.chain_background = Some(s.background);
+                fit.chain_dof = Some(m.dof);
+                chain_curve = Some(curve);
+            }
+        }
+        fit.choice = fit.decide();
+        let (curve, background) = match fit.choice {
+            ring::ModelChoice::Curves => (None, 0.0),
+            ring::ModelChoice::Ring => (Some(ring_curve), r.background),
+            ring::ModelChoice::Chain => (chain_curve, fit.chain_background.unwrap_or(0.0)),
+        };
+        if let Some(curve) = curve {
+            rec.curves = vec![curve];
+            rec.stats.curves = 1;
+            // The model's outliers are its background share of the input (the mixture weighs
+            // points, it does not drop them one by one).
+            rec.stats.outlier_points = (background * points.len() as f64).round() as usize;
+        }
+        rec.stats.ring = Some(fit);
     }
 
     /// One pass of the pipeline; `first` is set on the second pass of the ridge split
@@ -829,6 +972,7 @@ impl Pipeline {
             polygons,
             doubled_split: 0,
             doubled: DoubledBands::default(),
+            ring: None,
             ridge: ridge_split,
             interpolation: interpolation.clone(),
             curves: curves.len(),

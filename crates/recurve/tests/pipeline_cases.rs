@@ -19,6 +19,8 @@ const CASES: &[(&str, f64, bool)] = &[
     ("ellipse-sparse-114", 0.0020, true),
     ("star5_n0.5_o0", 0.0220, true),
     ("glyph-notosanscjk-zhong_n0_o0", 0.0013, true),
+    // 15 % noise: Stage 13's ring (0.304 before it, an open line across the blob).
+    ("ellipse_n15_o0", 0.0226, true),
 ];
 
 #[test]

@@ -4,14 +4,19 @@
 //! 2 000 points), the topology, and determinism.
 
 use recurve::metrics::{self, CaseInfo, Truth};
+use recurve::stages::ring::ModelChoice;
 use recurve::synth::{self, Outliers, Sampling, Shape, SynthParams};
 use recurve::{Params, Pipeline};
 
 fn case(shape: Shape, seed: u64) -> synth::SynthCase {
+    noisy_case(shape, 0.01, seed)
+}
+
+fn noisy_case(shape: Shape, noise: f64, seed: u64) -> synth::SynthCase {
     synth::generate(&SynthParams {
         shape,
         n: 2000,
-        noise: 0.01,
+        noise,
         outliers: Outliers::Count(0),
         sampling: Sampling::Uniform,
         seed,
@@ -20,13 +25,45 @@ fn case(shape: Shape, seed: u64) -> synth::SynthCase {
 }
 
 fn score(c: &synth::SynthCase) -> metrics::Report {
+    score_run(c).0
+}
+
+fn score_run(c: &synth::SynthCase) -> (metrics::Report, recurve::Reconstruction) {
     let rec = Pipeline::new(Params::default()).run(&c.points).unwrap();
     rec.validate().unwrap();
     let truth = Truth {
         curves: c.truth.clone(),
         corners: c.corners.clone(),
     };
-    metrics::evaluate(&rec.curves, Some(&truth), &c.points, &CaseInfo::default()).unwrap()
+    let report =
+        metrics::evaluate(&rec.curves, Some(&truth), &c.points, &CaseInfo::default()).unwrap();
+    (report, rec)
+}
+
+/// Stage 13 (`stages::ring`): where the noise fills the ellipse, the ring replaces the
+/// pipeline's curves (measured when written: 0.026–0.036 over these seeds at 10 % noise;
+/// Hausdorff is over the truth's diagonal); where the curve is open (a sine), a ring traced
+/// along it and back is refused however well it fits (its opening measured 1.4–1.9 widths).
+#[test]
+fn the_ring_model_takes_very_noisy_closed_curves_and_leaves_open_ones() {
+    for seed in 1..=3 {
+        let (r, rec) = score_run(&noisy_case(Shape::Ellipse, 0.10, seed));
+        let fit = rec.stats.ring.as_ref().expect("the stage ran");
+        assert_eq!(
+            fit.choice,
+            ModelChoice::Ring,
+            "ellipse seed {seed}: {fit:?}"
+        );
+        let h = r.hausdorff.unwrap();
+        assert!(h <= 0.05, "ellipse seed {seed}: Hausdorff {h:.4}");
+        assert_eq!(r.topology_ok, Some(true), "ellipse seed {seed}");
+
+        let (_, rec) = score_run(&noisy_case(Shape::Sine, 0.05, seed));
+        if let Some(fit) = &rec.stats.ring {
+            assert_ne!(fit.choice, ModelChoice::Ring, "sine seed {seed}: {fit:?}");
+        }
+        assert!(rec.curves.iter().all(|c| !c.closed), "sine seed {seed}");
+    }
 }
 
 #[test]

@@ -196,6 +196,7 @@ def reconstruct(
     iterations: int = DEFAULT_ITERATIONS,
     corners: bool = True,
     end_extension: bool = True,
+    ring: bool = True,
 ) -> Curves:
     """Reconstructs curves from scattered points (the CLI's ``recurve reconstruct``).
 
@@ -208,7 +209,9 @@ def reconstruct(
     * ``xi`` (``--xi``): ξ, skeleton branches shorter than this many cells are pruned;
     * ``iterations`` (``--iterations``): n, bilateral normal-filter passes;
     * ``corners=False`` (``--no-corners``): skip corner restoration;
-    * ``end_extension=False`` (``--no-end-extension``): skip open-end extension.
+    * ``end_extension=False`` (``--no-end-extension``): skip open-end extension;
+    * ``ring=False`` (``--no-ring``): skip the ring model (Stage 13), keep the grid pipeline's
+      curves.
 
     The GIL is released while the pipeline runs. Raises :class:`RecurveError` (a
     ``ValueError``) with the library's message for unusable input or parameters (too few
@@ -226,6 +229,7 @@ def reconstruct(
         int(iterations),
         bool(corners),
         bool(end_extension),
+        bool(ring),
     )
     return Curves(
         (_curve(p, c) for p, c in raw), json.loads(params), json.loads(stats), explanation

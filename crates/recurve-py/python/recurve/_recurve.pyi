@@ -22,6 +22,7 @@ def reconstruct(
     iterations: int,
     corners: bool,
     end_extension: bool,
+    ring: bool,
 ) -> Tuple[_Pairs, str, str, str]: ...
 def read_points(path: str) -> npt.NDArray[np.float64]: ...
 def evaluate(

@@ -23,5 +23,6 @@ pub mod polygon;
 pub mod projection;
 pub mod prune;
 pub mod ridge;
+pub mod ring;
 pub mod smooth;
 pub mod untangle;

@@ -62,7 +62,7 @@ pub const MAX_PASSES: usize = 8;
 
 /// Whether the segments `a–b` and `c–d` cross properly (each one's ends strictly on both
 /// sides of the other's line).
-fn crosses(a: Point, b: Point, c: Point, d: Point) -> bool {
+pub(crate) fn crosses(a: Point, b: Point, c: Point, d: Point) -> bool {
     let orient = |p: Point, q: Point, r: Point| (q - p).cross(r - p);
     orient(a, b, c) * orient(a, b, d) < 0.0 && orient(c, d, a) * orient(c, d, b) < 0.0
 }
