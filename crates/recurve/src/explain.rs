@@ -201,6 +201,14 @@ impl Reconstruction {
                 self.stats.input_points,
                 self.stats.outlier_points
             )
+        } else if let Some(bg) = self.stats.ring.as_ref().and_then(|r| r.background_points) {
+            format!(
+                "result: {} curve ({closed} closed), the model's; about {bg} points ({:.1} %) \
+                 background to it (the grid stages had discarded {})",
+                self.curves.len(),
+                100.0 * bg as f64 / self.stats.input_points.max(1) as f64,
+                self.stats.outlier_points
+            )
         } else {
             format!(
                 "result: {} curves ({closed} closed); {} points ({:.1} %) discarded as outliers",

@@ -685,8 +685,9 @@ impl Pipeline {
             rec.curves = vec![curve];
             rec.stats.curves = 1;
             // The model's outliers are its background share of the input (the mixture weighs
-            // points, it does not drop them one by one).
-            rec.stats.outlier_points = (background * points.len() as f64).round() as usize;
+            // points, it does not drop them one by one); `stats.outlier_points` stays the
+            // grid's count, which the segments' points add up to.
+            fit.background_points = Some((background * points.len() as f64).round() as usize);
         }
         rec.stats.ring = Some(fit);
     }

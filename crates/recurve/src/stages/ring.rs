@@ -232,6 +232,9 @@ pub struct RingFit {
     pub chain_dof: Option<f64>,
     /// What the output is.
     pub choice: ModelChoice,
+    /// The input points the model kept counts as background (its background weight times
+    /// the input's points), when it replaced the curves.
+    pub background_points: Option<usize>,
 }
 
 impl RingFit {
