@@ -672,6 +672,9 @@ impl Pipeline {
                 fit.chain_sigma = Some(s.sigma);
                 fit.chain_background = Some(s.background);
                 fit.chain_dof = Some(m.dof);
+                if let (Some(a), Some(b)) = (m.nodes.first(), m.nodes.last()) {
+                    fit.chain_gap = Some(a.dist(*b) / s.sigma);
+                }
                 chain_curve = Some(curve);
             }
         }

@@ -51,7 +51,11 @@
 //!   given);
 //! - a width no larger than theirs;
 //! - no larger a background share, to within [`MAX_EXTRA_BACKGROUND`];
-//! - for a ring, an opening of at least [`MIN_OPENING`] widths ([`opening`]).
+//! - for a ring, an opening of at least [`MIN_OPENING`] widths ([`opening`]);
+//!
+//! and a chain counts as the better model only where its ends are at least
+//! [`MIN_CHAIN_GAP`] widths apart (a chain run round a closed curve, leaving a gap, can fit a
+//! nat or two better than the ring).
 //!
 //! Each test answers a failure met on the way:
 //! - **width**: a single ring over an `R` with 130 % outliers, a `hello` or a CJK glyph reaches
@@ -78,9 +82,9 @@
 //!
 //! **Measured** (`suite.py` on the 70 shared cases, against the build before): the 15 %-noise
 //! ellipse 0.304 → 0.023 (one closed curve), the 10 %-noise gear 0.089 → 0.049, the 10 %-noise
-//! S 0.283 → 0.080 (a chain: one open curve for a closed outline), the 5 %-noise B
-//! 0.135 → 0.090 (a chain, one curve for three), the 5 %-noise star with 50 % outliers
-//! 0.205 → 0.138; the raw fish and apple outlines take the ring (looked at: the fish's tail and
+//! S 0.283 → 0.080 (a chain along the stroke: one open curve for a closed outline), the
+//! 5 %-noise B 0.135 → 0.119 (a ring: one curve for three), the 5 %-noise star with 50 %
+//! outliers 0.205 → 0.138; the raw fish and apple outlines take the ring (looked at: the fish's tail and
 //! the apple's stem followed). No other case changed. On the synthetic sets see BENCHMARKS.md.
 //! What it does not do: keep corners (the model is smooth; a 2 %-noise star comes out 0.03
 //! off at its tips), or fit several curves (two concentric circles at 3–12 % noise come out
@@ -120,6 +124,14 @@ pub const NODE_COUNTS: [usize; 2] = [64, 32];
 /// fitted their noisy bands better than the curves (gains of 5–94 nats; the chain, fitted
 /// since, is the test that settles those); the 15 %-noise ellipse's ring opens 2.9 widths.
 pub const MIN_OPENING: f64 = 2.0;
+
+/// A chain's ends must be at least this many of its widths apart for it to count as an open
+/// curve (see [`RingFit::chain_beats_ring`]). A chain fitted to a closed curve runs round it
+/// and leaves a gap, and with free ends it can fit a nat or two better than the ring: on the
+/// synthetic sets such chains' ends were 1.2–4.2 widths apart (stars, gears, an ellipse, a
+/// 5 %-noise B), the open curves' 6.2–18.3 (sines, a 2 %-noise spiral, a 10 %-noise S
+/// stroke). Spirals at 5–8 % noise, whose turns merge, came out 1.1–2.9 apart.
+pub const MIN_CHAIN_GAP: f64 = 5.0;
 
 /// The ring may call at most this much larger a share of the points background than the
 /// curves do. Without it a ring fitted a part of a 2 %-noise CJK glyph tightly, called 55 %
@@ -230,6 +242,8 @@ pub struct RingFit {
     pub chain_background: Option<f64>,
     /// Effective degrees of freedom of the chain.
     pub chain_dof: Option<f64>,
+    /// Distance between the chain's ends, in its widths.
+    pub chain_gap: Option<f64>,
     /// What the output is.
     pub choice: ModelChoice,
     /// The input points the model kept counts as background (its background weight times
@@ -266,7 +280,12 @@ impl RingFit {
 
     /// Whether the chain is the better of the two models by AIC (log-likelihood less the
     /// effective degrees of freedom).
+    /// A chain whose ends are under [`MIN_CHAIN_GAP`] widths apart is a ring with a gap in it
+    /// and never beats the ring.
     pub fn chain_beats_ring(&self) -> bool {
+        if !self.chain_gap.is_some_and(|g| g >= MIN_CHAIN_GAP) {
+            return false;
+        }
         match (self.ring_loglik, self.chain_loglik, self.chain_dof) {
             (Some(r), Some(c), Some(cd)) => c - cd > r - self.ring_dof,
             (None, Some(_), Some(_)) => true,
