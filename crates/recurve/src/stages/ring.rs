@@ -515,9 +515,9 @@ fn fit_model(points: &[Point], closed: bool, widest: f64, k: usize) -> Option<Ri
         MAX_ITERATIONS
     };
     iterations += em(points, &mut state, log_bg_density, spread, fine, TOLERANCE)?;
-    // A ring that crosses itself is no valid closed curve (nor polygon): its crossings are
-    // undone by 2-opt moves and the EM goes on from the untwisted ring.
-    let mut uncrossed = if closed { uncross(&mut state.nodes) } else { 0 };
+    // A ring or chain that crosses itself is no valid polygon or simple curve: its crossings
+    // are undone by 2-opt moves and the EM goes on from the untwisted one.
+    let mut uncrossed = uncross(&mut state.nodes, closed);
     if uncrossed > 0 {
         iterations += em(
             points,
@@ -527,7 +527,7 @@ fn fit_model(points: &[Point], closed: bool, widest: f64, k: usize) -> Option<Ri
             FINE_ITERATIONS,
             TOLERANCE,
         )?;
-        uncrossed += uncross(&mut state.nodes);
+        uncrossed += uncross(&mut state.nodes, closed);
     }
     let dof = effective_dof(&state.weights, closed, points.len());
     let (nodes, sigma) = (state.nodes, state.sigma2.sqrt());
@@ -725,16 +725,18 @@ fn effective_dof(weights: &[f64], closed: bool, n: usize) -> f64 {
     2.0 * trace
 }
 
-/// Undoes the ring's self-crossings by 2-opt moves (the nodes between two crossing edges
-/// visited the other way round); returns the moves made. Every move shortens the ring, so no
-/// sequence of them cycles; at most `4 · nodes` moves.
-fn uncross(nodes: &mut [Point]) -> usize {
+/// Undoes the self-crossings of a ring (`closed`) or chain by 2-opt moves (the nodes between
+/// two crossing edges visited the other way round); returns the moves made. Every move
+/// shortens the curve, so no sequence of them cycles; at most `4 · nodes` moves.
+fn uncross(nodes: &mut [Point], closed: bool) -> usize {
     let k = nodes.len();
+    // Edge `i` runs from node `i` to node `i + 1` (round the ring when closed).
+    let edges = if closed { k } else { k.saturating_sub(1) };
     let mut moves = 0;
     'search: while moves < 4 * k {
-        for i in 0..k {
-            // Edges `i` and `j`, not neighbours round the ring.
-            for j in i + 2..k - usize::from(i == 0) {
+        for i in 0..edges {
+            // Edges `i` and `j`, not neighbours (round the ring, the last and the first are).
+            for j in i + 2..edges - usize::from(closed && i == 0) {
                 let (a, b) = (nodes[i], nodes[(i + 1) % k]);
                 let (c, d) = (nodes[j], nodes[(j + 1) % k]);
                 if crosses(a, b, c, d) {
@@ -1027,10 +1029,19 @@ mod tests {
             Point::new(0.0, 1.0),
             Point::new(1.0, 1.0),
         ];
-        assert_eq!(uncross(&mut nodes), 1);
+        assert_eq!(uncross(&mut nodes, true), 1);
         let ring = Polyline::new(nodes.clone(), true);
         assert!((ring.length() - 4.0).abs() < 1e-12, "{nodes:?}");
-        assert_eq!(uncross(&mut nodes), 0);
+        assert_eq!(uncross(&mut nodes, true), 0);
+        // An open chain whose first and last edges cross: one move makes it a U.
+        let mut chain = vec![
+            Point::new(0.0, 0.0),
+            Point::new(1.0, 1.0),
+            Point::new(1.0, 0.0),
+            Point::new(0.0, 1.0),
+        ];
+        assert_eq!(uncross(&mut chain, false), 1);
+        assert_eq!(uncross(&mut chain, false), 0);
     }
 
     #[test]
