@@ -66,6 +66,7 @@
 
 use crate::geom::Point;
 use crate::metrics::curveset::CurveSet;
+use crate::stages::estimate::median;
 
 /// Parameters of Stage 12.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -377,13 +378,14 @@ fn fit_band(curve: usize, st: &[(f64, f64)], length: f64, sigma: f64) -> Option<
         .sum();
 
     let filled: Vec<usize> = (0..nb).filter(|&w| count[w] > 0).collect();
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v.get(v.len() / 2).copied().unwrap_or(0.0)
-    };
     let sep: Vec<f64> = (0..nb).map(|w| (m2[w] - m1[w]).abs() / sd2).collect();
-    let separation = median(filled.iter().map(|&w| sep[w]).collect());
-    let min_weight = median(filled.iter().map(|&w| wt[w].min(1.0 - wt[w])).collect());
+    let separation = median(&mut filled.iter().map(|&w| sep[w]).collect::<Vec<_>>());
+    let min_weight = median(
+        &mut filled
+            .iter()
+            .map(|&w| wt[w].min(1.0 - wt[w]))
+            .collect::<Vec<_>>(),
+    );
     let (mut inner, mut peaks) = (0usize, 0usize);
     for k in 0..n {
         let w = win[k];

@@ -197,7 +197,7 @@ pub fn bend(p: Point, near: impl Iterator<Item = Point>) -> f64 {
 }
 
 /// The median, the upper one of an even count (0 for no values).
-fn median(v: &mut [f64]) -> f64 {
+pub(crate) fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return 0.0;
     }

@@ -97,6 +97,8 @@
 use rayon::prelude::*;
 
 use crate::geom::{BBox, Point, Polyline};
+use crate::stages::estimate::median;
+use crate::stages::projection::Moments;
 use crate::stages::untangle::crosses;
 
 /// Parameters of Stage 13.
@@ -353,22 +355,18 @@ pub struct Ring {
 /// The points' spread: centre (coordinatewise median), principal axes and their standard
 /// deviations.
 fn principal_ellipse(points: &[Point]) -> Option<(Point, Point, f64, f64)> {
-    let med = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
+    let med = |mut v: Vec<f64>| median(&mut v);
     let c = Point::new(
         med(points.iter().map(|p| p.x).collect()),
         med(points.iter().map(|p| p.y).collect()),
     );
     let n = points.len() as f64;
-    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    // Second moments about the median (not the mean: a blob of outliers moves it less).
+    let mut m = Moments::default();
     for p in points {
-        let d = *p - c;
-        sxx += d.x * d.x;
-        sxy += d.x * d.y;
-        syy += d.y * d.y;
+        m.add(*p - c);
     }
+    let (sxx, sxy, syy) = (m.sxx, m.sxy, m.syy);
     let (sxx, sxy, syy) = (sxx / n, sxy / n, syy / n);
     // Eigenvalues of the 2×2 covariance.
     let tr = 0.5 * (sxx + syy);
@@ -695,8 +693,7 @@ pub fn opening(nodes: &[Point], sigma: f64) -> f64 {
                 .sqrt()
         })
         .collect();
-    near.sort_by(f64::total_cmp);
-    near[k / 2] / sigma
+    median(&mut near) / sigma
 }
 
 /// The effective degrees of freedom of a fit whose last M step weighed the nodes by
@@ -823,12 +820,16 @@ pub fn mixture_loglik(
     last
 }
 
-/// For each point, its samples within `reach`: (squared distance, share). A bucket grid of
-/// cells of side `reach` over the samples.
+/// For each point, its samples (not empty) within `reach`: (squared distance, share). A
+/// bucket grid of cells of side `reach` over the samples, by hand: `geom::BucketGrid` and
+/// `geom::KdTree` answer k-nearest queries only, and this needs every sample within a radius.
 fn neighbours(points: &[Point], smp: &[(Point, f64)], reach: f64) -> Vec<Vec<(f64, f64)>> {
-    let mut bb = BBox::of(&smp.iter().map(|s| s.0).collect::<Vec<_>>()).expect("samples");
-    for p in points {
-        bb.include(*p);
+    let mut bb = BBox {
+        min: smp[0].0,
+        max: smp[0].0,
+    };
+    for p in smp.iter().map(|s| s.0).chain(points.iter().copied()) {
+        bb.include(p);
     }
     let side = reach;
     let nx = ((bb.width() / side).floor() as usize + 1).min(1 << 12);
