@@ -531,6 +531,7 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>, repeat: usize, threads: &[usiz
         "corners",
         "polygon",
         "interpolate",
+        "polish",
         "untangle",
         "output",
         "doubled",

@@ -132,6 +132,11 @@ pub(crate) struct PipelineArgs {
     /// where one closed curve fitted to the points explains them better.
     #[arg(long)]
     pub no_ring: bool,
+    /// Skip the polish (Stage 10f; not in the paper): keep the vertices where the refit and
+    /// the feature filter put them instead of moving them to local quadratic fits of the
+    /// points.
+    #[arg(long)]
+    pub no_polish: bool,
     /// Refuse inputs with more points than this (checked while reading).
     #[arg(long, default_value_t = recurve::GridParams::DEFAULT_MAX_POINTS)]
     pub max_points: usize,
@@ -157,6 +162,7 @@ impl PipelineArgs {
         params.corners.restore_corners = !self.no_corners;
         params.corners.extend_ends = !self.no_end_extension;
         params.ring.enabled = !self.no_ring;
+        params.polish.enabled = !self.no_polish;
         params
     }
 }

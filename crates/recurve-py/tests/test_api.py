@@ -75,6 +75,19 @@ def test_the_ring_switch_reaches_the_library():
     assert recurve.evaluate(on, blob.truth)["hausdorff"] < recurve.evaluate(off, blob.truth)["hausdorff"]
 
 
+def test_the_polish_switch_reaches_the_library():
+    # 1 % noise on a smooth closed curve: the polish (Stage 10f) averages over windows many
+    # noise widths long and halves the wiggle the grid-sized windows leave.
+    blob = recurve.synth("ellipse", n=3000, noise=0.01, seed=3)
+    on = recurve.reconstruct(blob.points)
+    off = recurve.reconstruct(blob.points, polish=False)
+    assert on.params["all"]["polish"]["enabled"] is True
+    assert off.params["all"]["polish"]["enabled"] is False
+    assert on.stats["polish"]["moves"] > 0 and off.stats["polish"] is None
+    assert "polish:" in on.explanation
+    assert recurve.evaluate(on, blob.truth)["hausdorff"] < recurve.evaluate(off, blob.truth)["hausdorff"]
+
+
 def test_every_float_dtype_and_order_gives_the_same_curves(star):
     ref = recurve.reconstruct(star.points)
     for v in [np.asfortranarray(star.points), star.points.astype(">f8"), star.points.tolist()]:

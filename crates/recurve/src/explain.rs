@@ -157,6 +157,14 @@ impl Reconstruction {
                 self.stats.polygons
             ));
         }
+        if let Some(r) = self.stats.polish.as_ref().filter(|r| r.curves > 0) {
+            line(format!(
+                "  polish: {} curves, {} vertex moves to local quadratic fits of the points; median \
+                 window {:.1} noise widths, the widest whose fit stays within {} standard errors of \
+                 the narrower ones' ({} points used)",
+                r.curves, r.moves, r.median_scale, p.all.polish.gamma, r.points_used
+            ));
+        }
         if self.stats.self_crossings_undone > 0 {
             line(format!(
                 "  self-crossings: {} undone (within {} cells of arc; the vertices between the \

@@ -338,6 +338,10 @@ pub struct Params {
     /// see [`crate::stages::interpolate`]). Default `true`.
     #[serde(default = "default_true")]
     pub interpolate_clean: bool,
+    /// Stage 10f: each vertex moved to a local quadratic fit of the points over the widest
+    /// window they allow (not in the paper; see [`crate::stages::polish`]).
+    #[serde(default)]
+    pub polish: crate::stages::polish::PolishParams,
     /// Stage 10d: small self-crossings of the output curves undone (not in the paper).
     #[serde(default)]
     pub untangle: crate::stages::untangle::UntangleParams,
@@ -371,6 +375,7 @@ impl Default for Params {
             corners: Default::default(),
             polygon: Default::default(),
             interpolate_clean: true,
+            polish: Default::default(),
             untangle: Default::default(),
             doubled: Default::default(),
             ring: Default::default(),

@@ -18,6 +18,7 @@ use crate::stages::interpolate::{self, InterpolationReport};
 use crate::stages::medial_axis::{self, Skeleton};
 use crate::stages::normalize::{self, Normalized};
 use crate::stages::partition::{self, Paths};
+use crate::stages::polish::{self, PolishReport};
 use crate::stages::polygon;
 use crate::stages::projection::{self, CurveSet, InitialCurves};
 use crate::stages::prune::{self, PrunedSkeleton};
@@ -97,6 +98,9 @@ pub struct StageTimes {
     pub polygon: f64,
     /// Stage 10c.
     pub interpolate: f64,
+    /// Stage 10f.
+    #[serde(default)]
+    pub polish: f64,
     /// Stage 10d.
     #[serde(default)]
     pub untangle: f64,
@@ -173,6 +177,10 @@ pub struct Stats {
     /// Curves refitted as polygons (Stage 10e, [`crate::stages::polygon`]).
     #[serde(default)]
     pub polygons: usize,
+    /// The local quadratic polish (Stage 10f, [`crate::stages::polish`]); `None` where it did
+    /// not run (clean samples, no noise width, or switched off).
+    #[serde(default)]
+    pub polish: Option<PolishReport>,
     /// Closed curves split into two (Stage 12, [`crate::stages::doubled`]).
     #[serde(default)]
     pub doubled_split: usize,
@@ -233,8 +241,9 @@ pub struct Reconstruction {
     /// Stage 10e: straight-sided curves refitted as polygons (unit-box coordinates; the
     /// others as in `refined_curves`).
     pub polygon_curves: CurveSet,
-    /// Stage 10c: through the samples when they are clean (unit-box coordinates; a copy of
-    /// `refined_curves` otherwise).
+    /// Stages 10c, 10f and 10d: through the samples when they are clean, polished to local
+    /// quadratic fits of the points otherwise (polygons and corner apexes as in
+    /// `polygon_curves`), small self-crossings undone (unit-box coordinates).
     pub final_curves: CurveSet,
     /// What Stage 10c measured and did.
     pub interpolation: InterpolationReport,
@@ -935,6 +944,41 @@ impl Pipeline {
         }
         lap(&mut t.interpolate);
 
+        // Stage 10f on noisy samples: polygons (the curves Stage 10e rebuilt on new vertices,
+        // past the pool Stage 10b left) and the apexes of restored corners stay as they are.
+        let polish_report = match noise_width {
+            Some(noise) if p.polish.enabled && !interpolation.applied && !interpolation.crust => {
+                let pool = refined_curves.vertices.len();
+                let skip: Vec<bool> = final_curves
+                    .curves
+                    .iter()
+                    .map(|c| c.verts.iter().any(|&v| v as usize >= pool))
+                    .collect();
+                let mut fixed = vec![false; final_curves.vertices.len()];
+                for &v in &corner_report.apexes {
+                    if let Some(f) = fixed.get_mut(v as usize) {
+                        *f = true;
+                    }
+                }
+                let (polished, report) = polish::polish(
+                    &final_curves,
+                    index.kept_points(),
+                    &fixed,
+                    &skip,
+                    polish::Scatter {
+                        noise,
+                        background: estimates.background_density,
+                        h: grid.h,
+                    },
+                    &p.polish,
+                );
+                final_curves = polished;
+                Some(report)
+            }
+            _ => None,
+        };
+        lap(&mut t.polish);
+
         let crossings_undone = if p.untangle.enabled {
             untangle::untangle(&mut final_curves, p.untangle.max_loop_cells * grid.h)
         } else {
@@ -974,6 +1018,7 @@ impl Pipeline {
             spurs_dropped: corner_report.spurs_dropped,
             self_crossings_undone: crossings_undone,
             polygons,
+            polish: polish_report,
             doubled_split: 0,
             doubled: DoubledBands::default(),
             ring: None,

@@ -676,7 +676,10 @@ mod tests {
             .unwrap()
             .params
             .depth;
-        let base = Params::default().with_depth((auto / 4).max(DEPTH_RANGE.0));
+        // Without the polish (Stage 10f), which makes the result far less sensitive to d (here
+        // 0.0022 at a quarter of the automatic d): this test is of the search.
+        let mut base = Params::default().with_depth((auto / 4).max(DEPTH_RANGE.0));
+        base.polish.enabled = false;
         let r = tune(&pts, &truth, &base, &small()).unwrap();
         assert!(r.best.score() < 0.5 * r.default.score(), "{r:?}");
         let d = r.best.used.unwrap().depth;

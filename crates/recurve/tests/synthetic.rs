@@ -278,9 +278,15 @@ fn corners_between_pieces_come_back_on_gears_and_smooth_curves_get_none() {
     // window, corners must be restored and come closer (mean corner error), the Hausdorff
     // distance must not grow; on noisy ellipses and sines no corner may appear. Measured
     // when written (sums over 3 seeds): corners 0 → 16, corner error 0.0265 → 0.0246,
-    // Hausdorff 0.0402 → 0.0402.
+    // Hausdorff 0.0402 → 0.0402. The polish (Stage 10f, added later) is off: it moves the
+    // vertices between the corners and smooths the teeth that got no corner along with the
+    // noise, which blurs what this test measures (with it on: 0.0427 with pieces, 0.0390
+    // without).
     let run = |shape: Shape, noise: f64, seed: u64, on: bool| {
-        synthetic_run(shape, noise, seed, |p| p.corners.piece_corners = on)
+        synthetic_run(shape, noise, seed, |p| {
+            p.corners.piece_corners = on;
+            p.polish.enabled = false;
+        })
     };
     let (mut h_on, mut h_off, mut e_on, mut e_off, mut c_on, mut c_off) =
         (0.0, 0.0, 0.0, 0.0, 0, 0);

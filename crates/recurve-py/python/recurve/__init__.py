@@ -197,6 +197,7 @@ def reconstruct(
     corners: bool = True,
     end_extension: bool = True,
     ring: bool = True,
+    polish: bool = True,
 ) -> Curves:
     """Reconstructs curves from scattered points (the CLI's ``recurve reconstruct``).
 
@@ -211,7 +212,9 @@ def reconstruct(
     * ``corners=False`` (``--no-corners``): skip corner restoration;
     * ``end_extension=False`` (``--no-end-extension``): skip open-end extension;
     * ``ring=False`` (``--no-ring``): skip the ring model (Stage 13), keep the grid pipeline's
-      curves.
+      curves;
+    * ``polish=False`` (``--no-polish``): skip the polish (Stage 10f), keep the vertices where
+      the refit and the feature filter put them.
 
     The GIL is released while the pipeline runs. Raises :class:`RecurveError` (a
     ``ValueError``) with the library's message for unusable input or parameters (too few
@@ -230,6 +233,7 @@ def reconstruct(
         bool(corners),
         bool(end_extension),
         bool(ring),
+        bool(polish),
     )
     return Curves(
         (_curve(p, c) for p, c in raw), json.loads(params), json.loads(stats), explanation

@@ -23,6 +23,7 @@ def reconstruct(
     corners: bool,
     end_extension: bool,
     ring: bool,
+    polish: bool,
 ) -> Tuple[_Pairs, str, str, str]: ...
 def read_points(path: str) -> npt.NDArray[np.float64]: ...
 def evaluate(

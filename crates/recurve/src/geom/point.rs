@@ -111,17 +111,23 @@ impl Point {
         self.dist2(self.closest_on_segment(a, b))
     }
 
-    /// The point of the segment `a`–`b` closest to `self`.
+    /// The parameter `t` in `[0, 1]` of the point of the segment `a`–`b` closest to `self`
+    /// (`a + (b − a)·t`; 0 for a degenerate segment).
     #[inline]
-    pub fn closest_on_segment(self, a: Point, b: Point) -> Point {
+    pub fn segment_param(self, a: Point, b: Point) -> f64 {
         let ab = b - a;
         let l2 = ab.norm2();
-        let t = if l2 > 0.0 {
+        if l2 > 0.0 {
             ((self - a).dot(ab) / l2).clamp(0.0, 1.0)
         } else {
             0.0
-        };
-        a + ab * t
+        }
+    }
+
+    /// The point of the segment `a`–`b` closest to `self`.
+    #[inline]
+    pub fn closest_on_segment(self, a: Point, b: Point) -> Point {
+        a + (b - a) * self.segment_param(a, b)
     }
 }
 

@@ -185,6 +185,10 @@ pub struct CornerReport {
     /// [`crate::stages::pieces`]).
     #[serde(default)]
     pub piece_corners: usize,
+    /// Vertices (ids into the output's vertex pool) that are the apexes of restored corners,
+    /// in both passes; Stage 10f keeps them where they are.
+    #[serde(skip)]
+    pub apexes: Vec<u32>,
 }
 
 /// Radius, in cells, of the discs of the apex density test (or twice the better model's RMS
@@ -1689,6 +1693,7 @@ fn restore(
         kept.push(v);
     }
     let apexes = replace.iter().map(|r| r.1).collect();
+    report.apexes.extend(replace.iter().map(|r| verts[r.0]));
     if kept.len() < if closed { 3 } else { 2 } {
         return (verts.to_vec(), apexes);
     }

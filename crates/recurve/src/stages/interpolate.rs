@@ -673,6 +673,11 @@ mod tests {
         let (rec, _) = run(0.01, 3000);
         assert!(!rec.interpolation.applied, "{:?}", rec.interpolation);
         assert!(rec.params.estimates.bend > super::CLEAN_RATIO);
-        assert_eq!(rec.final_curves.vertices, rec.refined_curves.vertices);
+        // The curves are the fit's, polished (Stage 10f), not rebuilt through the samples.
+        assert!(rec.stats.polish.is_some());
+        let lengths = |s: &crate::stages::projection::CurveSet| {
+            s.curves.iter().map(|c| c.verts.len()).collect::<Vec<_>>()
+        };
+        assert_eq!(lengths(&rec.final_curves), lengths(&rec.refined_curves));
     }
 }

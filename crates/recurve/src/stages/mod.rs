@@ -19,6 +19,7 @@ pub mod normalize;
 pub mod normals;
 pub mod partition;
 pub mod pieces;
+pub mod polish;
 pub mod polygon;
 pub mod projection;
 pub mod prune;

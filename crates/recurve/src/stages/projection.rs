@@ -573,6 +573,11 @@ impl<'a> PointIndex<'a> {
         self.points.len()
     }
 
+    /// The kept points, grouped by cell in row-major cell order.
+    pub fn kept_points(&self) -> &[Point] {
+        &self.points
+    }
+
     /// Whether no point is indexed.
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
