@@ -116,10 +116,10 @@ const SCALES: usize = 9;
 const REACH: f64 = 3.0;
 /// A window with fewer points is not fitted.
 const MIN_WINDOW_POINTS: usize = 8;
-/// A window with more points is read at a stride (see [`Stretch::fit`]).
+/// A window with more points is read at a stride (see the module docs, Cost).
 pub const MAX_WINDOW_POINTS: usize = 2000;
 /// Vertices are fitted about this many noise widths apart along the curve, half the smallest
-/// window; the ones between go on the fitted ones' chords (see [`fit_curve`]). Fitting every
+/// window; the ones between go on the fitted ones' chords (see the module docs, Cost). Fitting every
 /// vertex gave the same results on the shared cases (geometric mean of the Hausdorff ratios
 /// 0.959 both ways) at twice the cost.
 pub const FIT_SPACING: f64 = 0.75;
