@@ -596,6 +596,18 @@ fn fit_curve(
             last = cum[k];
         }
     }
+    let stretch_of = |k: usize| {
+        let (lo, hi, widest) = limits(k)?;
+        let st = Stretch {
+            pos: &pos,
+            arc: &arc,
+            points: &points,
+            lo,
+            hi,
+            band,
+        };
+        Some((st, widest))
+    };
     // First the scale each vertex's intervals allow, with the fits at every scale up to it.
     let fits: Vec<Vec<(f64, Point)>> = (0..n)
         .into_par_iter()
@@ -603,16 +615,8 @@ fn fit_curve(
             if !fitted[k] {
                 return Vec::new();
             }
-            let Some((lo, hi, widest)) = limits(k) else {
+            let Some((st, widest)) = stretch_of(k) else {
                 return Vec::new();
-            };
-            let st = Stretch {
-                pos: &pos,
-                arc: &arc,
-                points: &points,
-                lo,
-                hi,
-                band,
             };
             let v = pos[if c.closed { n + k } else { k }];
             let e = cum[k];
@@ -648,16 +652,12 @@ fn fit_curve(
             moved
         })
         .collect();
-    // The min filter: a vertex takes the smallest window chosen within its own window (its own
-    // fit at the largest of its windows not above that).
+    // The min filter: a vertex takes the smallest window chosen within its own window; then
+    // the windows are averaged (geometrically) over each one's reach, never above the vertex's
+    // own choice, and the vertex is fitted again at that window. Taken straight from the
+    // ladder, a change of window between neighbours left a step of up to 0.1σ in the curve.
     let chosen: Vec<Option<f64>> = fits.iter().map(|f| f.last().map(|l| l.0)).collect();
-    let mut out = Vec::new();
-    for k in 0..n {
-        let Some(b) = chosen[k] else {
-            continue;
-        };
-        let mut lowest = b;
-        // Outward both ways until the arc passes b (each vertex once: at most n − 1 steps).
+    let near = |k: usize, reach: f64, f: &mut dyn FnMut(usize)| {
         for dir in [1isize, -1] {
             for step in 1..n {
                 let Some(i) = offset(k, dir * step as isize, n, c.closed) else {
@@ -667,21 +667,55 @@ fn fit_curve(
                 if c.closed {
                     d = d.min(len - d);
                 }
-                if d > b {
+                if d > reach {
                     break;
                 }
-                if let Some(bi) = chosen[i] {
-                    lowest = lowest.min(bi);
-                }
+                f(i);
             }
         }
-        let pick = fits[k]
-            .iter()
-            .rev()
-            .find(|f| f.0 <= lowest)
-            .unwrap_or(&fits[k][0]);
-        out.push((k as u32, pick.1, pick.0 / noise));
-    }
+    };
+    let lowest: Vec<Option<f64>> = (0..n)
+        .map(|k| {
+            let b = chosen[k]?;
+            let mut low = b;
+            near(k, b, &mut |i| {
+                if let Some(bi) = chosen[i] {
+                    low = low.min(bi);
+                }
+            });
+            Some(low)
+        })
+        .collect();
+    let windows: Vec<Option<f64>> = (0..n)
+        .map(|k| {
+            let low = lowest[k]?;
+            let (mut sum, mut count) = (low.ln(), 1.0);
+            near(k, low, &mut |i| {
+                if let Some(li) = lowest[i] {
+                    sum += li.ln();
+                    count += 1.0;
+                }
+            });
+            Some((sum / count).exp().min(chosen[k]?))
+        })
+        .collect();
+    let mut out: Vec<(u32, Point, f64)> = (0..n)
+        .into_par_iter()
+        .filter_map(|k| {
+            let b = windows[k]?;
+            let (st, _) = stretch_of(k)?;
+            let v = pos[if c.closed { n + k } else { k }];
+            // The ladder's own fit where the window is on it; a failed refit keeps the
+            // ladder's fit at the largest window below.
+            let ladder = fits[k].iter().rev().find(|f| f.0 <= b).unwrap_or(&fits[k][0]);
+            let q = if ladder.0 == b {
+                ladder.1
+            } else {
+                st.fit(v, cum[k], b).map_or(ladder.1, |f| f.moved)
+            };
+            Some((k as u32, q, b / noise))
+        })
+        .collect();
     // The vertices between: on the chord of the nearest anchors on either side (fitted
     // vertices, moved or not, and kept ones), at their arc fraction.
     let mut new_pos: Vec<Option<Point>> = vec![None; n];
