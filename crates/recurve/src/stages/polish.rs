@@ -707,7 +707,11 @@ fn fit_curve(
             let v = pos[if c.closed { n + k } else { k }];
             // The ladder's own fit where the window is on it; a failed refit keeps the
             // ladder's fit at the largest window below.
-            let ladder = fits[k].iter().rev().find(|f| f.0 <= b).unwrap_or(&fits[k][0]);
+            let ladder = fits[k]
+                .iter()
+                .rev()
+                .find(|f| f.0 <= b)
+                .unwrap_or(&fits[k][0]);
             let q = if ladder.0 == b {
                 ladder.1
             } else {
