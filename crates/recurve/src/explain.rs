@@ -159,9 +159,10 @@ impl Reconstruction {
         }
         if let Some(r) = self.stats.polish.as_ref().filter(|r| r.curves > 0) {
             line(format!(
-                "  polish: {} curves, {} vertex moves to local quadratic fits of the points; median \
-                 window {:.1} noise widths, the widest whose fit stays within {} standard errors of \
-                 the narrower ones' ({} points used)",
+                "  polish: {} curves, {} vertices moved to local quadratic fits of the points (the \
+                 ones between onto their chords); median window {:.1} noise widths, the widest \
+                 whose fit stays within {} standard errors of the narrower ones' ({} points \
+                 used)",
                 r.curves, r.moves, r.median_scale, p.all.polish.gamma, r.points_used
             ));
         }

@@ -11,10 +11,11 @@ use recurve::{metrics, Params, Pipeline};
 
 /// (case, measured two-sided Hausdorff / diagonal, topology_ok measured)
 const CASES: &[(&str, f64, bool)] = &[
-    ("ellipse_n1_o0", 0.0043, true),
+    // Stage 10f's polish: 0.0054 without it, above this case's bound.
+    ("ellipse_n1_o0", 0.0017, true),
     ("rectangle_n0_o0", 0.0009, true),
-    ("hershey-futural-T_n1_o0", 0.0165, true),
-    ("glyph-dejavusans-R_n1_o0", 0.0220, true),
+    ("hershey-futural-T_n1_o0", 0.0067, true),
+    ("glyph-dejavusans-R_n1_o0", 0.0082, true),
     ("sine_n0.5_o50", 0.0036, true),
     ("ellipse-sparse-114", 0.0020, true),
     ("star5_n0.5_o0", 0.0220, true),
@@ -110,7 +111,9 @@ fn self_crossings(c: &recurve::Polyline) -> usize {
 fn output_curves_do_not_cross_themselves() {
     // None of the bundled cases' truth curves crosses itself. Without Stage 10d the default run
     // leaves proper self-crossings in three of them (the ellipse: 1, the sine with outliers: 2,
-    // the star: 1), loops of a cell or less where vertices moved past each other.
+    // the star: 1), loops of a cell or less where vertices moved past each other. The polish
+    // (Stage 10f, added later) smooths those loops away on these cases by itself, so the
+    // runs without Stage 10d skip it too.
     let dir = common::bundled_dir();
     let mut without = 0;
     for &(name, _, _) in CASES {
@@ -121,6 +124,7 @@ fn output_curves_do_not_cross_themselves() {
         }
         let mut p = Params::default();
         p.untangle.enabled = false;
+        p.polish.enabled = false;
         let rec = Pipeline::new(p).run(&case.points).unwrap();
         without += rec.curves.iter().map(self_crossings).sum::<usize>();
     }

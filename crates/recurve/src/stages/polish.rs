@@ -57,6 +57,16 @@
 //! Above [`PolishParams::max_points`] points a regular subsample is used: at a million points
 //! the fits of 20 000 are already far more precise than the noise, and the stage takes about
 //! 0.08 s on one thread.
+//!
+//! **Measured** (shared cases, against the build before the stage): 14 of 70 better, 11 worse
+//! by more than 2 % (at most 1.13×), median Hausdorff 0.0128 → 0.0106; the 1 %-noise ellipse
+//! 0.0054 → 0.0017, the non-uniform 2 %-noise ellipse 0.0136 → 0.0092, the 1 %-noise nut
+//! 0.0042 → 0.0029; 88 synthetic cases: 40 better, 16 worse (geometric mean of the ratios
+//! 0.866). **Tried and dropped:** one window per curve by cross-validation (it rounded every
+//! corner to serve the smooth parts); windows started from the pilot's local width (the
+//! dense bunny slice 0.0043 → 0.0049); leaving vertices whose pilot residual exceeds 1.5 noise
+//! widths (shared cases slightly better, synthetic ones worse: 0.866 → 0.882); a biweight
+//! kernel instead of the Gaussian (cheaper; geometric mean on the shared cases 0.959 → 0.971).
 
 use rayon::prelude::*;
 
@@ -95,7 +105,8 @@ impl Default for PolishParams {
 pub struct PolishReport {
     /// Curves polished (polygons and curves of fewer than [`MIN_VERTICES`] vertices are not).
     pub curves: usize,
-    /// Vertex moves, over both passes.
+    /// Vertices fitted, over both passes (the ones between, put on their chords, are not
+    /// counted).
     pub moves: usize,
     /// Median chosen window over the moves, in noise widths (`b` of the module docs).
     pub median_scale: f64,
