@@ -361,10 +361,15 @@ fn quality(cases: Option<PathBuf>, anchors: Option<PathBuf>) -> Result<()> {
     Ok(())
 }
 
-/// `⟨d, τ, ξ, n⟩` a run used, `-` for a failed run.
+/// `⟨d, τ, ξ, n⟩` a run used (and "no polish" when Stage 10f was off), `-` for a failed run.
 fn paper_params(e: &recurve::tune::Evaluation) -> String {
     e.used.map_or("-".into(), |u| {
-        format!("{}, {}, {}, {}", u.depth, u.tau, u.xi, u.iterations)
+        let polish = if e.candidate.polish {
+            ""
+        } else {
+            ", no polish"
+        };
+        format!("{}, {}, {}, {}{polish}", u.depth, u.tau, u.xi, u.iterations)
     })
 }
 

@@ -90,6 +90,11 @@ pub fn describe(e: &Evaluation) -> String {
             c.iterations
         ),
     };
+    let params = if c.polish {
+        params
+    } else {
+        format!("{params}, polish off")
+    };
     match (e.hausdorff, &e.error) {
         (Some(h), _) => format!(
             "{params}: Hausdorff {h:.6}, topology {}",

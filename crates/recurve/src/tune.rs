@@ -37,12 +37,16 @@
 //!      [`components::segment_with`](crate::stages::components::segment_with)) and the τ the
 //!      best run used times each of [`TuneOptions::tau_factors`] (¼ … 3), rounded, at least 1;
 //!    - ξ over [`TuneOptions::xi_values`] (0 … 20 cells; default 5);
-//!    - n over [`TuneOptions::iteration_values`] (0 … 30 passes; default 10).
+//!    - n over [`TuneOptions::iteration_values`] (0 … 30 passes; default 10);
+//!    - the polish (Stage 10f, [`crate::stages::polish`]) on and off. It is not one of the
+//!      paper's four, but it changes which `d` is best, and at some settings it is worse than
+//!      none: with it always on, the optimum of a few cases was worse than the optimum before
+//!      the stage existed, and their ratios looked better than they were.
 //!
 //!    A step moves only on a strict improvement. The search stops after a round without one,
 //!    or after [`TuneOptions::max_rounds`] rounds (3).
 //!
-//! Candidates already run (same ⟨d, τ, ξ, n⟩ setting) are not run again. The candidates of one
+//! Candidates already run (same ⟨d, τ, ξ, n⟩ and polish setting) are not run again. The candidates of one
 //! step run in parallel (rayon); each result is deterministic and they are collected in
 //! candidate order, and ties go to the current best and then to the earlier candidate, so the
 //! report does not depend on the thread count.
@@ -50,7 +54,7 @@
 //! # Cost
 //!
 //! A round runs at most `2K + 1 + 2·refine_steps + |tau_factors| + 1 + |xi_values| +
-//! |iteration_values|` = 17 + 4 + 8 + 10 + 8 = 47 pipelines, fewer after the first round
+//! |iteration_values| + 2` = 17 + 4 + 8 + 10 + 8 + 2 = 49 pipelines, fewer after the first round
 //! since most candidates repeat: on the 51 shared cases with a truth a tune made 36–129 runs,
 //! 85 on average. Each run is one pipeline plus one [`metrics::evaluate`], and on most cases
 //! the scoring costs more than the reconstruction (it resamples both curve sets at 10⁻⁴ of the
@@ -178,6 +182,14 @@ pub struct Candidate {
     pub xi: f64,
     /// `n`, normal-filter passes.
     pub iterations: usize,
+    /// Stage 10f, the polish, on (not one of the paper's parameters; searched so that the
+    /// optimum is the best the pipeline reaches with or without it).
+    #[serde(default = "default_polish")]
+    pub polish: bool,
+}
+
+fn default_polish() -> bool {
+    true
 }
 
 impl Candidate {
@@ -188,6 +200,7 @@ impl Candidate {
             tau: params.segment.min_cells,
             xi: params.prune.branch_length,
             iterations: params.feature.normal_iterations,
+            polish: params.polish.enabled,
         }
     }
 
@@ -199,18 +212,30 @@ impl Candidate {
             .with_iterations(self.iterations);
         p.grid.depth = self.depth;
         p.segment.min_cells = self.tau;
+        p.polish.enabled = self.polish;
         p
     }
 
     /// Identity for the cache: the bit patterns of the floats (the values come from the same
     /// arithmetic, so equal settings have equal bits).
-    fn key(&self) -> (Option<usize>, Option<u64>, u64, usize) {
+    fn key(&self) -> Key {
         (
             self.depth,
             self.tau.map(f64::to_bits),
             self.xi.to_bits(),
             self.iterations,
+            self.polish,
         )
+    }
+}
+
+/// A candidate's identity in the cache of runs.
+type Key = (Option<usize>, Option<u64>, u64, usize, bool);
+
+impl Candidate {
+    /// `self` with the polish set to `on`.
+    fn with_polish(self, on: bool) -> Self {
+        Candidate { polish: on, ..self }
     }
 }
 
@@ -243,6 +268,8 @@ pub enum Step {
     Xi,
     /// The n candidates.
     Iterations,
+    /// The polish (Stage 10f) on and off.
+    Polish,
 }
 
 /// One run of the search.
@@ -427,6 +454,7 @@ pub fn tune(
             Step::Tau,
             Step::Xi,
             Step::Iterations,
+            Step::Polish,
         ] {
             if step == Step::DepthRefine && round == 1 {
                 continue;
@@ -536,6 +564,7 @@ fn candidates(step: Step, best: &Evaluation, centre: usize, o: &TuneOptions) -> 
             .iter()
             .map(|&iterations| Candidate { iterations, ..cur })
             .collect(),
+        Step::Polish => vec![cur.with_polish(true), cur.with_polish(false)],
     }
 }
 
@@ -545,7 +574,7 @@ struct Search<'a> {
     truth: &'a Truth,
     base: &'a Params,
     trail: Vec<Evaluation>,
-    seen: HashMap<(Option<usize>, Option<u64>, u64, usize), usize>,
+    seen: HashMap<Key, usize>,
 }
 
 impl Search<'_> {
@@ -647,6 +676,26 @@ mod tests {
             .with_tau_factors(Vec::new())
             .with_xi_values(vec![3.0, 5.0])
             .with_iteration_values(vec![10])
+    }
+
+    #[test]
+    fn the_polish_is_searched_on_and_off() {
+        let (pts, truth) = ellipse();
+        let r = tune(&pts, &truth, &Params::default(), &small()).unwrap();
+        let off = r
+            .trail
+            .iter()
+            .find(|e| e.step == Step::Polish && !e.candidate.polish)
+            .expect("a run with the polish off");
+        assert!(off.hausdorff.is_some(), "{off:?}");
+        assert!(!off.candidate.apply(&Params::default()).polish.enabled);
+        let best_on = r
+            .trail
+            .iter()
+            .filter(|e| e.candidate.polish)
+            .map(Evaluation::score)
+            .fold(f64::INFINITY, f64::min);
+        assert!(r.best.score() <= best_on.min(off.score()));
     }
 
     #[test]
