@@ -227,7 +227,7 @@ pub fn figure(
         panels.push(p);
 
         let mut p = Panel::new(format!(
-            "bilateral + corners: {} curves (truth green)",
+            "bilateral, corners, polish: {} curves (truth green)",
             fin.curves.len()
         ))
         .layer(s, st);
