@@ -71,7 +71,7 @@
 use rayon::prelude::*;
 
 use crate::geom::kdtree::KdTree;
-use crate::geom::Point;
+use crate::geom::{arc_lengths, Point};
 use crate::stages::projection::CurveSet;
 
 /// Parameters of Stage 10f.
@@ -195,9 +195,15 @@ pub fn polish(
     if todo.is_empty() {
         return (out, report);
     }
+    let model = Model {
+        noise,
+        band: noise * p.band_sigmas,
+        background: background / stride as f64,
+        gamma: p.gamma,
+    };
     let mut scales = Vec::new();
     for _ in 0..PASSES {
-        let on = assign(&out, &sample, noise * p.band_sigmas, h);
+        let on = assign(&out, &sample, model.band, h);
         report.points_used = on.iter().map(Vec::len).sum();
         let moved: Vec<Vec<(u32, Point, f64)>> = todo
             .iter()
@@ -216,12 +222,6 @@ pub fn polish(
                             || (end && inc[v as usize] >= 2)
                     })
                     .collect();
-                let model = Model {
-                    noise,
-                    band: noise * p.band_sigmas,
-                    background: background / stride as f64,
-                    gamma: p.gamma,
-                };
                 fit_curve(&out, c, &keep, &on[c], model)
             })
             .collect();
@@ -250,20 +250,6 @@ fn offset(k: usize, by: isize, n: usize, closed: bool) -> Option<usize> {
     }
 }
 
-/// Arc length at each vertex of `verts` (closed: the total, back to the first, last).
-fn arcs(pos: &[Point], verts: &[u32], closed: bool) -> Vec<f64> {
-    let mut cum = Vec::with_capacity(verts.len() + 1);
-    cum.push(0.0);
-    let n = verts.len();
-    let edges = if closed { n } else { n.saturating_sub(1) };
-    for k in 0..edges {
-        let a = pos[verts[k] as usize];
-        let b = pos[verts[(k + 1) % n] as usize];
-        cum.push(cum[k] + a.dist(b));
-    }
-    cum
-}
-
 /// Every point within `band` of a curve, given to the nearest curve with its arc position
 /// there, per curve sorted by arc.
 fn assign(set: &CurveSet, points: &[Point], band: f64, h: f64) -> Vec<Vec<OnCurve>> {
@@ -273,11 +259,11 @@ fn assign(set: &CurveSet, points: &[Point], band: f64, h: f64) -> Vec<Vec<OnCurv
     let mut samples: Vec<(Point, u32, u32)> = Vec::new();
     let mut cums = Vec::with_capacity(set.curves.len());
     for (ci, c) in set.curves.iter().enumerate() {
-        let cum = arcs(&set.vertices, &c.verts, c.closed);
+        let pts: Vec<Point> = c.verts.iter().map(|&v| set.vertices[v as usize]).collect();
+        let cum = arc_lengths(&pts, c.closed);
         let n = c.verts.len();
         for k in 0..cum.len() - 1 {
-            let a = set.vertices[c.verts[k] as usize];
-            let b = set.vertices[c.verts[(k + 1) % n] as usize];
+            let (a, b) = (pts[k], pts[(k + 1) % n]);
             let m = ((cum[k + 1] - cum[k]) / step).ceil().clamp(1.0, 1e6) as usize;
             for j in 0..m {
                 samples.push((a.lerp(b, (j as f64 + 0.5) / m as f64), ci as u32, k as u32));
@@ -499,7 +485,8 @@ fn fit_curve(
     } = model;
     let c = &set.curves[ci];
     let n = c.verts.len();
-    let cum = arcs(&set.vertices, &c.verts, c.closed);
+    let curve: Vec<Point> = c.verts.iter().map(|&v| set.vertices[v as usize]).collect();
+    let cum = arc_lengths(&curve, c.closed);
     let len = cum[cum.len() - 1];
     if !(len > 0.0) || on.len() < MIN_WINDOW_POINTS {
         return Vec::new();
@@ -510,13 +497,13 @@ fn fit_curve(
     let mut pos = Vec::with_capacity(laps.len() * (n + 1));
     let mut arc = Vec::with_capacity(laps.len() * (n + 1));
     for &lap in laps {
-        for (&v, &s) in c.verts.iter().zip(&cum) {
-            pos.push(set.vertices[v as usize]);
+        for (&q, &s) in curve.iter().zip(&cum) {
+            pos.push(q);
             arc.push(s + lap * len);
         }
     }
     if c.closed {
-        pos.push(set.vertices[c.verts[0] as usize]);
+        pos.push(curve[0]);
         arc.push(2.0 * len);
     }
     // Background points in the band: a uniform density `background` against the curve's
@@ -745,7 +732,7 @@ fn fit_curve(
         }
         return out;
     }
-    let at_new = |k: usize| new_pos[k].unwrap_or(set.vertices[c.verts[k] as usize]);
+    let at_new = |k: usize| new_pos[k].unwrap_or(curve[k]);
     for k in 0..n {
         if anchor(k) || keep[k] {
             continue;
@@ -788,23 +775,7 @@ fn fit_curve(
 mod tests {
     use super::*;
     use crate::stages::projection::CurveRef;
-
-    /// Deterministic standard normals (Box–Muller over a fixed LCG).
-    fn normals(count: usize, seed: u64) -> Vec<f64> {
-        let mut state = seed;
-        let mut uniform = move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
-        (0..count)
-            .map(|_| {
-                let (u, v) = (uniform(), uniform());
-                (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-            })
-            .collect()
-    }
+    use crate::test_util::{gauss, noisy_arc, Lcg};
 
     fn scatter(noise: f64) -> Scatter {
         Scatter {
@@ -833,14 +804,8 @@ mod tests {
     }
 
     fn noisy_circle(radius: f64, sigma: f64, count: usize) -> Vec<Point> {
-        let z = normals(2 * count, 7);
-        (0..count)
-            .map(|i| {
-                let a = std::f64::consts::TAU * (i as f64 + 0.5) / count as f64 + 0.01 * z[2 * i];
-                let r = radius + sigma * z[2 * i + 1];
-                Point::new(0.5 + r * a.cos(), 0.5 + r * a.sin())
-            })
-            .collect()
+        let tau = std::f64::consts::TAU;
+        noisy_arc(Point::new(0.5, 0.5), radius, tau, count, sigma, 7)
     }
 
     fn max_radial_error(set: &CurveSet, radius: f64) -> f64 {
@@ -887,12 +852,12 @@ mod tests {
         // An L of two noisy arms, its apex kept: the arms are fitted on their own, so the
         // vertices next to the apex stay on the arms' lines.
         let sigma = 0.004;
-        let z = normals(4000, 3);
+        let mut lcg = Lcg(3);
         let mut points = Vec::new();
         for i in 0..2000 {
             let t = 0.1 + 0.4 * (i as f64 + 0.5) / 2000.0;
-            points.push(Point::new(t, 0.5 + sigma * z[i]));
-            points.push(Point::new(0.5 + sigma * z[2000 + i], t + 0.4));
+            points.push(Point::new(t, 0.5 + gauss(&mut lcg, sigma)));
+            points.push(Point::new(0.5 + gauss(&mut lcg, sigma), t + 0.4));
         }
         let mut vertices: Vec<Point> = (0..=40)
             .map(|k| Point::new(0.1 + 0.01 * k as f64, 0.5))
