@@ -30,7 +30,9 @@
 //!    - d over the geometric grid `centre·f^k`, `k ∈ −K..=K` ([`TuneOptions::depth_factor`]
 //!      `f = 1.15`, [`TuneOptions::depth_steps`] `K = 8`: a factor 3 either way, the range in
 //!      which the automatic scan of [`stages::density`](crate::stages::density) moves), rounded
-//!      and clamped to [`DEPTH_RANGE`]; from the second round on also the finer grid
+//!      and clamped to [`DEPTH_RANGE`], each with the polish as it is and switched (see the
+//!      polish below: the best `d` without it can be far from the best with it); from the
+//!      second round on also the finer grid
 //!      `best·1.05^j`, `j ∈ ±1, ±2` around the best `d` so far ([`TuneOptions::refine_factor`],
 //!      [`TuneOptions::refine_steps`]);
 //!    - τ: the automatic rule (`None`, which also raises τ against background clusters, see
@@ -53,8 +55,8 @@
 //!
 //! # Cost
 //!
-//! A round runs at most `2K + 1 + 2·refine_steps + |tau_factors| + 1 + |xi_values| +
-//! |iteration_values| + 2` = 17 + 4 + 8 + 10 + 8 + 2 = 49 pipelines, fewer after the first round
+//! A round runs at most `2·(2K + 1) + 2·refine_steps + |tau_factors| + 1 + |xi_values| +
+//! |iteration_values| + 2` = 34 + 4 + 8 + 10 + 8 + 2 = 66 pipelines, fewer after the first round
 //! since most candidates repeat: on the 51 shared cases with a truth a tune made 36–129 runs,
 //! 85 on average. Each run is one pipeline plus one [`metrics::evaluate`], and on most cases
 //! the scoring costs more than the reconstruction (it resamples both curve sets at 10⁻⁴ of the
@@ -537,7 +539,16 @@ fn candidates(step: Step, best: &Evaluation, centre: usize, o: &TuneOptions) -> 
     };
     match step {
         Step::Default => vec![cur],
-        Step::Depth => depth_grid(centre, o.depth_factor, o.depth_steps, false),
+        // The depth grid with the polish as it is, then with it switched: the best `d`
+        // without the polish can be far from the best with it, and the polish step alone
+        // switches it only at the `d` already chosen (a bunny slice's optimum, 0.0031 at
+        // d = 56 without the polish, was missed for 0.0055 at d = 99 with it).
+        Step::Depth => {
+            let mut v = depth_grid(centre, o.depth_factor, o.depth_steps, false);
+            let other: Vec<Candidate> = v.iter().map(|c| c.with_polish(!c.polish)).collect();
+            v.extend(other);
+            v
+        }
         Step::DepthRefine => match used {
             Some(u) if o.refine_steps > 0 => {
                 depth_grid(u.depth, o.refine_factor, o.refine_steps, true)
@@ -685,10 +696,24 @@ mod tests {
         let off = r
             .trail
             .iter()
-            .find(|e| e.step == Step::Polish && !e.candidate.polish)
+            .find(|e| !e.candidate.polish)
             .expect("a run with the polish off");
         assert!(off.hausdorff.is_some(), "{off:?}");
         assert!(!off.candidate.apply(&Params::default()).polish.enabled);
+        // The depth grid is run both ways: every depth of the first depth step with and
+        // without the polish.
+        let depths = |on: bool| {
+            let mut d: Vec<Option<usize>> = r
+                .trail
+                .iter()
+                .filter(|e| e.step == Step::Depth && e.round == 1 && e.candidate.polish == on)
+                .map(|e| e.candidate.depth)
+                .collect();
+            d.sort();
+            d
+        };
+        assert!(!depths(false).is_empty());
+        assert_eq!(depths(true), depths(false));
         let best_on = r
             .trail
             .iter()
@@ -731,7 +756,16 @@ mod tests {
         base.polish.enabled = false;
         let r = tune(&pts, &truth, &base, &small()).unwrap();
         assert!(r.best.score() < 0.5 * r.default.score(), "{r:?}");
-        let d = r.best.used.unwrap().depth;
+        // The best run without the polish (the search also switches it on, and with it even
+        // d = 5 comes out well) is at a far finer d.
+        let best_off = r
+            .trail
+            .iter()
+            .filter(|e| !e.candidate.polish)
+            .min_by(|a, b| a.score().total_cmp(&b.score()))
+            .unwrap();
+        assert!(best_off.score() < 0.5 * r.default.score(), "{r:?}");
+        let d = best_off.used.unwrap().depth;
         assert!(d > 2 * r.default.used.unwrap().depth, "{r:?}");
     }
 

@@ -1,0 +1,121 @@
+#!/usr/bin/env python3
+"""Issue 4's ratio measured on fresh data: the defaults against the tuned parameters, on new
+noise draws of the shared cases.
+
+`recurve bench tune` tunes ⟨d, τ, ξ, n⟩ (and the polish) on the very points it scores, so its
+optimum is partly fitted to that one draw of the noise, and the ratio default / tuned is
+optimistic for the tuned side. This script keeps the tuned parameters of a `bench tune` table
+and scores both sides on new draws: for every shared case with a truth and uniform or
+non-uniform sampling, `recurve synth` makes SEEDS new cases from the same truth with the same
+number of curve samples, noise, outliers and sampling; the default run and the run with the
+tuned parameters are scored with the reference scorer; per case the ratio is mean default H /
+mean tuned H over the seeds.
+
+usage: scripts/heldout.py --recurve BIN --tuned TABLE.md [--seeds 101,102,103]
+           [--data ../shared/data] [--scorer ../shared/eval/score.py] [--work DIR] [--jobs 2]
+
+TABLE.md is the Markdown output of `recurve bench tune` (or BENCHMARKS.md): the rows with a
+"tuned ⟨d, τ, ξ, n⟩" column. Cases with raw sampling (no generator to redraw them) are skipped.
+"""
+import argparse, json, math, os, statistics, subprocess, sys
+from concurrent.futures import ThreadPoolExecutor
+
+here = os.path.dirname(os.path.abspath(__file__))
+ap = argparse.ArgumentParser()
+ap.add_argument("--recurve", required=True, help="the recurve binary")
+ap.add_argument("--tuned", required=True, help="Markdown table of `recurve bench tune`")
+ap.add_argument("--seeds", default="101,102,103")
+ap.add_argument("--data", default=os.path.join(here, "../../shared/data"))
+ap.add_argument("--scorer", default=os.path.join(here, "../../shared/eval/score.py"))
+ap.add_argument("--work", default="heldout-work")
+ap.add_argument("--jobs", type=int, default=2)
+a = ap.parse_args()
+seeds = [int(s) for s in a.seeds.split(",")]
+
+
+def tuned_rows(path):
+    """case -> reconstruct flags, from the table's "tuned ⟨d, τ, ξ, n⟩" column."""
+    rows, col = {}, None
+    for line in open(path, encoding="utf-8"):
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if "case" in cells and any(c.startswith("tuned ⟨") for c in cells):
+            col = next(i for i, c in enumerate(cells) if c.startswith("tuned ⟨"))
+            continue
+        if col is None or len(cells) <= col or cells[0].startswith("---"):
+            continue
+        parts = [p.strip() for p in cells[col].split(",")]
+        try:
+            d, tau, xi, n = int(parts[0]), float(parts[1]), float(parts[2]), int(parts[3])
+        except (ValueError, IndexError):
+            continue
+        flags = ["--depth", str(d), "--tau", str(tau), "--xi", str(xi), "--iterations", str(n)]
+        if any("no polish" in p for p in parts[4:]):
+            flags.append("--no-polish")
+        rows[cells[0]] = flags
+    return rows
+
+
+def score(case_dir, rec):
+    out = subprocess.run([sys.executable, a.scorer, "--json", case_dir, rec],
+                         capture_output=True, text=True)
+    try:
+        s = json.loads(out.stdout)
+        return s["hausdorff"], bool(s["topology_ok"])
+    except (ValueError, KeyError, TypeError):
+        return math.inf, False
+
+
+def run(job):
+    name, meta, flags, seed = job
+    case = os.path.join(a.work, "cases", f"{name}_s{seed}")
+    if not os.path.exists(os.path.join(case, "points.xy")):
+        n = meta["n_points"] - meta.get("n_outliers", 0)
+        subprocess.run([a.recurve, "synth", os.path.join(a.data, name), "-o", case, "-n", str(n),
+                        "--noise", str(meta["noise_sigma_frac_diag"]),
+                        "--outliers", str(meta.get("n_outliers", 0)),
+                        "--sampling", meta["sampling"], "--seed", str(seed), "-q"],
+                       check=True, capture_output=True)
+    out = {}
+    for side, extra in (("default", []), ("tuned", flags)):
+        rec = os.path.join(a.work, "out", f"{name}_s{seed}_{side}.json")
+        subprocess.run([a.recurve, "reconstruct", os.path.join(case, "points.xy"), "-o", rec, "-q"]
+                       + extra, capture_output=True)
+        out[side] = score(case, rec)
+    return name, seed, out
+
+
+tuned = tuned_rows(a.tuned)
+if not tuned:
+    sys.exit(f"{a.tuned}: no row with a 'tuned ⟨d, τ, ξ, n⟩' column")
+os.makedirs(os.path.join(a.work, "out"), exist_ok=True)
+jobs = []
+for name in sorted(tuned):
+    mp = os.path.join(a.data, name, "meta.json")
+    if not os.path.exists(mp):
+        continue
+    meta = json.load(open(mp))
+    if meta.get("sampling") not in ("uniform", "nonuniform"):
+        continue
+    jobs += [(name, meta, tuned[name], s) for s in seeds]
+with ThreadPoolExecutor(a.jobs) as ex:
+    results = list(ex.map(run, jobs))
+
+by = {}
+for name, seed, out in results:
+    by.setdefault(name, []).append(out)
+print(f"| case | default H (mean of {len(seeds)}) | tuned H | ratio | topology wrong, default / tuned |")
+print("|---|---|---|---|---|")
+ratios = []
+for name, outs in sorted(by.items()):
+    h0 = statistics.mean(o["default"][0] for o in outs)
+    h1 = statistics.mean(o["tuned"][0] for o in outs)
+    r = 1.0 if max(h0, h1) < 1e-9 else h0 / h1 if h1 > 0 else math.inf
+    ratios.append(r)
+    bad0 = sum(not o["default"][1] for o in outs)
+    bad1 = sum(not o["tuned"][1] for o in outs)
+    print(f"| {name} | {h0:.4f} | {h1:.4f} | {r:.3f} | {bad0} / {bad1} |")
+finite = [r for r in ratios if math.isfinite(r)]
+print()
+print(f"cases {len(ratios)}, seeds {a.seeds}: ratio ≤ 1.25 on {sum(r <= 1.25 for r in ratios)}, "
+      f"median ratio {statistics.median(ratios):.3f}, "
+      f"geometric mean {math.exp(statistics.mean(math.log(max(r, 1e-9)) for r in finite)):.3f}")
