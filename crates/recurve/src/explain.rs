@@ -120,6 +120,15 @@ impl Reconstruction {
                 "  clean samples (bend {:.3} < {clean}): the curves run through {} samples",
                 e.bend, self.interpolation.points_used
             )
+        } else if let Some(share) = self.interpolation.background_share {
+            format!(
+                "  clean samples (bend {:.3} < {clean}) among outliers: {:.0} % of the points \
+                 near the curves are expected to be background (over {:.0} %), so the curves \
+                 are fitted, not run through the samples",
+                e.bend,
+                100.0 * share,
+                100.0 * crate::stages::interpolate::MAX_BACKGROUND_SHARE
+            )
         } else {
             format!(
                 "  noisy samples (bend {:.3} ≥ {clean}, or switched off): the curves are fitted",

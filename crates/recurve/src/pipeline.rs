@@ -928,6 +928,7 @@ impl Pipeline {
                 &grid,
                 &components,
                 estimates.bend,
+                estimates.background_density,
             )
         } else {
             (polygon_curves.clone(), Default::default())

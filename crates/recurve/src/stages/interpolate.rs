@@ -12,6 +12,17 @@
 //! with the other estimates, [`estimate::Estimates::bend`]) is below [`CLEAN_RATIO`]
 //! (`σ ≲ s/6`).
 //!
+//! **Among outliers.** Points within a quarter cell of a curve are taken whatever their own
+//! bend (below), so background points there are taken too, each a spike of up to a quarter
+//! cell. Where more than [`MAX_BACKGROUND_SHARE`] of the kept points are expected to be such
+//! background (`λ · h/2 · L` of them, `λ` the background density of Stage 3, `L` the curves'
+//! length), the stage does not run and the curves are fitted as noisy ones: the noise-free
+//! glyph g with 6.4 times as many outliers as samples zigzagged along every curve (29 % of
+//! the points expected background at its d = 36; its curves 3.7 times the truth's length,
+//! 3045 vertices) and now follows the glyph (266 vertices; the Hausdorff distance, set by
+//! the parts missing, 0.1615 → 0.1616). On a fine grid the quarter cell is narrow: a
+//! noise-free ellipse with 4 times as many outliers is still interpolated at its d = 225.
+//!
 //! **Interpolation.** Each kept point within [`TOLERANCE_CELLS`] of a curve, and either clean
 //! itself (its own bend below [`POINT_RATIO`]) or within a quarter cell of the curve (outliers
 //! and points where two strokes meet have mixed neighbourhoods), is assigned to its nearest
@@ -66,7 +77,20 @@ pub struct InterpolationReport {
     /// (see [`sparse_fallback`]).
     #[serde(default)]
     pub crust: bool,
+    /// Background points expected among the samples the curves would run through, as a
+    /// fraction of the kept points near the curves, when that was too many to interpolate
+    /// (over [`MAX_BACKGROUND_SHARE`]; see [`interpolate`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub background_share: Option<f64>,
 }
+
+/// Stage 10c does not run the curves through the samples where more than this share of the
+/// points it would take are expected to be background: the outliers within a quarter cell of
+/// a curve are taken whatever their own bend, and each one is a spike of up to a quarter
+/// cell. One sample in 20 is a visible spike; a noise-free glyph with 6.4 times as many
+/// outliers as samples (an expected 75 % of the taken points background) zigzagged along
+/// every curve.
+pub const MAX_BACKGROUND_SHARE: f64 = 0.05;
 
 /// A sample farther than this many cells from the chord of its neighbours in curve order
 /// (and farther than [`POINT_RATIO`] of the chord) is a spike and is dropped.
@@ -362,6 +386,7 @@ pub fn interpolate(
     grid: &OccupancyGrid,
     comps: &Components,
     bend: f64,
+    background_density: f64,
 ) -> (CurveSet, InterpolationReport) {
     let mut report = InterpolationReport {
         median_ratio: Some(bend),
@@ -380,6 +405,21 @@ pub fn interpolate(
         .collect();
     if kept.len() <= K || set.curves.is_empty() {
         return (set.clone(), report);
+    }
+    // Background points within a quarter cell of the curves are taken whatever their bend
+    // (see the module docs): expected `λ · 2 · h/4 · L` of them.
+    let length: f64 = set
+        .curves
+        .iter()
+        .flat_map(|c| c.edges())
+        .map(|(a, b)| set.vertices[a as usize].dist(set.vertices[b as usize]))
+        .sum();
+    if background_density > 0.0 {
+        let share = background_density * 0.5 * grid.h * length / kept.len() as f64;
+        if share > MAX_BACKGROUND_SHARE {
+            report.background_share = Some(share);
+            return (set.clone(), report);
+        }
     }
     let tree = KdTree::new(kept.iter().map(|p| (p.x, p.y)));
     let local = |p: Point| {
@@ -542,6 +582,41 @@ mod tests {
         }
         assert_eq!(rec.interpolation.points_used, 300);
         assert!(c.points.len() >= 290, "{}", c.points.len());
+    }
+
+    #[test]
+    fn clean_samples_among_many_outliers_are_fitted_not_interpolated() {
+        // A noise-free ellipse with four times as many outliers as samples.
+        let case = synth::generate(&SynthParams {
+            n: 3000,
+            noise: 0.0,
+            outliers: synth::Outliers::Count(12_000),
+            ..SynthParams::new(Shape::Ellipse)
+        })
+        .unwrap();
+        // The automatic grid is fine (d = 225): the quarter cell around the curves holds few
+        // outliers, and the curves run through the samples.
+        let rec = Pipeline::new(Params::default()).run(&case.points).unwrap();
+        assert!(rec.interpolation.applied, "{:?}", rec.interpolation);
+        assert!(rec.interpolation.background_share.is_none());
+        // On a coarse grid the points within a quarter cell of the curves are largely
+        // background, and running the curves through them made them zigzag: they are fitted.
+        let rec = Pipeline::new(Params::default().with_depth(30))
+            .run(&case.points)
+            .unwrap();
+        let i = &rec.interpolation;
+        assert!(!i.applied, "{i:?}");
+        assert!(
+            i.background_share.unwrap() > super::MAX_BACKGROUND_SHARE,
+            "{i:?}"
+        );
+        // The fitted curves are about as long as the ellipse, not a zigzag several times it.
+        let truth: f64 = case.truth.iter().map(|c| c.length()).sum();
+        let got: f64 = rec.curves.iter().map(|c| c.length()).sum();
+        assert!(
+            got < 1.2 * truth,
+            "length {got} against the truth's {truth}"
+        );
     }
 
     #[test]
