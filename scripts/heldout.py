@@ -16,6 +16,8 @@ usage: scripts/heldout.py --recurve BIN --tuned TABLE.md [--seeds 101,102,103]
 
 TABLE.md is the Markdown output of `recurve bench tune` (or BENCHMARKS.md): the rows with a
 "tuned ⟨d, τ, ξ, n⟩" column. Cases with raw sampling (no generator to redraw them) are skipped.
+Run it with a Python that has the scorer's dependencies (numpy, scipy, shapely): the scorer
+runs under the same interpreter.
 """
 import argparse, json, math, os, statistics, subprocess, sys
 from concurrent.futures import ThreadPoolExecutor
@@ -60,9 +62,12 @@ def score(case_dir, rec):
                          capture_output=True, text=True)
     try:
         s = json.loads(out.stdout)
-        return s["hausdorff"], bool(s["topology_ok"])
-    except (ValueError, KeyError, TypeError):
-        return math.inf, False
+    except ValueError:
+        # The scorer itself failed (a missing dependency, say): nothing to measure.
+        sys.exit(f"{a.scorer} failed on {rec}:\n{out.stderr}")
+    h = s.get("hausdorff")
+    # A failed reconstruction (no output) scores as the scorer says, infinitely far.
+    return (h if h is not None else math.inf), bool(s.get("topology_ok"))
 
 
 def run(job):
