@@ -96,9 +96,15 @@ impl Reconstruction {
              removed",
             p.tau, self.stats.segments_kept, self.stats.segments_removed
         ));
+        let gaps = match self.stats.filled_gap_cells {
+            0 => String::new(),
+            g => format!(
+                ", and {g} cells of larger voids that the sampling density around them explains"
+            ),
+        };
         line(format!(
             "  min points per cell = {}: a cell with fewer is empty (background rate {:.3} \
-             points per cell); enclosed holes under {} cells filled",
+             points per cell); enclosed holes under {} cells filled{gaps}",
             p.min_points, p.background_rate, p.fill_holes_below
         ));
         let default = |given: bool| if given { "default" } else { "as given" };

@@ -79,6 +79,11 @@ pub struct SegmentParams {
     /// holes inside a thick band become skeleton loops that pruning cannot remove. `None`
     /// (default): use `τ`. `Some(0.0)` disables filling (the paper's behaviour).
     pub fill_holes_below: Option<f64>,
+    /// Also fill the larger enclosed voids that the sampling density around them explains
+    /// (see [`crate::stages::components`], "sampling gaps"; only without background).
+    /// Default `true`.
+    #[serde(default = "default_true")]
+    pub fill_sampling_gaps: bool,
     /// A cell is valid when it holds at least this many points. `None` (default): derived from
     /// the background (outlier) density, see [`crate::stages::components::segment_with`]; 1 is
     /// the paper's rule ("a node containing at least one point").
@@ -103,6 +108,7 @@ impl Default for SegmentParams {
         SegmentParams {
             min_cells: None,
             fill_holes_below: None,
+            fill_sampling_gaps: true,
             min_points: None,
             background_tail: Self::DEFAULT_BACKGROUND_TAIL,
         }

@@ -139,8 +139,11 @@ pub struct Stats {
     /// Input points discarded as outliers (in removed segments or in cells below the
     /// minimum count).
     pub outlier_points: usize,
-    /// Void cells filled as small holes.
+    /// Void cells filled as small holes (the sampling gaps included).
     pub filled_hole_cells: usize,
+    /// Of those, the cells of larger voids filled as sampling gaps (Stage 3).
+    #[serde(default)]
+    pub filled_gap_cells: usize,
     /// Contours traced (outer + holes).
     pub contours: usize,
     /// Skeleton vertices before pruning.
@@ -1004,6 +1007,7 @@ impl Pipeline {
                 + components.sparse_points
                 + ridge_split.as_ref().map_or(0, |r| r.points),
             filled_hole_cells: components.filled_cells,
+            filled_gap_cells: components.gap_cells,
             contours: boundaries.segments.iter().map(|s| 1 + s.holes.len()).sum(),
             skeleton_vertices: skeleton.vertex_count(),
             skeleton_vertices_pruned: pruned.vertex_count(),

@@ -334,7 +334,7 @@ mod tests {
         let b = bridge(&pts, &g, &est, &BridgeParams::default());
         // Consecutive samples in 8-adjacent cells need no link; all others get one.
         assert!((12..=24).contains(&b.links.len()), "{:?}", b.links);
-        let c = crate::stages::components::segment_linked(&g, 3.0, 3.0, 1, &b.cells);
+        let c = crate::stages::components::segment_linked(&g, 3.0, 3.0, 1, &b.cells, true);
         assert_eq!(c.segments.len(), 1);
         let bd = crate::stages::boundary::trace(&c);
         assert_eq!(bd.segments[0].holes.len(), 1, "the ring keeps its hole");

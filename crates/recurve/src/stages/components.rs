@@ -11,6 +11,20 @@
 //! the tree-based pruning of Stage 7 cannot remove. Large holes — the inside of a closed
 //! curve — are kept. `fill_holes_below = 0` restores the paper's behaviour.
 //!
+//! **Sampling gaps (not in the paper or ALGORITHM.md; on by default without background):** an
+//! enclosed void too large for that bound is still filled when the sampling density around it
+//! explains it. With `μ` the mean count of the valid cells within [`GAP_RING_CELLS`] of a void
+//! of `A` cells, a band without a hole there leaves those cells empty with probability
+//! `e^(−μA)`, and about `V/A` such places fit in the `V` valid cells; the void is filled when
+//! `V/A · e^(−μA) ≥` [`SAMPLING_GAP_LEVEL`], i.e. when it is not significant at that level. A
+//! sparse stretch of a noisy band has such voids (a 3-cell void among cells of 3.2 points: a
+//! non-uniformly sampled ellipse whose skeleton looped round it, Hausdorff 0.0295, 0.0061
+//! filled), while the inside of a closed curve or a counter of a glyph, tens of cells where
+//! dozens of points would be expected, is not touched. Only where `m = 1`: with background
+//! the valid cells are the counts of at least `m`, so their mean overstates what a void's
+//! cells would hold, and the test filled the gaps between the two sides of a thin glyph
+//! stroke among 130 % outliers (Hausdorff 0.081 → 0.105).
+//!
 //! **Deviation (ALGORITHM.md §5.3), on by default:** with dense uniform outliers nearly every
 //! cell holds a point, so the paper's "valid = at least one point" joins the whole box into one
 //! segment (its Fig. 26d). A cell is valid when it holds at least `m` points, with `m` the
@@ -61,8 +75,12 @@ pub struct Components {
     pub removed_segments: usize,
     /// Input points that fell in removed segments.
     pub removed_points: usize,
-    /// Void cells filled as small enclosed holes.
+    /// Void cells filled as small enclosed holes (the sampling gaps included).
     pub filled_cells: usize,
+    /// Of [`Components::filled_cells`], the cells of voids filled as sampling gaps (see the
+    /// module doc).
+    #[serde(default)]
+    pub gap_cells: usize,
     /// The `τ` applied.
     pub tau: f64,
     /// Minimum points per valid cell applied.
@@ -193,7 +211,14 @@ pub fn segment_with_links(
     linked: &[u32],
 ) -> Components {
     let t = Thresholds::new(grid, params, background);
-    let mut c = segment_linked(grid, t.tau, t.fill, t.min_points, linked);
+    let mut c = segment_linked(
+        grid,
+        t.tau,
+        t.fill,
+        t.min_points,
+        linked,
+        params.segment.fill_sampling_gaps,
+    );
     c.background_rate = t.lambda;
     c
 }
@@ -341,6 +366,53 @@ pub fn background_density(points: &[Point], extent: Point) -> f64 {
     lambda / block_area
 }
 
+/// Significance level of the sampling-gap test (module doc): an enclosed void is kept as a
+/// hole only where the expected number of voids that large left by the sampling is below it.
+pub const SAMPLING_GAP_LEVEL: f64 = 0.01;
+/// The cells within this Chebyshev distance of a void give the density it is tested against.
+pub const GAP_RING_CELLS: usize = 2;
+
+/// Fills the enclosed `voids` (each a list of cells) that the sampling density around them
+/// explains (module doc), in `valid` of a grid `nx` wide; returns the cells filled.
+fn fill_sampling_gaps(valid: &mut [bool], counts: &[u32], nx: usize, voids: &[Vec<u32>]) -> usize {
+    let ny = valid.len() / nx.max(1);
+    let valid_cells = valid.iter().filter(|&&v| v).count().max(1) as f64;
+    // Valid cells hold at least one point, so μ ≥ 1 and a void of `A` cells has an expected
+    // count of at most V/A·e^(−A): larger voids are never filled (and are not measured).
+    let max_area = (valid_cells / SAMPLING_GAP_LEVEL).ln().ceil().max(0.0) as usize;
+    let r = GAP_RING_CELLS as isize;
+    let mut ring: Vec<u32> = Vec::new();
+    let mut filled = 0;
+    for cells in voids.iter().filter(|v| v.len() <= max_area) {
+        ring.clear();
+        for &c in cells {
+            let (i, j) = ((c as usize % nx) as isize, (c as usize / nx) as isize);
+            for y in (j - r).max(0)..=(j + r).min(ny as isize - 1) {
+                for x in (i - r).max(0)..=(i + r).min(nx as isize - 1) {
+                    let q = y as usize * nx + x as usize;
+                    if valid[q] {
+                        ring.push(q as u32);
+                    }
+                }
+            }
+        }
+        ring.sort_unstable();
+        ring.dedup();
+        if ring.is_empty() {
+            continue;
+        }
+        let mu = ring.iter().map(|&q| counts[q as usize] as f64).sum::<f64>() / ring.len() as f64;
+        let a = cells.len() as f64;
+        if valid_cells / a * (-mu * a).exp() >= SAMPLING_GAP_LEVEL {
+            filled += cells.len();
+            for &c in cells {
+                valid[c as usize] = true;
+            }
+        }
+    }
+    filled
+}
+
 /// Blocks along the longer side of the unit box for [`background_density`].
 pub const BACKGROUND_BLOCKS: usize = 32;
 /// At least this fraction of empty blocks means sparse background.
@@ -377,17 +449,18 @@ pub fn segment(
     fill_holes_below: f64,
     min_points: u32,
 ) -> Components {
-    segment_linked(grid, tau, fill_holes_below, min_points, &[])
+    segment_linked(grid, tau, fill_holes_below, min_points, &[], true)
 }
 
 /// [`segment`], with the `linked` cells (row-major indices; Stage 2b) valid whatever their
-/// counts.
+/// counts, and the sampling gaps (module doc) filled only where `fill_gaps`.
 pub fn segment_linked(
     grid: &OccupancyGrid,
     tau: f64,
     fill_holes_below: f64,
     min_points: u32,
     linked: &[u32],
+    fill_gaps: bool,
 ) -> Components {
     let (nx, ny) = (grid.nx, grid.ny);
     let min_points = min_points.max(1);
@@ -403,20 +476,30 @@ pub fn segment_linked(
         .sum();
 
     // Fill small enclosed void components first, so they never become contours.
-    let mut filled_cells = 0;
+    let (mut filled_cells, mut gap_cells) = (0, 0);
     if fill_holes_below > 0.0 {
         let (_, voids) = label_components(nx, ny, |c| !valid[c], &N4, false);
+        let mut larger = Vec::new();
         for cells in voids {
             let touches_border = cells.iter().any(|&c| {
                 let (i, j) = (c as usize % nx, c as usize / nx);
                 i == 0 || j == 0 || i == nx - 1 || j == ny - 1
             });
-            if !touches_border && (cells.len() as f64) < fill_holes_below {
+            if touches_border {
+                continue;
+            }
+            if (cells.len() as f64) < fill_holes_below {
                 filled_cells += cells.len();
                 for c in cells {
                     valid[c as usize] = true;
                 }
+            } else {
+                larger.push(cells);
             }
+        }
+        if fill_gaps && min_points == 1 {
+            gap_cells = fill_sampling_gaps(&mut valid, &grid.counts, nx, &larger);
+            filled_cells += gap_cells;
         }
     }
 
@@ -448,6 +531,7 @@ pub fn segment_linked(
         removed_segments,
         removed_points,
         filled_cells,
+        gap_cells,
         tau,
         min_points,
         background_rate: 0.0,
@@ -512,9 +596,39 @@ mod tests {
     }
 
     #[test]
+    fn sampling_gaps_are_filled_where_the_density_explains_them() {
+        // A band with a 3-cell void, which the small-hole bound (2 cells) leaves open.
+        let mut g = grid_from(&[
+            "##########",
+            "##########",
+            "####...###",
+            "##########",
+            "##########",
+        ]);
+        // One point per cell: e^(−3) ≈ 0.05 per place, 47 / 3 places → about 0.8 such voids.
+        let c = segment(&g, 1.0, 2.0, 1);
+        c.validate().unwrap();
+        assert_eq!((c.gap_cells, c.filled_cells, c.segments.len()), (3, 3, 1));
+        // Five points per cell: 47 / 3 · e^(−15) ≈ 5·10⁻⁶, a hole.
+        for k in g.counts.iter_mut().filter(|k| **k > 0) {
+            *k = 5;
+        }
+        assert_eq!(segment(&g, 1.0, 2.0, 1).gap_cells, 0);
+        // With a cell threshold (background present) the test does not run.
+        for k in g.counts.iter_mut().filter(|k| **k > 0) {
+            *k = 2;
+        }
+        assert_eq!(segment(&g, 1.0, 2.0, 2).gap_cells, 0);
+        // Nor when switched off.
+        g.counts.iter_mut().filter(|k| **k > 0).for_each(|k| *k = 1);
+        assert_eq!(segment_linked(&g, 1.0, 2.0, 1, &[], false).gap_cells, 0);
+    }
+
+    #[test]
     fn fills_small_holes_only() {
         let g = grid_from(&["#######", "#.#####", "####..#", "####..#", "#######"]);
-        let c = segment(&g, 1.0, 2.0, 1);
+        // (The sampling-gap rule would fill the 4-cell hole too: one point per cell.)
+        let c = segment_linked(&g, 1.0, 2.0, 1, &[], false);
         c.validate().unwrap();
         assert_eq!(c.filled_cells, 1);
         let c = segment(&g, 1.0, 0.0, 1);

@@ -239,12 +239,13 @@ pub fn summarize(
 mod tests {
     use super::*;
     use crate::geom::Point;
-    use crate::stages::components::segment;
+    use crate::stages::components::segment_linked;
     use crate::stages::grid;
 
-    /// The summary agrees with the full segmentation, count for count.
+    /// The summary agrees with the full segmentation without its sampling-gap filling (which
+    /// the density scan does not use), count for count.
     fn check(g: &OccupancyGrid, tau: f64, fill: f64, m: u32) {
-        let c = segment(g, tau, fill, m);
+        let c = segment_linked(g, tau, fill, m, &[], false);
         let s = summarize(g, tau, fill, m);
         let want: Vec<SegmentSize> = c
             .segments
