@@ -11,8 +11,15 @@ number of curve samples, noise, outliers and sampling; the default run and the r
 tuned parameters are scored with the reference scorer; per case the ratio is mean default H /
 mean tuned H over the seeds.
 
+With --own-optimum, `recurve bench tune` also tunes every case on the draws of the first seed
+themselves, and a second table compares with that draw's own optimum both the defaults (the
+figure of issue 4 on a fresh draw) and the parameters tuned on the shared draw of the same
+case: how far even parameters chosen for the case, with its truth, are from the optimum of a
+new draw of it (about 15 minutes more on 2 cores).
+
 usage: scripts/heldout.py --recurve BIN --tuned TABLE.md [--seeds 101,102,103]
            [--data ../shared/data] [--scorer ../shared/eval/score.py] [--work DIR] [--jobs 2]
+           [--own-optimum]
 
 TABLE.md is the Markdown output of `recurve bench tune` (or BENCHMARKS.md): the rows with a
 "tuned ⟨d, τ, ξ, n⟩" column. Cases with raw sampling (no generator to redraw them) are skipped.
@@ -31,6 +38,8 @@ ap.add_argument("--data", default=os.path.join(here, "../../shared/data"))
 ap.add_argument("--scorer", default=os.path.join(here, "../../shared/eval/score.py"))
 ap.add_argument("--work", default="heldout-work")
 ap.add_argument("--jobs", type=int, default=2)
+ap.add_argument("--own-optimum", action="store_true",
+                help="also tune each case on the first seed's draw and compare with that optimum")
 a = ap.parse_args()
 seeds = [int(s) for s in a.seeds.split(",")]
 
@@ -54,6 +63,35 @@ def tuned_rows(path):
         if any("no polish" in p for p in parts[4:]):
             flags.append("--no-polish")
         rows[cells[0]] = flags
+    return rows
+
+
+def ratio(h0, h1):
+    """h0 / h1, 1 where both are zero."""
+    return 1.0 if max(h0, h1) < 1e-9 else h0 / h1 if h1 > 0 else math.inf
+
+
+def summary(label, ratios):
+    finite = [r for r in ratios if math.isfinite(r)]
+    return (f"{label}: ratio ≤ 1.25 on {sum(r <= 1.25 for r in ratios)} of {len(ratios)}, "
+            f"median ratio {statistics.median(ratios):.3f}, geometric mean "
+            f"{math.exp(statistics.mean(math.log(max(r, 1e-9)) for r in finite)):.3f}")
+
+
+def table_column(path, column):
+    """case -> float value of `column`, from a Markdown table with a "case" column."""
+    rows, hdr = {}, None
+    for line in open(path, encoding="utf-8"):
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if hdr is None and "case" in cells and column in cells:
+            hdr = cells
+            continue
+        if hdr is None or len(cells) != len(hdr) or cells[0].startswith("---"):
+            continue
+        try:
+            rows[cells[0]] = float(cells[hdr.index(column)])
+        except ValueError:
+            continue
     return rows
 
 
@@ -114,13 +152,46 @@ ratios = []
 for name, outs in sorted(by.items()):
     h0 = statistics.mean(o["default"][0] for o in outs)
     h1 = statistics.mean(o["tuned"][0] for o in outs)
-    r = 1.0 if max(h0, h1) < 1e-9 else h0 / h1 if h1 > 0 else math.inf
+    r = ratio(h0, h1)
     ratios.append(r)
     bad0 = sum(not o["default"][1] for o in outs)
     bad1 = sum(not o["tuned"][1] for o in outs)
     print(f"| {name} | {h0:.4f} | {h1:.4f} | {r:.3f} | {bad0} / {bad1} |")
-finite = [r for r in ratios if math.isfinite(r)]
 print()
-print(f"cases {len(ratios)}, seeds {a.seeds}: ratio ≤ 1.25 on {sum(r <= 1.25 for r in ratios)}, "
-      f"median ratio {statistics.median(ratios):.3f}, "
-      f"geometric mean {math.exp(statistics.mean(math.log(max(r, 1e-9)) for r in finite)):.3f}")
+print(summary(f"cases {len(ratios)}, seeds {a.seeds}", ratios))
+
+if a.own_optimum:
+    # The first seed's draws under their case names, for `bench tune`.
+    seed = seeds[0]
+    own = os.path.join(a.work, f"own_s{seed}")
+    os.makedirs(own, exist_ok=True)
+    for name in by:
+        link = os.path.join(own, name)
+        if not os.path.lexists(link):
+            os.symlink(os.path.abspath(os.path.join(a.work, "cases", f"{name}_s{seed}")), link)
+    table = os.path.join(a.work, f"tune_s{seed}.md")
+    with open(table, "w", encoding="utf-8") as f:
+        subprocess.run([a.recurve, "bench", "tune", "--cases", own, "-q"], stdout=f, check=True)
+    # The table rounds H to 4 decimals; its ratio column (default / tuned, unrounded) gives
+    # the optimum from the default run's H, which is the same run as ours.
+    tune_ratio = table_column(table, "ratio")
+    first = {name: out for name, s_, out in results if s_ == seed}
+    print()
+    print(f"Seed {seed}: each draw's own tune optimum (`bench tune` on the draws, {table}) against "
+          "the defaults and against the parameters tuned on the shared draw of the case")
+    print()
+    print("| case | default H | shared draw's tuned parameters H | own optimum H | "
+          "default / own | shared-tuned / own |")
+    print("|---|---|---|---|---|---|")
+    r_def, r_tuned = [], []
+    for name in sorted(first):
+        if not tune_ratio.get(name, 0.0) > 0.0:
+            continue
+        h0, h1 = first[name]["default"][0], first[name]["tuned"][0]
+        h2 = h0 / tune_ratio[name]
+        r_def.append(ratio(h0, h2))
+        r_tuned.append(ratio(h1, h2))
+        print(f"| {name} | {h0:.4f} | {h1:.4f} | {h2:.4f} | {r_def[-1]:.3f} | {r_tuned[-1]:.3f} |")
+    print()
+    print(summary("defaults against the draw's own optimum", r_def))
+    print(summary("the shared draw's tuned parameters against the draw's own optimum", r_tuned))
