@@ -188,6 +188,7 @@ struct RenderArgs {
 }
 
 fn main() {
+    quiet_on_broken_pipe();
     let cli = Cli::parse();
     init_logging(cli.verbose, cli.quiet);
     let r = match cli.command {
@@ -200,9 +201,44 @@ fn main() {
         Command::Bench(a) => bench::run(a),
     };
     if let Err(e) = r {
+        if is_broken_pipe(&e) {
+            std::process::exit(BROKEN_PIPE_EXIT);
+        }
         eprintln!("recurve: error: {e:#}");
         std::process::exit(1);
     }
+}
+
+/// Exit status when the reader of standard output went away: 128 + SIGPIPE, what a shell
+/// reports for a Unix tool killed by that signal.
+const BROKEN_PIPE_EXIT: i32 = 141;
+
+/// Whether `e` comes from writing to a pipe whose reader has gone.
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// `recurve eval … | head -1` closes standard output early. Rust ignores SIGPIPE, so the next
+/// `println!` panics ("failed printing to stdout: Broken pipe") with a backtrace. Unix tools
+/// stop quietly there; so do we, with [`BROKEN_PIPE_EXIT`]. (Restoring the signal's default
+/// action would need `unsafe`, which the workspace forbids.)
+fn quiet_on_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let msg = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.starts_with("failed printing to stdout") && msg.contains("Broken pipe") {
+            std::process::exit(BROKEN_PIPE_EXIT);
+        }
+        default(info);
+    }));
 }
 
 /// Log lines on standard error: warnings by default, more with `-v`, errors only with `-q`.

@@ -68,6 +68,46 @@ fn stdin_and_stdout_work() {
     assert_eq!(v["curves"].as_array().unwrap().len(), 1);
 }
 
+/// A reader that goes away (`recurve … | head -1`) stops the command quietly with 141
+/// (128 + SIGPIPE), as Unix tools stop: no panic, no backtrace, no error message.
+#[test]
+fn a_closed_standard_output_stops_quietly() {
+    use std::io::Write;
+    use std::process::Stdio;
+    reconstruct_bytes("ellipse-sparse-114", &[], "ellipse-pipe.json");
+    let json = tmp("ellipse-pipe.json");
+    let pts = case("ellipse-sparse-114", "points.xy");
+    // `eval` prints with `println!` (a panic on a broken pipe); `reconstruct -` writes the
+    // JSON with `write_all` (an error). The read end is closed before either writes: `eval`
+    // reads two files first, `reconstruct` waits for its standard input.
+    let mut eval = bin()
+        .arg("eval")
+        .arg(&json)
+        .arg("--truth")
+        .arg(case("ellipse-sparse-114", "truth.json"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(eval.stdout.take());
+    let mut rec = bin()
+        .args(["reconstruct", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(rec.stdout.take());
+    let text = std::fs::read(&pts).unwrap();
+    rec.stdin.take().unwrap().write_all(&text).unwrap();
+    for (what, child) in [("eval", eval), ("reconstruct -", rec)] {
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(141), "{what}: {err}");
+        assert!(err.is_empty(), "{what} wrote to standard error: {err}");
+    }
+}
+
 #[test]
 fn malformed_line_names_file_and_line() {
     let p = tmp("bad.xy");

@@ -82,14 +82,23 @@ impl Reconstruction {
                 f64::NAN
             }
         ));
+        let base_tau = p.all.tau_for(p.depth);
         let tau_why = if p.all.segment.min_cells.is_some() {
             "as given".to_string()
         } else {
-            format!(
+            let rule = format!(
                 "max({}, round({}·d))",
                 crate::params::SegmentParams::MIN_TAU,
                 crate::params::SegmentParams::DEFAULT_TAU_RATIO
-            )
+            );
+            if p.tau > base_tau {
+                format!(
+                    "raised from {rule} = {base_tau} to the segment size that background alone \
+                     is unlikely to reach anywhere in the grid"
+                )
+            } else {
+                rule
+            }
         };
         line(format!(
             "  τ = {} cells: smaller segments are outliers ({tau_why}); {} segments kept, {} \

@@ -799,10 +799,7 @@ impl Pipeline {
 
         let components =
             components::segment_with_links(&grid, p, estimates.background_density, &bridges.cells);
-        let (tau, fill) = (
-            components.tau,
-            p.segment.fill_holes_below.unwrap_or(components.tau),
-        );
+        let (tau, fill) = (components.tau, components.fill_holes_below);
         lap(&mut t.components);
 
         let boundaries = boundary::trace(&components);

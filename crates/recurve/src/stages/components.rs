@@ -36,7 +36,9 @@
 //! With background present, `τ` is also raised to the segment size that background alone is
 //! unlikely to reach anywhere in the grid ([`background_cluster_size`]): surviving outlier
 //! clusters otherwise become extra curves (measured: the shared ellipse with 6.4× outliers went
-//! from 2 curves and Hausdorff 0.186 to 1 curve and 0.015).
+//! from 2 curves and Hausdorff 0.186 to 1 curve and 0.015). The hole-filling bound stays the
+//! resolution's `τ`: filling up to the raised one made 8 of 141 fresh draws of the shared
+//! cases worse and 1 better.
 //!
 //! Segment ids are 1, 2, … in the order of each segment's lowest cell index (row-major), so the
 //! result is deterministic. Cost O(G).
@@ -83,6 +85,11 @@ pub struct Components {
     pub gap_cells: usize,
     /// The `τ` applied.
     pub tau: f64,
+    /// The hole-filling bound applied: enclosed voids of fewer cells were filled. It is the
+    /// `τ` of the resolution before background raised it (filling up to the raised `τ`
+    /// made 8 of 141 fresh draws of the shared cases worse and 1 better).
+    #[serde(default)]
+    pub fill_holes_below: f64,
     /// Minimum points per valid cell applied.
     pub min_points: u32,
     /// Estimated background (outlier) points per cell.
@@ -533,6 +540,7 @@ pub fn segment_linked(
         filled_cells,
         gap_cells,
         tau,
+        fill_holes_below,
         min_points,
         background_rate: 0.0,
         sparse_points,
@@ -584,6 +592,28 @@ mod tests {
         assert_eq!(s, 6.0, "{s}");
         // More cells need larger clusters to be safe.
         assert!(background_cluster_size(5.0, 10, 80_000) > s);
+    }
+
+    #[test]
+    fn the_raised_tau_is_reported_apart_from_the_hole_bound() {
+        let rows = vec!["#".repeat(40); 40];
+        let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
+        let g = grid_from(&rows);
+        let p = crate::params::Params::default();
+        // Background of 5 points per cell: τ is raised, the hole bound stays the resolution's τ.
+        let c = segment_with(&g, &p, 5.0 / (g.h * g.h));
+        assert_eq!(c.fill_holes_below, p.tau_for(g.depth));
+        assert!(
+            c.tau > c.fill_holes_below,
+            "{} {}",
+            c.tau,
+            c.fill_holes_below
+        );
+        let c = segment_with(&g, &p, 0.0);
+        assert_eq!(
+            (c.tau, c.fill_holes_below),
+            (p.tau_for(g.depth), p.tau_for(g.depth))
+        );
     }
 
     #[test]
