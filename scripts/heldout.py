@@ -44,17 +44,25 @@ a = ap.parse_args()
 seeds = [int(s) for s in a.seeds.split(",")]
 
 
-def tuned_rows(path):
-    """case -> reconstruct flags, from the table's "tuned ⟨d, τ, ξ, n⟩" column."""
-    rows, col = {}, None
+def table_cells(path, pick):
+    """(case, cell) for the rows of every Markdown table in `path` that has a "case" column
+    and a column whose header satisfies `pick`: that column's text."""
+    col, width = None, 0
     for line in open(path, encoding="utf-8"):
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if "case" in cells and any(c.startswith("tuned ⟨") for c in cells):
-            col = next(i for i, c in enumerate(cells) if c.startswith("tuned ⟨"))
+        if "case" in cells:
+            col = next((i for i, c in enumerate(cells) if pick(c)), None)
+            width = len(cells)
             continue
-        if col is None or len(cells) <= col or cells[0].startswith("---"):
-            continue
-        parts = [p.strip() for p in cells[col].split(",")]
+        if col is not None and len(cells) == width and not cells[0].startswith("---"):
+            yield cells[0], cells[col]
+
+
+def tuned_rows(path):
+    """case -> reconstruct flags, from the table's "tuned ⟨d, τ, ξ, n⟩" column."""
+    rows = {}
+    for case, cell in table_cells(path, lambda c: c.startswith("tuned ⟨")):
+        parts = [p.strip() for p in cell.split(",")]
         try:
             d, tau, xi, n = int(parts[0]), float(parts[1]), float(parts[2]), int(parts[3])
         except (ValueError, IndexError):
@@ -62,7 +70,7 @@ def tuned_rows(path):
         flags = ["--depth", str(d), "--tau", str(tau), "--xi", str(xi), "--iterations", str(n)]
         if any("no polish" in p for p in parts[4:]):
             flags.append("--no-polish")
-        rows[cells[0]] = flags
+        rows[case] = flags
     return rows
 
 
@@ -79,17 +87,12 @@ def summary(label, ratios):
 
 
 def table_column(path, column):
-    """case -> float value of `column`, from a Markdown table with a "case" column."""
-    rows, hdr = {}, None
-    for line in open(path, encoding="utf-8"):
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if hdr is None and "case" in cells and column in cells:
-            hdr = cells
-            continue
-        if hdr is None or len(cells) != len(hdr) or cells[0].startswith("---"):
-            continue
+    """case -> float value of `column`, from the first Markdown table with a "case" column
+    and that column that names the case."""
+    rows = {}
+    for case, cell in table_cells(path, lambda c: c == column):
         try:
-            rows[cells[0]] = float(cells[hdr.index(column)])
+            rows.setdefault(case, float(cell))
         except ValueError:
             continue
     return rows

@@ -408,13 +408,13 @@ pub fn interpolate(
     }
     // Background points within a quarter cell of the curves are taken whatever their bend
     // (see the module docs): expected `λ · 2 · h/4 · L` of them.
-    let length: f64 = set
-        .curves
-        .iter()
-        .flat_map(|c| c.edges())
-        .map(|(a, b)| set.vertices[a as usize].dist(set.vertices[b as usize]))
-        .sum();
     if background_density > 0.0 {
+        let length: f64 = set
+            .curves
+            .iter()
+            .flat_map(|c| c.edges())
+            .map(|(a, b)| set.vertices[a as usize].dist(set.vertices[b as usize]))
+            .sum();
         let share = background_density * 0.5 * grid.h * length / kept.len() as f64;
         if share > MAX_BACKGROUND_SHARE {
             report.background_share = Some(share);
