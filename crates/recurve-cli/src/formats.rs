@@ -164,6 +164,7 @@ pub fn output_format(flag: Option<OutputFormat>, path: Option<&Path>) -> Result<
     }
     match path {
         None => Ok(OutputFormat::Json),
+        Some(p) if is_stdout(p) => Ok(OutputFormat::Json),
         Some(p) => match OutputFormat::from_path(p) {
             Some(f) => Ok(f),
             None => bail!(
@@ -175,9 +176,27 @@ pub fn output_format(flag: Option<OutputFormat>, path: Option<&Path>) -> Result<
     }
 }
 
-/// Writes layers of curves to `path` in `format`.
+/// Whether the output path `p` is `-`: standard output, as the input `-` is standard input.
+pub fn is_stdout(p: &Path) -> bool {
+    p.as_os_str() == "-"
+}
+
+/// Writes layers of curves to `path` in `format` (standard output where `path` is `-`).
 pub fn write_layers(layers: &[Layer], format: OutputFormat, path: &Path) -> Result<()> {
-    let bytes = io::write_curves(layers, format)?;
+    write_bytes(&io::write_curves(layers, format)?, path)
+}
+
+/// Writes `bytes` to the file `path` (its folder created), or to standard output where
+/// `path` is `-`.
+pub fn write_bytes(bytes: &[u8], path: &Path) -> Result<()> {
+    if is_stdout(path) {
+        use std::io::Write;
+        let mut out = std::io::stdout().lock();
+        return out
+            .write_all(bytes)
+            .and_then(|()| out.flush())
+            .context("writing standard output");
+    }
     crate::create_parent(path)?;
     std::fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
 }

@@ -14,7 +14,6 @@ mod stages_io;
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use recurve::{Params, Pipeline, Point};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
@@ -80,7 +79,8 @@ struct ReconstructArgs {
     #[command(flatten)]
     read: formats::InputArgs,
     /// Output file: .json (the default; standard output when omitted), .svg, .geojson, .dxf,
-    /// .wkt, .txt; repeat `-o` to write several formats from one run.
+    /// .wkt, .txt, or '-' for standard output (JSON, or the format of --format); repeat `-o`
+    /// to write several formats from one run.
     #[arg(short, long)]
     output: Vec<PathBuf>,
     /// Output format, when not the (single) output file's extension: json, svg, geojson, dxf,
@@ -305,7 +305,10 @@ fn reconstruct(a: ReconstructArgs) -> Result<()> {
         .map(|p| Ok((formats::output_format(a.format, Some(p))?, p.as_path())))
         .collect::<Result<_>>()?;
     if outputs.is_empty() && a.format.is_some_and(|f| f != OutputFormat::Json) {
-        bail!("--format other than json needs an output file (-o)");
+        bail!("--format other than json needs an output (-o FILE, or -o - for standard output)");
+    }
+    if a.output.iter().filter(|p| formats::is_stdout(p)).count() > 1 {
+        bail!("-o - (standard output) can be given once");
     }
     let rec = Pipeline::new(a.pipeline.params())
         .run(&pts)
@@ -334,13 +337,11 @@ fn reconstruct(a: ReconstructArgs) -> Result<()> {
     }
     let json = || recurve::io::json::to_json(&rec, a.timings) + "\n";
     if outputs.is_empty() {
-        let mut out = std::io::stdout().lock();
-        write!(out, "{}", json()).context("writing standard output")?;
+        formats::write_bytes(json().as_bytes(), Path::new("-"))?;
     }
     for (format, p) in outputs {
         if format == OutputFormat::Json {
-            create_parent(p)?;
-            std::fs::write(p, json()).with_context(|| format!("cannot write {}", p.display()))?;
+            formats::write_bytes(json().as_bytes(), p)?;
         } else {
             formats::write_layers(&[Layer::planar(&rec.curves)], format, p)?;
         }

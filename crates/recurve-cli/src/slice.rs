@@ -247,6 +247,9 @@ pub fn run(a: SliceArgs, quiet: bool) -> Result<()> {
         })
         .collect();
     if format == OutputFormat::Svg {
+        if formats::is_stdout(&a.output) {
+            bail!("SVG output is one file per layer: -o - (standard output) cannot hold it");
+        }
         for (i, l) in out.iter().enumerate() {
             let path = layer_path(&a.output, i, a.axis, heights[i]);
             formats::write_layers(std::slice::from_ref(l), format, &path)?;

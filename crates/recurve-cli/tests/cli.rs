@@ -68,6 +68,33 @@ fn stdin_and_stdout_work() {
     assert_eq!(v["curves"].as_array().unwrap().len(), 1);
 }
 
+/// `-o -` is standard output, for JSON and for the other formats (`--format`), as the input
+/// `-` is standard input: no file named `-` is written.
+#[test]
+fn dash_output_is_standard_output() {
+    let dir = tmp("dash-output");
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |extra: &[&str]| {
+        bin()
+            .current_dir(&dir)
+            .arg("reconstruct")
+            .arg(case("ellipse-sparse-114", "points.xy"))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let out = run(&["-o", "-"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["curves"].as_array().unwrap().len(), 1);
+    let out = run(&["-o", "-", "--format", "svg"]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("<svg"));
+    assert!(!dir.join("-").exists(), "a file named '-' was written");
+    let out = run(&["-o", "-", "-o", "-"]);
+    assert!(!out.status.success());
+}
+
 /// A reader that goes away (`recurve … | head -1`) stops the command quietly with 141
 /// (128 + SIGPIPE), as Unix tools stop: no panic, no backtrace, no error message.
 #[test]
