@@ -172,6 +172,10 @@ pub struct Stats {
     /// Short links between junctions removed (Stage 10b, [`crate::stages::corners::drop_links`]).
     #[serde(default)]
     pub links_dropped: usize,
+    /// Of [`links_dropped`](Self::links_dropped), those removed for want of points along
+    /// them rather than for being short (Stage 10b, [`crate::stages::corners::LINK_SUPPORT`]).
+    #[serde(default)]
+    pub links_unsupported: usize,
     /// Short spurs removed (Stage 10b).
     pub spurs_dropped: usize,
     /// Small self-crossings of the curves undone (Stage 10d, [`crate::stages::untangle`]).
@@ -1017,6 +1021,7 @@ impl Pipeline {
             ends_linked: corner_report.ends_linked,
             crossings_joined: corner_report.crossings_joined,
             links_dropped: corner_report.links_dropped,
+            links_unsupported: corner_report.links_unsupported,
             spurs_dropped: corner_report.spurs_dropped,
             self_crossings_undone: crossings_undone,
             polygons,

@@ -53,7 +53,12 @@
 //!
 //! **Links.** Then open curves from one junction to another shorter than `ξ` are removed
 //! ([`drop_links`]): where two curves touch within the noise the band is one, and its medial
-//! axis links the two outlines. Measured on the shared cases: topology of the low-noise group
+//! axis links the two outlines. So are longer ones with under half the points per length of
+//! the curves beside them ([`LINK_SUPPORT`]): where a band closes over a narrow pocket (a gear
+//! tooth's or a glyph leg's base, the flanks' noise tails touching across it), the medial axis
+//! runs across the pocket's mouth on those tails alone (1 %-noise gear: 0.035 → 0.014, its
+//! topology right, on 4 of 11 fresh draws; nothing else changed on 192 runs of the shared
+//! cases and their fresh draws). Measured on the shared cases: topology of the low-noise group
 //! 17/20 → 18/20 (a glyph's dot touching its counter), outlier group median 0.0353 → 0.0324
 //! (with the former junctions dropped from the curves; 0.0332 without); a 130 %-outlier
 //! glyph R, wrong before and after, 0.083 → 0.097.
@@ -179,6 +184,10 @@ pub struct CornerReport {
     pub crossings_joined: usize,
     /// Short links between junctions removed (see [`drop_links`]).
     pub links_dropped: usize,
+    /// Of [`links_dropped`](Self::links_dropped), those removed for want of points rather
+    /// than for being short (see [`LINK_SUPPORT`]).
+    #[serde(default)]
+    pub links_unsupported: usize,
     /// Short spurs removed.
     pub spurs_dropped: usize,
     /// Of [`corners`](Self::corners), those found between straight pieces of the points (see
@@ -517,7 +526,22 @@ pub fn drop_spurs(set: &CurveSet, radius: &[f64], xi: f64, report: &mut CornerRe
 /// refitted vertices of a 0.05-long link between a glyph's outline and its counter wiggled
 /// with the noise to 0.12 of arc, over the 0.116 of `ξ`. Curves left meeting end to end are
 /// joined, and a former junction that a curve now runs through is dropped from it.
-pub fn drop_links(set: &CurveSet, xi: f64, h: f64, report: &mut CornerReport) -> CurveSet {
+///
+/// With `support` (the input points' index and the noise width, at least half a cell), a
+/// stretch between junctions of any length is a link too where the points along it are under
+/// [`LINK_SUPPORT`] of those along the curves it joins: a true stroke carries points, the
+/// medial axis across a pocket's mouth only the noise tails of the flanks beside it.
+pub fn drop_links(
+    set: &CurveSet,
+    xi: f64,
+    h: f64,
+    support: Option<(&PointIndex, f64)>,
+    report: &mut CornerReport,
+) -> CurveSet {
+    let weak = support.map_or_else(Vec::new, |(index, width)| {
+        unsupported_links(set, index, width, xi, h)
+    });
+
     // Links inside longer curves are taken out only where each joined two curves that come
     // out closed (a glyph's outline and its counter, each a loop again): every junction of
     // such a link ends on one closed curve. Short stretches between the junctions of a
@@ -525,7 +549,7 @@ pub fn drop_links(set: &CurveSet, xi: f64, h: f64, report: &mut CornerReport) ->
     // cut off and turns where the outline runs on. At an 8's waist, the stretch along a cusp
     // between junctions ends at one that all its curves leave (the cusp was cut off, 0.034 →
     // 0.048).
-    let (with_inner, whole, inner) = cut_links(set, xi, h, true);
+    let (with_inner, whole, inner) = cut_links(set, xi, h, &weak, true);
     let inc = with_inner.incidence();
     let closes = inner.iter().all(|&v| inc[v as usize] == 2)
         && with_inner
@@ -536,10 +560,19 @@ pub fn drop_links(set: &CurveSet, xi: f64, h: f64, report: &mut CornerReport) ->
     let (mut out, former) = if closes {
         (with_inner, [whole, inner].concat())
     } else {
-        let (out, whole, _) = cut_links(set, xi, h, false);
+        let (out, whole, _) = cut_links(set, xi, h, &weak, false);
         (out, whole)
     };
     report.links_dropped += former.len() / 2;
+    report.links_unsupported += weak
+        .iter()
+        .filter(|w| {
+            let (a, b) = (w[0], w[w.len() - 1]);
+            former
+                .chunks(2)
+                .any(|p| (p[0], p[1]) == (a, b) || (p[0], p[1]) == (b, a))
+        })
+        .count();
     // A junction lies off the curves, pulled towards the link (as at an X, see
     // `stages::crossing`): where a curve now runs through a former junction, that vertex is
     // dropped, so the curve runs past it. (Dropping its neighbours within one or two cells
@@ -565,10 +598,151 @@ pub fn drop_links(set: &CurveSet, xi: f64, h: f64, report: &mut CornerReport) ->
     out
 }
 
+/// A stretch between junctions is a link to drop (see [`drop_links`]) when its points per
+/// length, measured in discs of one noise width on it, are under this fraction of those of
+/// the curves it joins, measured over the same length next to the junctions. A band that
+/// closes over a narrow pocket (the base of a gear tooth at 1 % noise, where the flanks' noise
+/// tails touch across it) has a hole, and its medial axis runs across the pocket's mouth on
+/// the flanks' tails alone: 5 points per disc against 17–20 on the flanks beside it. Half is
+/// far from both: a curve's own stretches differ by the sampling's slow changes of density.
+pub const LINK_SUPPORT: f64 = 0.5;
+
+/// The stretches of the curves of `set` between junctions (vertices of incidence ≥ 3) and
+/// free ends, each as its vertex list (a closed curve without junctions is one stretch).
+fn stretches(set: &CurveSet, inc: &[u32]) -> Vec<Vec<u32>> {
+    let mut out = Vec::new();
+    for c in &set.curves {
+        let n = c.verts.len();
+        let mut at: Vec<usize> = (0..n).filter(|&k| inc[c.verts[k] as usize] >= 3).collect();
+        if c.closed {
+            if at.is_empty() {
+                out.push(c.verts.clone());
+            }
+            for i in 0..at.len() {
+                let (k0, k1) = (at[i], at[(i + 1) % at.len()]);
+                out.push(span_between(&c.verts, k0, k1));
+            }
+            continue;
+        }
+        if at.first() != Some(&0) {
+            at.insert(0, 0);
+        }
+        if at.last() != Some(&(n - 1)) {
+            at.push(n - 1);
+        }
+        out.extend(at.windows(2).map(|w| c.verts[w[0]..=w[1]].to_vec()));
+    }
+    out
+}
+
+/// The vertices of `verts` from position `k0` to `k1`, both included; around the end of a
+/// closed curve where `k1 ≤ k0` (with one junction, `k0 = k1`, all the way round).
+fn span_between(verts: &[u32], k0: usize, k1: usize) -> Vec<u32> {
+    if k1 > k0 {
+        verts[k0..=k1].to_vec()
+    } else {
+        verts[k0..].iter().chain(&verts[..=k1]).copied().collect()
+    }
+}
+
+/// Whether two vertex lists are the same stretch, in either direction.
+fn same_span(a: &[u32], b: &[u32]) -> bool {
+    a == b || (a.len() == b.len() && a.iter().eq(b.iter().rev()))
+}
+
+/// Mean number of points of `index` in discs of radius `width` centred every `width` along
+/// the polyline `verts` of `set`, over its arc from `2·width` to `min(reach, length − 2·width)`
+/// (the ends are junctions, where every branch's points meet); `None` without a disc.
+fn support(
+    set: &CurveSet,
+    verts: &[u32],
+    index: &PointIndex,
+    width: f64,
+    reach: f64,
+) -> Option<f64> {
+    let pts: Vec<Point> = verts.iter().map(|&v| set.vertices[v as usize]).collect();
+    let length: f64 = pts.windows(2).map(|p| p[0].dist(p[1])).sum();
+    let end = reach.min(length - 2.0 * width);
+    let (mut total, mut discs) = (0usize, 0usize);
+    let (mut arc, mut next) = (0.0, 2.0 * width);
+    for w in pts.windows(2) {
+        let l = w[0].dist(w[1]);
+        while next < arc + l && next <= end {
+            let q = w[0] + (w[1] - w[0]) * ((next - arc) / l);
+            total += index.moments_near(q, width).count;
+            discs += 1;
+            next += width;
+        }
+        arc += l;
+    }
+    (discs > 0).then(|| total as f64 / discs as f64)
+}
+
+/// The stretches between two junctions, at least `ξ` long (shorter ones are links anyway),
+/// whose point support is under [`LINK_SUPPORT`] of the median of the stretches that meet them
+/// at their junctions, each measured from the junction over the link's length (at least 8
+/// widths).
+fn unsupported_links(
+    set: &CurveSet,
+    index: &PointIndex,
+    width: f64,
+    xi: f64,
+    h: f64,
+) -> Vec<Vec<u32>> {
+    let inc = set.incidence();
+    let all = stretches(set, &inc);
+    let mut out = Vec::new();
+    for (i, span) in all.iter().enumerate() {
+        let (a, b) = (span[0], span[span.len() - 1]);
+        if a == b
+            || inc[a as usize] < 3
+            || inc[b as usize] < 3
+            || set.coarse_length_of(span, h) < xi
+        {
+            continue;
+        }
+        let Some(own) = support(set, span, index, width, f64::INFINITY) else {
+            continue;
+        };
+        let reach = set.length_of(span).max(8.0 * width) + 2.0 * width;
+        let mut beside: Vec<f64> = Vec::new();
+        for (j, other) in all.iter().enumerate() {
+            if j == i {
+                continue;
+            }
+            for (end, rev) in [(other[0], false), (other[other.len() - 1], true)] {
+                if end == a || end == b {
+                    let oriented: Vec<u32> = if rev {
+                        other.iter().rev().copied().collect()
+                    } else {
+                        other.clone()
+                    };
+                    beside.extend(support(set, &oriented, index, width, reach));
+                }
+            }
+        }
+        if beside.is_empty() {
+            continue;
+        }
+        beside.sort_by(f64::total_cmp);
+        let median = beside[beside.len() / 2];
+        if own < LINK_SUPPORT * median {
+            out.push(span.clone());
+        }
+    }
+    out
+}
+
 /// The curves of `set` with the links of [`drop_links`] cut out (whole open curves, and
 /// stretches inside longer curves when `inner`) and joined end to end where that left them
 /// meeting, and the former junctions of the two kinds of links (two per link).
-fn cut_links(set: &CurveSet, xi: f64, h: f64, inner: bool) -> (CurveSet, Vec<u32>, Vec<u32>) {
+fn cut_links(
+    set: &CurveSet,
+    xi: f64,
+    h: f64,
+    weak: &[Vec<u32>],
+    inner: bool,
+) -> (CurveSet, Vec<u32>, Vec<u32>) {
     let inc = set.incidence();
     let mut out = CurveSet {
         vertices: set.vertices.clone(),
@@ -589,18 +763,10 @@ fn cut_links(set: &CurveSet, xi: f64, h: f64, inner: bool) -> (CurveSet, Vec<u32
         for i in 0..pairs {
             let (k0, k1) = (at[i], at[(i + 1) % at.len()]);
             let (a, b) = (c.verts[k0], c.verts[k1]);
-            let span: Vec<u32> = if k1 > k0 {
-                c.verts[k0..=k1].to_vec()
-            } else {
-                // Around the end of a closed curve (or, with one junction, all the way round).
-                c.verts[k0..]
-                    .iter()
-                    .chain(&c.verts[..=k1])
-                    .copied()
-                    .collect()
-            };
+            let span = span_between(&c.verts, k0, k1);
             let is_whole = !c.closed && k0 == 0 && k1 + 1 == n;
-            if (is_whole || inner) && a != b && set.coarse_length_of(&span, h) < xi {
+            let is_weak = || weak.iter().any(|w| same_span(w, &span));
+            if (is_whole || inner) && a != b && (set.coarse_length_of(&span, h) < xi || is_weak()) {
                 if is_whole { &mut whole } else { &mut inside }.extend([a, b]);
                 for e in 0..span.len() - 1 {
                     kept[(k0 + e) % edges] = false;
@@ -931,7 +1097,8 @@ pub fn refine(
         report.crossings_joined = count;
     }
     if p.drop_links {
-        work = drop_links(&work, spur_length, h, &mut report);
+        let width = noise.unwrap_or(0.0).max(0.5 * h);
+        work = drop_links(&work, spur_length, h, Some((index, width)), &mut report);
     }
     if p.extend_ends {
         extend_ends(&mut work, radius, index, h, p.trim_noisy_ends, &mut report);
@@ -1704,6 +1871,7 @@ fn restore(
 mod tests {
     use super::*;
     use crate::stages::projection::CurveRef;
+    use crate::test_util::indexed;
 
     /// Two closed squares of side 1 at x = 0 and x = 1 + `gap`, and an open curve joining
     /// the right side's midpoint of the first to the left side's midpoint of the second.
@@ -1741,7 +1909,7 @@ mod tests {
             ],
         };
         let mut report = CornerReport::default();
-        let out = drop_links(&set, 0.8, 0.0, &mut report);
+        let out = drop_links(&set, 0.8, 0.0, None, &mut report);
         assert_eq!(report.links_dropped, 2);
         let mut loops: Vec<Vec<u32>> = out
             .curves
@@ -1758,7 +1926,10 @@ mod tests {
         assert_eq!(loops, vec![vec![1, 2, 3, 10], vec![6, 7, 8, 11]]);
         // Longer than ξ: both outlines stay one loop.
         let mut report = CornerReport::default();
-        assert_eq!(drop_links(&set, 0.4, 0.0, &mut report).curves.len(), 3);
+        assert_eq!(
+            drop_links(&set, 0.4, 0.0, None, &mut report).curves.len(),
+            3
+        );
         assert_eq!(report.links_dropped, 0);
         // With open branches at A and B instead of the outline's corner (a network of open
         // curves), the cut would leave curves open there: only whole links would go, and
@@ -1768,8 +1939,83 @@ mod tests {
         open.curves[1] = curve(vec![0, 10], false);
         open.curves.push(curve(vec![4, 12], false));
         let mut report = CornerReport::default();
-        assert_eq!(drop_links(&open, 0.8, 0.0, &mut report), open);
+        assert_eq!(drop_links(&open, 0.8, 0.0, None, &mut report), open);
         assert_eq!(report.links_dropped, 0);
+    }
+
+    /// Points every `step` along the polyline `poly` (closed), each moved across by a
+    /// deterministic jitter of at most `jitter`.
+    fn points_along(poly: &[Point], step: f64, jitter: f64) -> Vec<Point> {
+        let mut out = Vec::new();
+        for (i, &a) in poly.iter().enumerate() {
+            let b = poly[(i + 1) % poly.len()];
+            let n = (a.dist(b) / step).ceil() as usize;
+            let normal = (b - a)
+                .normalized()
+                .map_or(Point::new(0.0, 0.0), |d| Point::new(-d.y, d.x));
+            for k in 0..n {
+                let off = jitter * (((out.len() * 7919) % 13) as f64 / 6.0 - 1.0);
+                out.push(a + (b - a) * (k as f64 / n as f64) + normal * off);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn links_longer_than_xi_are_dropped_where_no_points_lie_along_them() {
+        // The outline and counter of the test above at a fifth of the size: the links B–C and
+        // D–A are 0.1 long, over ξ = 0.08, so only their want of points can drop them.
+        let p = |x: f64, y: f64| Point::new(0.2 * x, 0.2 * y);
+        let vertices = vec![
+            p(0.5, 2.5),
+            p(0.5, 0.0),
+            p(4.0, 0.0),
+            p(4.0, 3.5),
+            p(1.5, 3.5),
+            p(1.5, 3.0),
+            p(3.0, 3.0),
+            p(3.0, 1.0),
+            p(1.0, 1.0),
+            p(1.0, 2.5),
+            p(0.5, 3.5),
+            p(1.0, 3.0),
+        ];
+        let v = |i: usize| vertices[i];
+        let outline = [v(0), v(1), v(2), v(3), v(4), v(10)];
+        let counter = [v(5), v(6), v(7), v(8), v(9), v(11)];
+        let curve = |verts: Vec<u32>, closed| CurveRef {
+            segment: 0,
+            verts,
+            closed,
+        };
+        let set = CurveSet {
+            vertices: vertices.clone(),
+            curves: vec![
+                curve((0..10).collect(), true),
+                curve(vec![0, 10, 4], false),
+                curve(vec![9, 11, 5], false),
+            ],
+        };
+        let mut pts = points_along(&outline, 0.002, 0.003);
+        pts.extend(points_along(&counter, 0.002, 0.003));
+        let (width, xi) = (0.01, 0.08);
+        let run = |pts: &[Point]| {
+            let (g, c) = indexed(pts);
+            let index = PointIndex::new(pts, &g, &c);
+            let mut report = CornerReport::default();
+            let out = drop_links(&set, xi, 0.0, Some((&index, width)), &mut report);
+            (out, report)
+        };
+        let (out, report) = run(&pts);
+        assert_eq!((report.links_dropped, report.links_unsupported), (2, 2));
+        assert_eq!(out.curves.len(), 2);
+        assert!(out.curves.iter().all(|c| c.closed));
+        // With points along the links too (two strokes joining the outlines), they stay.
+        pts.extend(points_along(&[v(4), v(5)], 0.002, 0.003));
+        pts.extend(points_along(&[v(9), v(0)], 0.002, 0.003));
+        let (out, report) = run(&pts);
+        assert_eq!((report.links_dropped, report.links_unsupported), (0, 0));
+        assert_eq!(out, set);
     }
 
     #[test]
@@ -1805,7 +2051,13 @@ mod tests {
             let set = CurveSet { vertices, curves };
             let before = set.incidence();
             let mut report = CornerReport::default();
-            let out = drop_links(&set, lcg.next_f64(), 0.1 * lcg.next_f64(), &mut report);
+            let out = drop_links(
+                &set,
+                lcg.next_f64(),
+                0.1 * lcg.next_f64(),
+                None,
+                &mut report,
+            );
             out.validate("10b links").unwrap();
             let after = out.incidence();
             assert!(before.iter().zip(&after).all(|(b, a)| a <= b));
@@ -1854,7 +2106,7 @@ mod tests {
     fn short_links_between_junctions_are_dropped_and_long_ones_kept() {
         let mut report = CornerReport::default();
         let set = touching_squares(0.2);
-        let out = drop_links(&set, 0.5, 0.0, &mut report);
+        let out = drop_links(&set, 0.5, 0.0, None, &mut report);
         assert_eq!(report.links_dropped, 1);
         assert_eq!(out.curves.len(), 2);
         // The former junctions (vertices 2 and 11) are dropped from the squares.
@@ -1867,7 +2119,10 @@ mod tests {
         // Longer than ξ: a stroke between two junctions, kept.
         let mut report = CornerReport::default();
         let set = touching_squares(1.0);
-        assert_eq!(drop_links(&set, 0.5, 0.0, &mut report).curves.len(), 3);
+        assert_eq!(
+            drop_links(&set, 0.5, 0.0, None, &mut report).curves.len(),
+            3
+        );
         assert_eq!(report.links_dropped, 0);
     }
 }
