@@ -660,15 +660,14 @@ fn support(
     width: f64,
     reach: f64,
 ) -> Option<f64> {
-    let pts: Vec<Point> = verts.iter().map(|&v| set.vertices[v as usize]).collect();
-    let length: f64 = pts.windows(2).map(|p| p[0].dist(p[1])).sum();
-    let end = reach.min(length - 2.0 * width);
+    let end = reach.min(set.length_of(verts) - 2.0 * width);
     let (mut total, mut discs) = (0usize, 0usize);
     let (mut arc, mut next) = (0.0, 2.0 * width);
-    for w in pts.windows(2) {
-        let l = w[0].dist(w[1]);
+    for w in verts.windows(2) {
+        let (p, q) = (set.vertices[w[0] as usize], set.vertices[w[1] as usize]);
+        let l = p.dist(q);
         while next < arc + l && next <= end {
-            let q = w[0] + (w[1] - w[0]) * ((next - arc) / l);
+            let q = p + (q - p) * ((next - arc) / l);
             total += index.moments_near(q, width).count;
             discs += 1;
             next += width;
