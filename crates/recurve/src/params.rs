@@ -336,6 +336,10 @@ pub struct Params {
     pub feature: FeatureParams,
     /// Stage 10b (corner restoration and end extension; not in the paper).
     pub corners: crate::stages::corners::CornerParams,
+    /// Stage 10g: open ends joined across long gaps where the input points run along the join
+    /// (not in the paper; see [`crate::stages::gaps`]).
+    #[serde(default)]
+    pub gaps: crate::stages::gaps::GapParams,
     /// Stage 10e: straight-sided curves refitted as polygons (not in the paper; see
     /// [`crate::stages::polygon`]).
     #[serde(default)]
@@ -379,6 +383,7 @@ impl Default for Params {
             projection: Default::default(),
             feature: Default::default(),
             corners: Default::default(),
+            gaps: Default::default(),
             polygon: Default::default(),
             interpolate_clean: true,
             polish: Default::default(),

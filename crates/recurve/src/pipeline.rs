@@ -26,6 +26,7 @@ use crate::stages::ridge::{self, RidgeSplit};
 use crate::stages::ring::{self, RingFit};
 use crate::stages::smooth::{self, SmoothedBoundaries};
 use crate::stages::untangle;
+use crate::stages::gaps::{self, GapReport};
 use crate::stages::{corners, normals};
 use std::time::Instant;
 
@@ -93,7 +94,10 @@ pub struct StageTimes {
     pub feature: f64,
     /// Stage 10b.
     pub corners: f64,
-    /// Stage 10e (runs after 10b).
+    /// Stage 10g (runs after 10b).
+    #[serde(default)]
+    pub gaps: f64,
+    /// Stage 10e (runs after 10g).
     #[serde(default)]
     pub polygon: f64,
     /// Stage 10c.
@@ -178,6 +182,10 @@ pub struct Stats {
     pub links_unsupported: usize,
     /// Short spurs removed (Stage 10b).
     pub spurs_dropped: usize,
+    /// Open ends joined across long gaps on the input points' evidence (Stage 10g,
+    /// [`crate::stages::gaps`]).
+    #[serde(default)]
+    pub gaps: GapReport,
     /// Small self-crossings of the curves undone (Stage 10d, [`crate::stages::untangle`]).
     #[serde(default)]
     pub self_crossings_undone: usize,
@@ -915,6 +923,21 @@ impl Pipeline {
         );
         lap(&mut t.corners);
 
+        // Stage 10g: long gaps, on the evidence of all the grid's points.
+        let (refined_curves, gap_report) = match noise_width {
+            Some(noise) if std::env::var("RC_GAPS").map_or(true, |v| v != "0") => gaps::join_gaps(
+                &refined_curves,
+                &grid,
+                &normalized.points,
+                noise,
+                estimates.background_density,
+                p.corners.min_angle_deg,
+                &p.gaps,
+            ),
+            _ => (refined_curves, Default::default()),
+        };
+        lap(&mut t.gaps);
+
         let (polygon_curves, polygons) = polygon::refit(
             &refined_curves,
             &index,
@@ -960,7 +983,7 @@ impl Pipeline {
                     .map(|c| c.verts.iter().any(|&v| v as usize >= pool))
                     .collect();
                 let mut fixed = vec![false; final_curves.vertices.len()];
-                for &v in &corner_report.apexes {
+                for &v in corner_report.apexes.iter().chain(&gap_report.apexes) {
                     if let Some(f) = fixed.get_mut(v as usize) {
                         *f = true;
                     }
@@ -1023,6 +1046,7 @@ impl Pipeline {
             links_dropped: corner_report.links_dropped,
             links_unsupported: corner_report.links_unsupported,
             spurs_dropped: corner_report.spurs_dropped,
+            gaps: gap_report,
             self_crossings_undone: crossings_undone,
             polygons,
             polish: polish_report,

@@ -265,7 +265,7 @@ fn window(h: f64, r: f64) -> (f64, f64) {
 }
 
 /// Total-least-squares line through `pts`: (centroid, unit direction), or `None`.
-fn fit_line(pts: &[Point]) -> Option<(Point, Point)> {
+pub(crate) fn fit_line(pts: &[Point]) -> Option<(Point, Point)> {
     if pts.len() < 2 {
         return None;
     }
@@ -877,7 +877,7 @@ fn join_end_to_end(out: &mut CurveSet) {
 
 /// Unit tangent pointing out of the curve at its end `end` (0 = first vertex), from the vertex
 /// about `reach` of arc inside.
-fn end_tangent(pos: &[Point], verts: &[u32], end: usize, reach: f64) -> Option<Point> {
+pub(crate) fn end_tangent(pos: &[Point], verts: &[u32], end: usize, reach: f64) -> Option<Point> {
     let e = pos[verts[end] as usize];
     let mut prev = e;
     let mut acc = 0.0;

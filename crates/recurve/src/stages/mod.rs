@@ -12,6 +12,7 @@ pub mod crust;
 pub mod density;
 pub mod doubled;
 pub mod estimate;
+pub mod gaps;
 pub mod grid;
 pub mod interpolate;
 pub mod medial_axis;

@@ -1,0 +1,769 @@
+//! Stage 10g — open ends joined across long gaps where the input points run along the join
+//! (not in the paper; on by default).
+//!
+//! Where a curve's sampling thins out to the density of the outliers around it (a non-uniform
+//! curve with 130 % outliers: its sparse stretches hold fewer points per cell than the
+//! background threshold of Stage 3), those cells are empty, the band breaks there, and τ or
+//! the threshold removes what is left: whole sides of the curve are missing. Stage 2b links
+//! sampling gaps only where the samples stand out of an empty neighbourhood, and Stage 10b
+//! joins ends only across a few cells; neither sees a stretch whose points are mixed into the
+//! background.
+//!
+//! This stage looks for them from the curves that survived. Every pair of free ends of open
+//! curves (the two ends of one curve included) is a candidate join of one of two shapes:
+//!
+//! - **straight**, where the ends face each other: each end's outward tangent within
+//!   [`STRAIGHT_DEG`] of the line to the other;
+//! - **one corner**, where the two tangent lines meet ahead of both ends at an angle of at
+//!   least [`crate::stages::corners::CornerParams::min_angle_deg`]: the corner is their
+//!   intersection (a polygon's sparse stretch round one of its corners).
+//!
+//! A candidate must run through empty space: it may not cross a curve, nor pass within one
+//! corridor half-width of a curve's vertex other than near its own two ends. Its evidence is
+//! then counted from **all** input points (the grid's, outliers included) in a corridor of
+//! half-width `w = max(2σ̂, h/2)` along it, leaving out `max(h, 2w)` of arc at each end (the
+//! curves' own ends), against the background density of Stage 3's Poisson model (`λ` points
+//! per unit area, so `μ = λ·2w·L` expected in the corridor). The join is made when
+//!
+//! - the count is significant: `P(N ≥ n | μ) ≤` [`GapParams::max_p`] (Chernoff bound
+//!   `e^(−μ)·(eμ/n)^n`, conservative),
+//! - the points are a curve's and not a slight excess: `n ≥` [`GapParams::min_excess`]`·μ`,
+//! - and they lie all along it, not in a clump where it crosses something: of bins of
+//!   `max(2w, 2h)` of arc, at least [`GapParams::min_coverage`] hold more than their share of
+//!   `μ` (and at least one point).
+//!
+//! Under the background alone a bin exceeds its mean about half the time and the count has
+//! the Poisson spread, so the three tests together reject a join through outliers; on clean
+//! data (`μ ≈ 0`) they ask for points in nearly every bin. Candidates are taken shortest first,
+//! each end at most once, so a short piece lying in a long gap is joined to both sides
+//! rather than jumped over. The joined stretch gets vertices every ½ cell; those off the corner
+//! are moved across it to the mean offset of the corridor's points near them (twice; the
+//! background's mean offset is zero, so it only damps the move), and the corner vertex is
+//! kept as an apex that Stage 10f leaves in place.
+//!
+//! Cost: the ends are few; each tested candidate reads the grid cells its corridor crosses.
+
+use crate::geom::Point;
+use crate::stages::corners::{end_tangent, fit_line};
+use crate::stages::grid::OccupancyGrid;
+use crate::stages::projection::{CurveRef, CurveSet};
+use crate::stages::untangle::crosses;
+
+/// Parameters of Stage 10g.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[non_exhaustive]
+pub struct GapParams {
+    /// Join open ends across long gaps on the input points' evidence. Default `true`.
+    pub enabled: bool,
+    /// Largest probability, shared among the candidate pairs (each is tested at
+    /// `max_p / pairs`), that a corridor's count is the background's alone. Default `1e-3`.
+    pub max_p: f64,
+    /// Smallest ratio of the corridor's count to the background's expected count. Default
+    /// 1.5: the curve adds at least half the background again.
+    pub min_excess: f64,
+    /// Smallest fraction of the corridor's bins holding more than their share of the
+    /// background. Default 0.75 (about 0.5 under the background alone).
+    pub min_coverage: f64,
+}
+
+impl Default for GapParams {
+    fn default() -> Self {
+        GapParams {
+            enabled: true,
+            max_p: 1e-3,
+            min_excess: 1.5,
+            min_coverage: 0.75,
+        }
+    }
+}
+
+/// What Stage 10g did.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GapReport {
+    /// Candidate joins whose corridor was counted.
+    pub tested: usize,
+    /// Joins made.
+    pub joined: usize,
+    /// Of [`joined`](Self::joined), those round one corner.
+    pub corners: usize,
+    /// Curves lying wholly along a join, replaced by it.
+    pub fragments: usize,
+    /// Vertex ids of the joins' corners (kept in place by Stage 10f).
+    #[serde(skip)]
+    pub apexes: Vec<u32>,
+}
+
+/// Largest angle, degrees, between an end's outward tangent and the line to the other end for
+/// a straight join.
+pub const STRAIGHT_DEG: f64 = 30.0;
+
+/// Ends looked at, at most (the closest pairs first): more free ends than this are a scatter
+/// of pieces, not a few curves with gaps.
+const MAX_ENDS: usize = 64;
+
+/// A free end: its curve, the vertex, its outward tangent, and a point of the line the end's
+/// stretch follows.
+struct End {
+    curve: usize,
+    v: u32,
+    t: Point,
+    on: Point,
+}
+
+/// The line an end's stretch follows: total least squares over the vertices from `skip` to
+/// `reach` of arc from the end (past the hook the medial axis often leaves there), oriented
+/// outwards; the end vertex's foot on it. Falls back to the chord tangent.
+fn end_line(pos: &[Point], verts: &[u32], first: bool, skip: f64, reach: f64) -> Option<(Point, Point)> {
+    let n = verts.len();
+    let at = |k: usize| pos[verts[if first { k } else { n - 1 - k }] as usize];
+    let e = at(0);
+    let mut acc = 0.0;
+    let mut pts = Vec::new();
+    for k in 1..n {
+        acc += at(k).dist(at(k - 1));
+        if acc > reach {
+            break;
+        }
+        if acc >= skip {
+            pts.push(at(k));
+        }
+    }
+    let chord = end_tangent(pos, verts, if first { 0 } else { n - 1 }, reach)?;
+    let Some((c, dir)) = fit_line(&pts).filter(|_| pts.len() >= 4) else {
+        return Some((chord, e));
+    };
+    let t = if dir.dot(chord) < 0.0 { -dir } else { dir };
+    Some((t, c + t * (e - c).dot(t)))
+}
+
+/// Counts along a candidate.
+#[derive(Debug)]
+struct Evidence {
+    n: usize,
+    mu: f64,
+    covered: usize,
+    bins: usize,
+}
+
+/// Natural log of the Chernoff bound on `P(N ≥ n)` for `N` Poisson with mean `mu`.
+fn log_tail(n: usize, mu: f64) -> f64 {
+    let n = n as f64;
+    if n <= mu {
+        return 0.0;
+    }
+    if mu <= 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    -mu + n * (1.0 + (mu / n).ln())
+}
+
+/// A candidate join: the polyline from one end to the other, and the index of its corner
+/// vertex if it has one.
+#[derive(Clone, Debug)]
+struct Join {
+    poly: Vec<Point>,
+    corner: Option<usize>,
+}
+
+/// Whether ends `ea`, `eb` (positions `pa`, `pb`) face each other: each outward tangent has a
+/// component towards the other end.
+fn facing(pa: Point, ea: &End, pb: Point, eb: &End) -> bool {
+    (pb - pa)
+        .normalized()
+        .is_some_and(|u| ea.t.dot(u) > 0.0 && eb.t.dot(-u) > 0.0)
+}
+
+/// The corner join: round the intersection of the ends' lines, where they meet ahead of both
+/// ends at an interior angle of at least `min_angle_deg` (and not nearly straight).
+fn corner_join(pa: Point, ea: &End, pb: Point, eb: &End, min_angle_deg: f64) -> Option<Join> {
+    let (ta, tb) = (ea.t, eb.t);
+    // The ends' lines: on_a + s·ta = on_b + s'·tb.
+    let det = ta.cross(tb);
+    if det.abs() < 1e-9 {
+        return None;
+    }
+    let d = eb.on - ea.on;
+    let s = d.cross(tb) / det;
+    let s2 = d.cross(ta) / det;
+    if s <= 0.0 || s2 <= 0.0 {
+        return None;
+    }
+    // Interior angle at the corner: between the legs back to the two ends.
+    let angle = ta.dot(tb).clamp(-1.0, 1.0).acos().to_degrees();
+    if angle < min_angle_deg || angle > 180.0 - STRAIGHT_DEG {
+        return None;
+    }
+    Some(Join {
+        poly: vec![pa, ea.on + ta * s, pb],
+        corner: Some(1),
+    })
+}
+
+/// The cubic Bézier from `pa` leaving along `ta` to `pb` arriving along `−tb`, with arms of
+/// `arm_a` and `arm_b` times the chord, as a polyline of [`BEZIER_SEGMENTS`] segments.
+fn bezier(pa: Point, ta: Point, pb: Point, tb: Point, arm_a: f64, arm_b: f64) -> Vec<Point> {
+    let c = pa.dist(pb);
+    let (p1, p2) = (pa + ta * (arm_a * c), pb + tb * (arm_b * c));
+    (0..=BEZIER_SEGMENTS)
+        .map(|k| {
+            let t = k as f64 / BEZIER_SEGMENTS as f64;
+            let u = 1.0 - t;
+            pa * (u * u * u) + p1 * (3.0 * u * u * t) + p2 * (3.0 * u * t * t) + pb * (t * t * t)
+        })
+        .collect()
+}
+
+/// A smooth join replaces a corner join only where its excess of points is larger by this
+/// many standard deviations of the corner's count.
+const SMOOTH_MARGIN: f64 = 2.0;
+
+/// Segments of a smooth join's polyline.
+const BEZIER_SEGMENTS: usize = 24;
+
+/// Arm lengths, in chords, the smooth join's search tries (at each end): from a straight
+/// join (0) to a half-turn (a semicircle's Bézier arms are ⅔ of its chord) and beyond.
+const BEZIER_ARMS: [f64; 9] = [0.0, 0.15, 0.3, 0.45, 0.6, 0.75, 0.9, 1.05, 1.2];
+
+/// The joins of ends `ea`, `eb`, the one through the most points first: the corner join with
+/// its corner searched (see [`place_corner`]) and the smooth join with its two arms searched,
+/// each scored by its points within `w/2` less the background's share of that strip (so a
+/// longer path gains nothing from the background alone), the corner's raised by
+/// [`SMOOTH_MARGIN`]; empty where neither shape fits.
+#[allow(clippy::too_many_arguments)]
+fn best_join(
+    grid: &OccupancyGrid,
+    points: &[Point],
+    pa: Point,
+    ea: &End,
+    pb: Point,
+    eb: &End,
+    w: f64,
+    background: f64,
+    min_angle_deg: f64,
+) -> Vec<Join> {
+    let mut hull = vec![pa, pb];
+    let chord = pa.dist(pb);
+    let far = BEZIER_ARMS[BEZIER_ARMS.len() - 1] * chord;
+    let smooth = facing(pa, ea, pb, eb);
+    if smooth {
+        hull.push(pa + ea.t * far);
+        hull.push(pb + eb.t * far);
+    }
+    let corner = corner_join(pa, ea, pb, eb, min_angle_deg);
+    if let Some(j) = &corner {
+        let reach = CORNER_SEARCH * w;
+        hull.push(j.poly[1] + Point::new(reach, reach));
+        hull.push(j.poly[1] - Point::new(reach, reach));
+    }
+    if !smooth && corner.is_none() {
+        return Vec::new();
+    }
+    let mut near = Vec::new();
+    for_points_near(grid, points, &hull, w, |q| near.push(q));
+    let half2 = 0.25 * w * w;
+    let count = |poly: &[Point]| {
+        let len: f64 = poly.windows(2).map(|s| s[0].dist(s[1])).sum();
+        let n = near
+            .iter()
+            .filter(|q| {
+                poly.windows(2)
+                    .any(|s| q.dist2_to_segment(s[0], s[1]) <= half2)
+            })
+            .count();
+        (n as f64, n as f64 - background.max(0.0) * w * len)
+    };
+    let excess = |poly: &[Point]| count(poly).1;
+    // Each shape with its score; a corner's is raised by the margin.
+    let mut shapes: Vec<(f64, Join)> = Vec::new();
+    if let Some(mut j) = corner {
+        place_corner(&near, &mut j.poly, w);
+        // Straight arms whose lines meet ahead continue as a corner unless a smooth join
+        // beats it by more than the counts' Poisson spread.
+        let (n, e) = count(&j.poly);
+        shapes.push((e + SMOOTH_MARGIN * n.max(1.0).sqrt(), j));
+    }
+    if smooth {
+        let mut best: Option<(f64, Vec<Point>)> = None;
+        for &arm_a in &BEZIER_ARMS {
+            for &arm_b in &BEZIER_ARMS {
+                let poly = bezier(pa, ea.t, pb, eb.t, arm_a, arm_b);
+                let e = excess(&poly);
+                if best.as_ref().is_none_or(|b| e > b.0) {
+                    best = Some((e, poly));
+                }
+            }
+        }
+        if let Some((e, poly)) = best {
+            shapes.push((e, Join { poly, corner: None }));
+        }
+    }
+    shapes.sort_by(|x, y| y.0.total_cmp(&x.0));
+    shapes.into_iter().map(|s| s.1).collect()
+}
+
+/// Arc position along `poly` and distance of `q` from it.
+fn locate(poly: &[Point], cum: &[f64], q: Point) -> (f64, f64) {
+    let mut best = (0.0, f64::INFINITY);
+    for (k, w) in poly.windows(2).enumerate() {
+        let t = q.segment_param(w[0], w[1]);
+        let d = q.dist(w[0].lerp(w[1], t));
+        if d < best.1 {
+            best = (cum[k] + t * (cum[k + 1] - cum[k]), d);
+        }
+    }
+    best
+}
+
+fn cumulative(poly: &[Point]) -> Vec<f64> {
+    let mut cum = vec![0.0];
+    for w in poly.windows(2) {
+        cum.push(cum.last().copied().unwrap_or(0.0) + w[0].dist(w[1]));
+    }
+    cum
+}
+
+/// Calls `f` with every grid point within `w` of the bounding box of `poly`.
+fn for_points_near(
+    grid: &OccupancyGrid,
+    points: &[Point],
+    poly: &[Point],
+    w: f64,
+    mut f: impl FnMut(Point),
+) {
+    let (mut lo, mut hi) = (poly[0], poly[0]);
+    for p in poly {
+        lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
+        hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
+    }
+    let (i0, j0) = grid.cell_of(lo - Point::new(w, w));
+    let (i1, j1) = grid.cell_of(hi + Point::new(w, w));
+    for j in j0..=j1 {
+        for i in i0..=i1 {
+            for &k in grid.points_in(grid.index(i, j)) {
+                if let Some(&q) = points.get(k as usize) {
+                    f(q);
+                }
+            }
+        }
+    }
+}
+
+/// Moves the corner of a one-corner join to where its legs run through the most of the points
+/// `near`: the
+/// candidate corners lie on a square lattice of quarter-`w` steps within [`CORNER_SEARCH`]`·w`
+/// of the tangent lines' intersection, each scored by the points within `w/2` of its two
+/// legs (the ends' tangents, measured on a few cells of noisy curve, are off by a degree or
+/// two, which is a noise width or more at the corner of a long gap).
+fn place_corner(near: &[Point], poly: &mut [Point], w: f64) {
+    if poly.len() != 3 {
+        return;
+    }
+    let (pa, pb, c0) = (poly[0], poly[2], poly[1]);
+    let half2 = 0.25 * w * w;
+    let score = |c: Point| {
+        near.iter()
+            .filter(|q| q.dist2_to_segment(pa, c).min(q.dist2_to_segment(c, pb)) <= half2)
+            .count()
+    };
+    let steps = (4.0 * CORNER_SEARCH) as i32;
+    let mut best = (score(c0), 0i32, 0i32);
+    for i in -steps..=steps {
+        for j in -steps..=steps {
+            let c = c0 + Point::new(i as f64, j as f64) * (0.25 * w);
+            let n = score(c);
+            // Ties go to the candidate nearest the intersection.
+            if n > best.0 || (n == best.0 && i * i + j * j < best.1 * best.1 + best.2 * best.2) {
+                best = (n, i, j);
+            }
+        }
+    }
+    poly[1] = c0 + Point::new(best.1 as f64, best.2 as f64) * (0.25 * w);
+}
+
+/// A bin of a join's corridor counts as covered when it holds at least this fraction of the
+/// mean bin count (and more than the background's share): a curve's density varies slowly
+/// along a join, while points that clump at one end of it are another curve's.
+const EVEN_SHARE: f64 = 0.25;
+
+/// Reach of the corner search of a one-corner join, in corridor half-widths.
+const CORNER_SEARCH: f64 = 4.0;
+
+/// Counts the points within `w` of `poly` off its first and last `skip` of arc that are
+/// nearer to it than to every curve of `set` (but the `fragments` it would replace): points a
+/// curve already explains are not evidence for another one beside it.
+#[allow(clippy::too_many_arguments)]
+fn evidence(
+    grid: &OccupancyGrid,
+    points: &[Point],
+    set: &CurveSet,
+    fragments: &[usize],
+    poly: &[Point],
+    w: f64,
+    skip: f64,
+    background: f64,
+) -> Option<Evidence> {
+    let cum = cumulative(poly);
+    let len = *cum.last()?;
+    let counted = len - 2.0 * skip;
+    if counted < 2.0 * w {
+        return None;
+    }
+    // The edges that can be nearer than the join to a point within w of it: within 2w.
+    let near_poly = |a: Point, b: Point| {
+        let d2 = poly
+            .windows(2)
+            .map(|s| {
+                a.dist2_to_segment(s[0], s[1])
+                    .min(b.dist2_to_segment(s[0], s[1]))
+            })
+            .fold(f64::INFINITY, f64::min);
+        let d2 = poly
+            .iter()
+            .map(|&q| q.dist2_to_segment(a, b))
+            .fold(d2, f64::min);
+        d2 <= 4.0 * w * w
+    };
+    let edges: Vec<(Point, Point)> = set
+        .curves
+        .iter()
+        .enumerate()
+        .filter(|(ci, _)| !fragments.contains(ci))
+        .flat_map(|(_, c)| c.edges())
+        .map(|(x, y)| (set.vertices[x as usize], set.vertices[y as usize]))
+        .filter(|&(a, b)| near_poly(a, b))
+        .collect();
+    let bin_len = (2.0 * w).max(2.0 * grid.h);
+    let bins = ((counted / bin_len).floor() as usize).max(1);
+    let mut per_bin = vec![0usize; bins];
+    for_points_near(grid, points, poly, w, |q| {
+        let (s, d) = locate(poly, &cum, q);
+        if d <= w
+            && s >= skip
+            && s <= len - skip
+            && edges.iter().all(|&(a, b)| q.dist_to_segment(a, b) >= d)
+        {
+            let b = (((s - skip) / counted) * bins as f64) as usize;
+            per_bin[b.min(bins - 1)] += 1;
+        }
+    });
+    let mu = background.max(0.0) * 2.0 * w * counted;
+    let n: usize = per_bin.iter().sum();
+    let share = (mu / bins as f64).max(EVEN_SHARE * n as f64 / bins as f64);
+    if std::env::var("RC_GAPS_DEBUG").is_ok() {
+        eprintln!("bins {per_bin:?}");
+    }
+    Some(Evidence {
+        n,
+        mu,
+        covered: per_bin
+            .iter()
+            .filter(|&&c| c > 0 && c as f64 >= share)
+            .count(),
+        bins,
+    })
+}
+
+/// Whether `poly` runs through empty space: it crosses no edge of `set`, and no vertex of
+/// `set` lies within `w` of it except those within `skip` of its two ends. A curve that lies
+/// wholly within `2w` of it, other than the ends' own (`own`), is a fragment of the stretch
+/// the join restores rather than an obstacle: `Some` lists those, `None` is blocked.
+fn clear_of_curves(
+    set: &CurveSet,
+    poly: &[Point],
+    w: f64,
+    skip: f64,
+    own: [usize; 2],
+) -> Option<Vec<usize>> {
+    let (pa, pb) = (poly[0], poly[poly.len() - 1]);
+    let near_end = |q: Point| q.dist(pa) <= skip || q.dist(pb) <= skip;
+    let dist2 = |q: Point| {
+        poly.windows(2)
+            .map(|s| q.dist2_to_segment(s[0], s[1]))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut fragments = Vec::new();
+    for (ci, c) in set.curves.iter().enumerate() {
+        let crossing = c.edges().any(|(x, y)| {
+            let (p, q) = (set.vertices[x as usize], set.vertices[y as usize]);
+            !near_end(p) && !near_end(q) && poly.windows(2).any(|s| crosses(s[0], s[1], p, q))
+        });
+        let touching = crossing
+            || c.verts.iter().any(|&v| {
+                let q = set.vertices[v as usize];
+                !near_end(q) && dist2(q) <= w * w
+            });
+        if !touching {
+            continue;
+        }
+        let inside = c
+            .verts
+            .iter()
+            .all(|&v| dist2(set.vertices[v as usize]) <= 4.0 * w * w);
+        if inside && !own.contains(&ci) {
+            fragments.push(ci);
+        } else {
+            return None;
+        }
+    }
+    Some(fragments)
+}
+
+/// The joined stretch: vertices every `step` along `poly` (its corner kept), each off the
+/// corner moved across to the mean offset of the points within `w` across and `step` along
+/// it, twice. Returns the interior vertices and the corner's index among them.
+fn stretch(
+    grid: &OccupancyGrid,
+    points: &[Point],
+    join: &Join,
+    w: f64,
+    step: f64,
+) -> (Vec<Point>, Option<usize>) {
+    let poly = &join.poly;
+    let mut out = Vec::new();
+    let mut corner = None;
+    for (k, seg) in poly.windows(2).enumerate() {
+        if k > 0 {
+            if join.corner == Some(k) {
+                corner = Some(out.len());
+            }
+            out.push(seg[0]);
+        }
+        let len = seg[0].dist(seg[1]);
+        let n = (len / step).ceil().max(1.0) as usize;
+        for i in 1..n {
+            out.push(seg[0].lerp(seg[1], i as f64 / n as f64));
+        }
+    }
+    let passes: usize = std::env::var("RC_GAPS_SHIFT").ok().and_then(|v| v.parse().ok()).unwrap_or(2);
+    let along_w: f64 = std::env::var("RC_GAPS_ALONG").ok().and_then(|v| v.parse().ok()).unwrap_or(1.0);
+    let step_a = (along_w * 4.0 * w).max(step);
+    for _ in 0..passes {
+        let mut moved = out.clone();
+        let full: Vec<Point> = std::iter::once(poly[0])
+            .chain(out.iter().copied())
+            .chain(std::iter::once(poly[poly.len() - 1]))
+            .collect();
+        for (k, m) in moved.iter_mut().enumerate() {
+            if Some(k) == corner {
+                continue;
+            }
+            let Some(t) = (full[k + 2] - full[k]).normalized() else {
+                continue;
+            };
+            let nrm = t.perp();
+            let p = full[k + 1];
+            let (mut sum, mut cnt) = (0.0, 0usize);
+            for_points_near(grid, points, &[p], w.max(step_a), |q| {
+                let d = q - p;
+                let (along, across) = (d.dot(t), d.dot(nrm));
+                if along.abs() <= step_a && across.abs() <= w {
+                    sum += across;
+                    cnt += 1;
+                }
+            });
+            if cnt > 0 {
+                *m = p + nrm * (sum / cnt as f64);
+            }
+        }
+        out = moved;
+    }
+    (out, corner)
+}
+
+/// Joins open ends of `set` across long gaps where the points of `grid` (unit-box `points`)
+/// run along the join; `noise` is the noise width σ̂, `background` the outliers per unit area.
+pub fn join_gaps(
+    set: &CurveSet,
+    grid: &OccupancyGrid,
+    points: &[Point],
+    noise: f64,
+    background: f64,
+    min_angle_deg: f64,
+    p: &GapParams,
+) -> (CurveSet, GapReport) {
+    let mut report = GapReport::default();
+    if !p.enabled {
+        return (set.clone(), report);
+    }
+    let h = grid.h;
+    let w = (2.0 * noise).max(0.5 * h);
+    let skip = h.max(2.0 * w);
+    let inc = set.incidence();
+    let mut ends = Vec::new();
+    for (ci, c) in set.curves.iter().enumerate() {
+        if c.closed || c.verts.len() < 3 {
+            continue;
+        }
+        for first in [true, false] {
+            let k = if first { 0 } else { c.verts.len() - 1 };
+            let v = c.verts[k];
+            if inc[v as usize] != 1 {
+                continue;
+            }
+            let reach = (6.0 * h).max(8.0 * w);
+            if let Some((t, on)) = end_line(&set.vertices, &c.verts, first, h, reach) {
+                ends.push(End {
+                    curve: ci,
+                    v,
+                    t,
+                    on,
+                });
+            }
+        }
+    }
+    if std::env::var("RC_GAPS_DEBUG").is_ok() {
+        for (k, e) in ends.iter().enumerate() {
+            eprintln!("end {k}: curve {} at {:?} t {:?}", e.curve, set.vertices[e.v as usize], e.t);
+        }
+        eprintln!("w {w} skip {skip} h {h} bg {background}");
+    }
+    if ends.len() < 2 || ends.len() > MAX_ENDS {
+        return (set.clone(), report);
+    }
+    let pos = |e: &End| set.vertices[e.v as usize];
+    let mut candidates = Vec::new();
+    for a in 0..ends.len() {
+        for b in a + 1..ends.len() {
+            let (ea, eb) = (&ends[a], &ends[b]);
+            let (pa, pb) = (pos(ea), pos(eb));
+            if facing(pa, ea, pb, eb) || corner_join(pa, ea, pb, eb, min_angle_deg).is_some() {
+                candidates.push((pa.dist(pb), a, b));
+            }
+        }
+    }
+    candidates.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+
+    let mut used = vec![false; ends.len()];
+    // Curves a join has taken part in (as an end's or as an absorbed fragment).
+    let mut touched = vec![false; set.curves.len()];
+    let mut joins: Vec<(usize, usize, Join, Vec<usize>)> = Vec::new();
+    // The level is shared among the candidate pairs (Bonferroni).
+    let log_max = (p.max_p / candidates.len().max(1) as f64).ln();
+    for (_, a, b) in candidates {
+        let dbg = std::env::var("RC_GAPS_DEBUG").is_ok();
+        if used[a] || used[b] {
+            continue;
+        }
+        let (ea, eb) = (&ends[a], &ends[b]);
+        let own = [ea.curve, eb.curve];
+        let shapes = best_join(
+            grid,
+            points,
+            pos(ea),
+            ea,
+            pos(eb),
+            eb,
+            w,
+            background,
+            min_angle_deg,
+        );
+        for join in shapes {
+            let poly = &join.poly;
+            let Some(fragments) = clear_of_curves(set, poly, w, skip, own)
+                .filter(|f| f.iter().all(|&c| !touched[c]))
+            else {
+                if dbg {
+                    eprintln!("cand {a}-{b} {:?} blocked", poly);
+                }
+                continue;
+            };
+            let Some(ev) = evidence(grid, points, set, &fragments, poly, w, skip, background)
+            else {
+                continue;
+            };
+            if dbg {
+                eprintln!("cand {a}-{b} {:?} {:?} logp {:.1}", join.corner, ev, log_tail(ev.n, ev.mu));
+            }
+            report.tested += 1;
+            let passes = log_tail(ev.n, ev.mu) <= log_max
+                && ev.n as f64 >= p.min_excess * ev.mu
+                && ev.covered as f64 >= p.min_coverage * ev.bins as f64;
+            if passes {
+                used[a] = true;
+                used[b] = true;
+                for &c in own.iter().chain(&fragments) {
+                    touched[c] = true;
+                }
+                for (k, e) in ends.iter().enumerate() {
+                    if fragments.contains(&e.curve) {
+                        used[k] = true;
+                    }
+                }
+                joins.push((a, b, join, fragments));
+                break;
+            }
+        }
+    }
+    if joins.is_empty() {
+        return (set.clone(), report);
+    }
+
+    // Splice each join in: the stretch's vertices go to the pool; the curves are concatenated
+    // (or closed) through them, following aliases as curves merge.
+    let mut vertices = set.vertices.clone();
+    let mut curves: Vec<Option<CurveRef>> = set.curves.iter().cloned().map(Some).collect();
+    let mut alias: Vec<usize> = (0..curves.len()).collect();
+    let find = |alias: &Vec<usize>, mut c: usize| {
+        while alias[c] != c {
+            c = alias[c];
+        }
+        c
+    };
+    for (a, b, join, fragments) in joins {
+        for c in fragments {
+            curves[c] = None;
+            report.fragments += 1;
+        }
+        let (ea, eb) = (&ends[a], &ends[b]);
+        let (inner, corner) = stretch(grid, points, &join, w, 0.5 * h);
+        let base = vertices.len() as u32;
+        vertices.extend(inner.iter().copied());
+        let ids: Vec<u32> = (0..inner.len() as u32).map(|k| base + k).collect();
+        let (ca, cb) = (find(&alias, ea.curve), find(&alias, eb.curve));
+        if ca == cb {
+            let Some(c) = curves[ca].as_mut() else {
+                continue;
+            };
+            // The ends of one curve: it runs from b's end round to a's; close it through the
+            // stretch (a → b).
+            if c.verts.last() == Some(&ea.v) {
+                c.verts.extend(ids.iter().copied());
+            } else {
+                c.verts.extend(ids.iter().rev().copied());
+            }
+            c.closed = true;
+        } else {
+            let (Some(mut x), Some(mut y)) = (curves[ca].take(), curves[cb].take()) else {
+                continue;
+            };
+            if x.verts.first() == Some(&ea.v) {
+                x.verts.reverse();
+            }
+            if y.verts.last() == Some(&eb.v) {
+                y.verts.reverse();
+            }
+            if x.verts.last() != Some(&ea.v) || y.verts.first() != Some(&eb.v) {
+                curves[ca] = Some(x);
+                curves[cb] = Some(y);
+                vertices.truncate(base as usize);
+                continue;
+            }
+            x.verts.extend(ids.iter().copied());
+            x.verts.extend(y.verts);
+            curves[ca] = Some(x);
+            alias[cb] = ca;
+        }
+        report.joined += 1;
+        if let Some(k) = corner {
+            report.corners += 1;
+            report.apexes.push(base + k as u32);
+        }
+    }
+    (
+        CurveSet {
+            vertices,
+            curves: curves.into_iter().flatten().collect(),
+        },
+        report,
+    )
+}
