@@ -108,6 +108,25 @@ struct End {
     v: u32,
     t: Point,
     on: Point,
+    /// The vertex the join starts from: the first at least a cell of arc inside (the
+    /// medial axis's end hook is cut off), and how many vertices lie beyond it.
+    anchor: u32,
+    trim: usize,
+}
+
+/// The vertex at least `skip` of arc inside the end of `verts` (`first`: its first vertex),
+/// stopping before a vertex shared with another curve and leaving two vertices, and how many
+/// vertices lie beyond it.
+fn anchor(pos: &[Point], inc: &[u32], verts: &[u32], first: bool, skip: f64) -> (u32, usize) {
+    let n = verts.len();
+    let at = |k: usize| verts[if first { k } else { n - 1 - k }];
+    let mut acc = 0.0;
+    let mut k = 0;
+    while k + 2 < n && acc < skip && inc[at(k + 1) as usize] <= 2 {
+        acc += pos[at(k) as usize].dist(pos[at(k + 1) as usize]);
+        k += 1;
+    }
+    (at(k), k)
 }
 
 /// The line an end's stretch follows: total least squares over the vertices from `skip` to
@@ -385,6 +404,10 @@ fn place_corner(near: &[Point], poly: &mut [Point], w: f64) {
 /// along a join, while points that clump at one end of it are another curve's.
 const EVEN_SHARE: f64 = 0.25;
 
+/// A passing join of the worse score replaces the better-scored one when it leaves at least
+/// this many fewer bins of its corridor uncovered.
+const UNCOVERED_MARGIN: usize = 2;
+
 /// Reach of the corner search of a one-corner join, in corridor half-widths.
 const CORNER_SEARCH: f64 = 4.0;
 
@@ -508,16 +531,9 @@ fn clear_of_curves(
     Some(fragments)
 }
 
-/// The joined stretch: vertices every `step` along `poly` (its corner kept), each off the
-/// corner moved across to the mean offset of the points within `w` across and `step` along
-/// it, twice. Returns the interior vertices and the corner's index among them.
-fn stretch(
-    grid: &OccupancyGrid,
-    points: &[Point],
-    join: &Join,
-    w: f64,
-    step: f64,
-) -> (Vec<Point>, Option<usize>) {
+/// The joined stretch: vertices every `step` along the join (its polyline's vertices kept).
+/// Returns the interior vertices and the corner's index among them.
+fn stretch(join: &Join, step: f64) -> (Vec<Point>, Option<usize>) {
     let poly = &join.poly;
     let mut out = Vec::new();
     let mut corner = None;
@@ -533,39 +549,6 @@ fn stretch(
         for i in 1..n {
             out.push(seg[0].lerp(seg[1], i as f64 / n as f64));
         }
-    }
-    let passes: usize = std::env::var("RC_GAPS_SHIFT").ok().and_then(|v| v.parse().ok()).unwrap_or(2);
-    let along_w: f64 = std::env::var("RC_GAPS_ALONG").ok().and_then(|v| v.parse().ok()).unwrap_or(1.0);
-    let step_a = (along_w * 4.0 * w).max(step);
-    for _ in 0..passes {
-        let mut moved = out.clone();
-        let full: Vec<Point> = std::iter::once(poly[0])
-            .chain(out.iter().copied())
-            .chain(std::iter::once(poly[poly.len() - 1]))
-            .collect();
-        for (k, m) in moved.iter_mut().enumerate() {
-            if Some(k) == corner {
-                continue;
-            }
-            let Some(t) = (full[k + 2] - full[k]).normalized() else {
-                continue;
-            };
-            let nrm = t.perp();
-            let p = full[k + 1];
-            let (mut sum, mut cnt) = (0.0, 0usize);
-            for_points_near(grid, points, &[p], w.max(step_a), |q| {
-                let d = q - p;
-                let (along, across) = (d.dot(t), d.dot(nrm));
-                if along.abs() <= step_a && across.abs() <= w {
-                    sum += across;
-                    cnt += 1;
-                }
-            });
-            if cnt > 0 {
-                *m = p + nrm * (sum / cnt as f64);
-            }
-        }
-        out = moved;
     }
     (out, corner)
 }
@@ -602,11 +585,14 @@ pub fn join_gaps(
             }
             let reach = (6.0 * h).max(8.0 * w);
             if let Some((t, on)) = end_line(&set.vertices, &c.verts, first, h, reach) {
+                let (anchor, trim) = anchor(&set.vertices, &inc, &c.verts, first, h);
                 ends.push(End {
                     curve: ci,
                     v,
                     t,
                     on,
+                    anchor,
+                    trim,
                 });
             }
         }
@@ -620,7 +606,7 @@ pub fn join_gaps(
     if ends.len() < 2 || ends.len() > MAX_ENDS {
         return (set.clone(), report);
     }
-    let pos = |e: &End| set.vertices[e.v as usize];
+    let pos = |e: &End| set.vertices[e.anchor as usize];
     let mut candidates = Vec::new();
     for a in 0..ends.len() {
         for b in a + 1..ends.len() {
@@ -657,6 +643,10 @@ pub fn join_gaps(
             background,
             min_angle_deg,
         );
+        // Every shape that passes; the better-scored is taken unless another leaves at least
+        // [`UNCOVERED_MARGIN`] fewer bins uncovered (a corner cut across a round bend leaves
+        // the bins at its apex empty; one bin more or less is the sampling's noise).
+        let mut chosen: Option<(usize, Join, Vec<usize>)> = None;
         for join in shapes {
             let poly = &join.poly;
             let Some(fragments) = clear_of_curves(set, poly, w, skip, own)
@@ -678,20 +668,27 @@ pub fn join_gaps(
             let passes = log_tail(ev.n, ev.mu) <= log_max
                 && ev.n as f64 >= p.min_excess * ev.mu
                 && ev.covered as f64 >= p.min_coverage * ev.bins as f64;
-            if passes {
-                used[a] = true;
-                used[b] = true;
-                for &c in own.iter().chain(&fragments) {
-                    touched[c] = true;
-                }
-                for (k, e) in ends.iter().enumerate() {
-                    if fragments.contains(&e.curve) {
-                        used[k] = true;
-                    }
-                }
-                joins.push((a, b, join, fragments));
-                break;
+            let uncovered = ev.bins - ev.covered;
+            if passes
+                && chosen
+                    .as_ref()
+                    .is_none_or(|c| uncovered + UNCOVERED_MARGIN <= c.0)
+            {
+                chosen = Some((uncovered, join, fragments));
             }
+        }
+        if let Some((_, join, fragments)) = chosen {
+            used[a] = true;
+            used[b] = true;
+            for &c in own.iter().chain(&fragments) {
+                touched[c] = true;
+            }
+            for (k, e) in ends.iter().enumerate() {
+                if fragments.contains(&e.curve) {
+                    used[k] = true;
+                }
+            }
+            joins.push((a, b, join, fragments));
         }
     }
     if joins.is_empty() {
@@ -715,7 +712,7 @@ pub fn join_gaps(
             report.fragments += 1;
         }
         let (ea, eb) = (&ends[a], &ends[b]);
-        let (inner, corner) = stretch(grid, points, &join, w, 0.5 * h);
+        let (inner, corner) = stretch(&join, 0.5 * h);
         let base = vertices.len() as u32;
         vertices.extend(inner.iter().copied());
         let ids: Vec<u32> = (0..inner.len() as u32).map(|k| base + k).collect();
@@ -724,9 +721,20 @@ pub fn join_gaps(
             let Some(c) = curves[ca].as_mut() else {
                 continue;
             };
-            // The ends of one curve: it runs from b's end round to a's; close it through the
-            // stretch (a → b).
-            if c.verts.last() == Some(&ea.v) {
+            // The ends of one curve: their hooks cut off, it is closed through the stretch.
+            let (last, first) = if c.verts.last() == Some(&ea.v) {
+                (ea, eb)
+            } else {
+                (eb, ea)
+            };
+            if c.verts.len() <= last.trim + first.trim + 2 {
+                vertices.truncate(base as usize);
+                continue;
+            }
+            c.verts.truncate(c.verts.len() - last.trim);
+            c.verts.drain(..first.trim);
+            // The stretch runs a → b; the curve now ends at `last`'s anchor.
+            if last.v == ea.v {
                 c.verts.extend(ids.iter().copied());
             } else {
                 c.verts.extend(ids.iter().rev().copied());
@@ -748,8 +756,15 @@ pub fn join_gaps(
                 vertices.truncate(base as usize);
                 continue;
             }
+            if x.verts.len() <= ea.trim + 1 || y.verts.len() <= eb.trim + 1 {
+                curves[ca] = Some(x);
+                curves[cb] = Some(y);
+                vertices.truncate(base as usize);
+                continue;
+            }
+            x.verts.truncate(x.verts.len() - ea.trim);
             x.verts.extend(ids.iter().copied());
-            x.verts.extend(y.verts);
+            x.verts.extend(y.verts.drain(eb.trim..));
             curves[ca] = Some(x);
             alias[cb] = ca;
         }
