@@ -13,6 +13,7 @@ use crate::stages::components::{self, Components};
 use crate::stages::density::{self, DepthChoice, DepthRule};
 use crate::stages::doubled::{self, DoubledBands};
 use crate::stages::estimate::{self, Estimates};
+use crate::stages::gaps::{self, GapReport};
 use crate::stages::grid::{self, OccupancyGrid};
 use crate::stages::interpolate::{self, InterpolationReport};
 use crate::stages::medial_axis::{self, Skeleton};
@@ -26,7 +27,6 @@ use crate::stages::ridge::{self, RidgeSplit};
 use crate::stages::ring::{self, RingFit};
 use crate::stages::smooth::{self, SmoothedBoundaries};
 use crate::stages::untangle;
-use crate::stages::gaps::{self, GapReport};
 use crate::stages::{corners, normals};
 use std::time::Instant;
 
@@ -925,7 +925,7 @@ impl Pipeline {
 
         // Stage 10g: long gaps, on the evidence of all the grid's points.
         let (refined_curves, gap_report) = match noise_width {
-            Some(noise) if std::env::var("RC_GAPS").map_or(true, |v| v != "0") => gaps::join_gaps(
+            Some(noise) => gaps::join_gaps(
                 &refined_curves,
                 &grid,
                 &normalized.points,

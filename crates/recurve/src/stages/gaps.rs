@@ -1,47 +1,67 @@
 //! Stage 10g — open ends joined across long gaps where the input points run along the join
 //! (not in the paper; on by default).
 //!
-//! Where a curve's sampling thins out to the density of the outliers around it (a non-uniform
-//! curve with 130 % outliers: its sparse stretches hold fewer points per cell than the
-//! background threshold of Stage 3), those cells are empty, the band breaks there, and τ or
-//! the threshold removes what is left: whole sides of the curve are missing. Stage 2b links
-//! sampling gaps only where the samples stand out of an empty neighbourhood, and Stage 10b
-//! joins ends only across a few cells; neither sees a stretch whose points are mixed into the
-//! background.
+//! Where a curve's sampling thins out to the density of the outliers around it (a curve whose
+//! density varies 10× along it, among 50–130 % outliers), its sparse stretches hold fewer
+//! points per cell than Stage 3's background threshold: those cells are empty, the band breaks,
+//! and whole sides of the curve are missing (the shared non-uniform rectangle with 130 %
+//! outliers lost two sides and half of a third: Hausdorff 0.20). Stage 2b links sampling gaps
+//! only where the samples stand out of an empty neighbourhood, and Stage 10b joins ends only
+//! across a few cells; neither sees a stretch whose points are mixed into the background.
 //!
-//! This stage looks for them from the curves that survived. Every pair of free ends of open
-//! curves (the two ends of one curve included) is a candidate join of one of two shapes:
+//! This stage looks for those stretches from the curves that survived, with **all** the grid's
+//! points (outliers included) and Stage 3's Poisson model of the background (`λ` points per
+//! unit area). Every pair of free ends of open curves (the two ends of one curve included) is
+//! a candidate, closest first. Each end has a line: a total-least-squares fit to the last
+//! `max(6h, 8w)` of its curve, past the hook the medial axis often leaves in the last cell,
+//! which is cut off (the join starts a cell inside). Two shapes are fitted to the points:
 //!
-//! - **straight**, where the ends face each other: each end's outward tangent within
-//!   [`STRAIGHT_DEG`] of the line to the other;
-//! - **one corner**, where the two tangent lines meet ahead of both ends at an angle of at
-//!   least [`crate::stages::corners::CornerParams::min_angle_deg`]: the corner is their
-//!   intersection (a polygon's sparse stretch round one of its corners).
+//! - **a corner**, where the ends' lines meet ahead of both at an interior angle between
+//!   [`crate::stages::corners::CornerParams::min_angle_deg`] and [`MAX_CORNER_DEG`]: the
+//!   corner is then moved, within [`CORNER_SEARCH`] corridor half-widths of the lines'
+//!   intersection, to where its two legs run through the most points (the ends' directions,
+//!   measured on a few cells of noisy curve, are off by a degree or two, a noise width or
+//!   more at the corner of a long gap);
+//! - **a smooth join**, where the ends face each other: the cubic Bézier leaving each end
+//!   along its line, its two arms (0 to 1.2 chords each, [`BEZIER_ARMS`]) chosen for the most
+//!   points.
 //!
-//! A candidate must run through empty space: it may not cross a curve, nor pass within one
-//! corridor half-width of a curve's vertex other than near its own two ends. Its evidence is
-//! then counted from **all** input points (the grid's, outliers included) in a corridor of
-//! half-width `w = max(2σ̂, h/2)` along it, leaving out `max(h, 2w)` of arc at each end (the
-//! curves' own ends), against the background density of Stage 3's Poisson model (`λ` points
-//! per unit area, so `μ = λ·2w·L` expected in the corridor). The join is made when
+//! Each is scored by its points within `w/2` less the background's share of that strip (so a
+//! longer path gains nothing from the background alone), the corner's score raised by
+//! [`SMOOTH_MARGIN`] standard deviations: straight arms whose lines meet ahead continue as a
+//! corner unless a smooth join is clearly better.
 //!
-//! - the count is significant: `P(N ≥ n | μ) ≤` [`GapParams::max_p`] (Chernoff bound
-//!   `e^(−μ)·(eμ/n)^n`, conservative),
-//! - the points are a curve's and not a slight excess: `n ≥` [`GapParams::min_excess`]`·μ`,
-//! - and they lie all along it, not in a clump where it crosses something: of bins of
-//!   `max(2w, 2h)` of arc, at least [`GapParams::min_coverage`] hold more than their share of
-//!   `μ` (and at least one point).
+//! A shape must run through empty space: it may not cross a curve, nor pass within `w` of a
+//! curve's vertex other than near its own two ends; a curve lying wholly within `2w` of it is
+//! a fragment of the stretch it restores, and is replaced by it. Its evidence is counted in a
+//! corridor of half-width `w = max(2σ̂, h/2)` along it, leaving out `max(h, 2w)` of arc at
+//! each end, and only from points nearer to it than to any other curve (points a curve already
+//! explains are not evidence for another beside it); `μ = λ·2w·L` are expected of the
+//! background. The join is made when
 //!
-//! Under the background alone a bin exceeds its mean about half the time and the count has
-//! the Poisson spread, so the three tests together reject a join through outliers; on clean
-//! data (`μ ≈ 0`) they ask for points in nearly every bin. Candidates are taken shortest first,
-//! each end at most once, so a short piece lying in a long gap is joined to both sides
-//! rather than jumped over. The joined stretch gets vertices every ½ cell; those off the corner
-//! are moved across it to the mean offset of the corridor's points near them (twice; the
-//! background's mean offset is zero, so it only damps the move), and the corner vertex is
-//! kept as an apex that Stage 10f leaves in place.
+//! - the count is significant: `P(N ≥ n | μ)` (Chernoff bound `e^(−μ)·(eμ/n)^n`,
+//!   conservative) at most [`GapParams::max_p`] shared among the candidate pairs
+//!   (Bonferroni);
+//! - it is a curve's and not a slight excess: `n ≥` [`GapParams::min_excess`]`·μ`;
+//! - the points lie all along it, not in a clump where it meets something: of bins of
+//!   `max(2w, 2h)` of arc, at least [`GapParams::min_coverage`] hold more than the
+//!   background's share of `μ` and at least [`EVEN_SHARE`] of the mean bin count (a curve's
+//!   density varies slowly along one join; under the background alone a bin exceeds its mean
+//!   about half the time).
 //!
-//! Cost: the ends are few; each tested candidate reads the grid cells its corridor crosses.
+//! Where both shapes pass, the better-scored is taken unless the other leaves at least
+//! [`UNCOVERED_MARGIN`] fewer bins uncovered (a corner cut across a round bend leaves the bins
+//! at its apex empty). Each end is joined at most once. The join's vertices are placed every ½
+//! cell along the shape; a corner's apex is kept in place by Stage 10f, like Stage 10b's.
+//!
+//! On clean data (`μ = 0`) the tests ask for points in nearly every bin, evenly; there the
+//! stage rarely has anything to do (Stage 2b and 10b's end linking close sampling gaps), and
+//! ends whose gap holds no points are never joined.
+//!
+//! Measured: see the module's entry in ARCHITECTURE.md's deviation table and BENCHMARKS.md.
+//! Cost: the free ends are few (at most [`MAX_ENDS`]); each candidate reads the grid cells of
+//! its shapes' hull, and the search scores 81 Béziers and 1089 corner positions over those
+//! points.
 
 use crate::geom::Point;
 use crate::stages::corners::{end_tangent, fit_line};
@@ -93,13 +113,15 @@ pub struct GapReport {
     pub apexes: Vec<u32>,
 }
 
-/// Largest angle, degrees, between an end's outward tangent and the line to the other end for
-/// a straight join.
-pub const STRAIGHT_DEG: f64 = 30.0;
+/// Largest interior angle, degrees, of a corner join: a wider one is a smooth join's.
+pub const MAX_CORNER_DEG: f64 = 150.0;
 
 /// Ends looked at, at most (the closest pairs first): more free ends than this are a scatter
 /// of pieces, not a few curves with gaps.
 const MAX_ENDS: usize = 64;
+
+/// Candidate pairs whose shapes are searched, at most (the closest first).
+const MAX_SEARCHES: usize = 32;
 
 /// A free end: its curve, the vertex, its outward tangent, and a point of the line the end's
 /// stretch follows.
@@ -132,7 +154,13 @@ fn anchor(pos: &[Point], inc: &[u32], verts: &[u32], first: bool, skip: f64) -> 
 /// The line an end's stretch follows: total least squares over the vertices from `skip` to
 /// `reach` of arc from the end (past the hook the medial axis often leaves there), oriented
 /// outwards; the end vertex's foot on it. Falls back to the chord tangent.
-fn end_line(pos: &[Point], verts: &[u32], first: bool, skip: f64, reach: f64) -> Option<(Point, Point)> {
+fn end_line(
+    pos: &[Point],
+    verts: &[u32],
+    first: bool,
+    skip: f64,
+    reach: f64,
+) -> Option<(Point, Point)> {
     let n = verts.len();
     let at = |k: usize| pos[verts[if first { k } else { n - 1 - k }] as usize];
     let e = at(0);
@@ -209,7 +237,7 @@ fn corner_join(pa: Point, ea: &End, pb: Point, eb: &End, min_angle_deg: f64) -> 
     }
     // Interior angle at the corner: between the legs back to the two ends.
     let angle = ta.dot(tb).clamp(-1.0, 1.0).acos().to_degrees();
-    if angle < min_angle_deg || angle > 180.0 - STRAIGHT_DEG {
+    if angle < min_angle_deg || angle > MAX_CORNER_DEG {
         return None;
     }
     Some(Join {
@@ -234,14 +262,14 @@ fn bezier(pa: Point, ta: Point, pb: Point, tb: Point, arm_a: f64, arm_b: f64) ->
 
 /// A smooth join replaces a corner join only where its excess of points is larger by this
 /// many standard deviations of the corner's count.
-const SMOOTH_MARGIN: f64 = 2.0;
+pub const SMOOTH_MARGIN: f64 = 2.0;
 
 /// Segments of a smooth join's polyline.
 const BEZIER_SEGMENTS: usize = 24;
 
 /// Arm lengths, in chords, the smooth join's search tries (at each end): from a straight
 /// join (0) to a half-turn (a semicircle's Bézier arms are ⅔ of its chord) and beyond.
-const BEZIER_ARMS: [f64; 9] = [0.0, 0.15, 0.3, 0.45, 0.6, 0.75, 0.9, 1.05, 1.2];
+pub const BEZIER_ARMS: [f64; 9] = [0.0, 0.15, 0.3, 0.45, 0.6, 0.75, 0.9, 1.05, 1.2];
 
 /// The joins of ends `ea`, `eb`, the one through the most points first: the corner join with
 /// its corner searched (see [`place_corner`]) and the smooth join with its two arms searched,
@@ -252,6 +280,7 @@ const BEZIER_ARMS: [f64; 9] = [0.0, 0.15, 0.3, 0.45, 0.6, 0.75, 0.9, 1.05, 1.2];
 fn best_join(
     grid: &OccupancyGrid,
     points: &[Point],
+    cells: &mut Cells,
     pa: Point,
     ea: &End,
     pb: Point,
@@ -260,35 +289,36 @@ fn best_join(
     background: f64,
     min_angle_deg: f64,
 ) -> Vec<Join> {
-    let mut hull = vec![pa, pb];
-    let chord = pa.dist(pb);
-    let far = BEZIER_ARMS[BEZIER_ARMS.len() - 1] * chord;
     let smooth = facing(pa, ea, pb, eb);
-    if smooth {
-        hull.push(pa + ea.t * far);
-        hull.push(pb + eb.t * far);
-    }
     let corner = corner_join(pa, ea, pb, eb, min_angle_deg);
-    if let Some(j) = &corner {
-        let reach = CORNER_SEARCH * w;
-        hull.push(j.poly[1] + Point::new(reach, reach));
-        hull.push(j.poly[1] - Point::new(reach, reach));
-    }
     if !smooth && corner.is_none() {
         return Vec::new();
     }
+    let beziers: Vec<Vec<Point>> = if smooth {
+        BEZIER_ARMS
+            .iter()
+            .flat_map(|&x| BEZIER_ARMS.iter().map(move |&y| (x, y)))
+            .map(|(x, y)| bezier(pa, ea.t, pb, eb.t, x, y))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    // The points the searches can reach, thinned to at most SEARCH_POINTS.
+    cells.clear();
+    if let Some(j) = &corner {
+        cells.add_near(grid, &j.poly, (CORNER_SEARCH + 1.0) * w);
+    }
+    for b in &beziers {
+        cells.add_near(grid, b, w);
+    }
     let mut near = Vec::new();
-    for_points_near(grid, points, &hull, w, |q| near.push(q));
-    let half2 = 0.25 * w * w;
+    for_points_in(grid, points, &cells.list, |q| near.push(q));
+    cells.clear();
+    let stride = near.len().div_ceil(SEARCH_POINTS).max(1);
+    let near: Vec<Point> = near.into_iter().step_by(stride).collect();
     let count = |poly: &[Point]| {
         let len: f64 = poly.windows(2).map(|s| s[0].dist(s[1])).sum();
-        let n = near
-            .iter()
-            .filter(|q| {
-                poly.windows(2)
-                    .any(|s| q.dist2_to_segment(s[0], s[1]) <= half2)
-            })
-            .count();
+        let n = count_within(&near, poly, 0.5 * w) * stride;
         (n as f64, n as f64 - background.max(0.0) * w * len)
     };
     let excess = |poly: &[Point]| count(poly).1;
@@ -303,13 +333,10 @@ fn best_join(
     }
     if smooth {
         let mut best: Option<(f64, Vec<Point>)> = None;
-        for &arm_a in &BEZIER_ARMS {
-            for &arm_b in &BEZIER_ARMS {
-                let poly = bezier(pa, ea.t, pb, eb.t, arm_a, arm_b);
-                let e = excess(&poly);
-                if best.as_ref().is_none_or(|b| e > b.0) {
-                    best = Some((e, poly));
-                }
+        for poly in beziers {
+            let e = excess(&poly);
+            if best.as_ref().is_none_or(|b| e > b.0) {
+                best = Some((e, poly));
             }
         }
         if let Some((e, poly)) = best {
@@ -341,75 +368,155 @@ fn cumulative(poly: &[Point]) -> Vec<f64> {
     cum
 }
 
-/// Calls `f` with every grid point within `w` of the bounding box of `poly`.
-fn for_points_near(
-    grid: &OccupancyGrid,
-    points: &[Point],
-    poly: &[Point],
-    w: f64,
-    mut f: impl FnMut(Point),
-) {
-    let (mut lo, mut hi) = (poly[0], poly[0]);
-    for p in poly {
-        lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
-        hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
+/// A set of grid cells, in the order they were added (a mark per cell of the grid, cleared
+/// when the set is).
+struct Cells {
+    marked: Vec<bool>,
+    list: Vec<usize>,
+}
+
+impl Cells {
+    fn new(grid: &OccupancyGrid) -> Cells {
+        Cells {
+            marked: vec![false; grid.nx * grid.ny],
+            list: Vec::new(),
+        }
     }
-    let (i0, j0) = grid.cell_of(lo - Point::new(w, w));
-    let (i1, j1) = grid.cell_of(hi + Point::new(w, w));
-    for j in j0..=j1 {
-        for i in i0..=i1 {
-            for &k in grid.points_in(grid.index(i, j)) {
-                if let Some(&q) = points.get(k as usize) {
-                    f(q);
+
+    fn clear(&mut self) {
+        for &c in &self.list {
+            self.marked[c] = false;
+        }
+        self.list.clear();
+    }
+
+    /// Adds the cells within about `r` of the polyline `poly` (cells whose centre lies within
+    /// `r` plus half a cell diagonal of a segment).
+    fn add_near(&mut self, grid: &OccupancyGrid, poly: &[Point], r: f64) {
+        let reach = r + 0.71 * grid.h;
+        let segs: Vec<(Point, Point)> = if poly.len() == 1 {
+            vec![(poly[0], poly[0])]
+        } else {
+            poly.windows(2).map(|s| (s[0], s[1])).collect()
+        };
+        for (a, b) in segs {
+            let lo = Point::new(a.x.min(b.x), a.y.min(b.y)) - Point::new(r, r);
+            let hi = Point::new(a.x.max(b.x), a.y.max(b.y)) + Point::new(r, r);
+            let (i0, j0) = grid.cell_of(lo);
+            let (i1, j1) = grid.cell_of(hi);
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    let c = grid.index(i, j);
+                    if self.marked[c] {
+                        continue;
+                    }
+                    let centre = grid.vertex_pos(i as f64 + 0.5, j as f64 + 0.5);
+                    if centre.dist2_to_segment(a, b) <= reach * reach {
+                        self.marked[c] = true;
+                        self.list.push(c);
+                    }
                 }
             }
         }
     }
 }
 
+/// Calls `f` with every grid point in the cells of `cells`.
+fn for_points_in(
+    grid: &OccupancyGrid,
+    points: &[Point],
+    cells: &[usize],
+    mut f: impl FnMut(Point),
+) {
+    for &c in cells {
+        for &k in grid.points_in(c) {
+            if let Some(&q) = points.get(k as usize) {
+                f(q);
+            }
+        }
+    }
+}
+
+/// How many of `pts` lie within `r` of the polyline `poly` (each segment's box, widened by
+/// `r`, tested first: the searches score many shapes over the same points).
+fn count_within(pts: &[Point], poly: &[Point], r: f64) -> usize {
+    let r2 = r * r;
+    let boxes: Vec<(Point, Point, Point, Point)> = poly
+        .windows(2)
+        .map(|s| {
+            let lo = Point::new(s[0].x.min(s[1].x) - r, s[0].y.min(s[1].y) - r);
+            let hi = Point::new(s[0].x.max(s[1].x) + r, s[0].y.max(s[1].y) + r);
+            (lo, hi, s[0], s[1])
+        })
+        .collect();
+    let Some((mut lo, mut hi)) = boxes.first().map(|b| (b.0, b.1)) else {
+        return 0;
+    };
+    for b in &boxes {
+        lo = Point::new(lo.x.min(b.0.x), lo.y.min(b.0.y));
+        hi = Point::new(hi.x.max(b.1.x), hi.y.max(b.1.y));
+    }
+    pts.iter()
+        .filter(|q| q.x >= lo.x && q.x <= hi.x && q.y >= lo.y && q.y <= hi.y)
+        .filter(|q| {
+            boxes.iter().any(|&(l, h, a, b)| {
+                q.x >= l.x
+                    && q.x <= h.x
+                    && q.y >= l.y
+                    && q.y <= h.y
+                    && q.dist2_to_segment(a, b) <= r2
+            })
+        })
+        .count()
+}
+
+/// The shape searches score at most this many points (every k-th of those near the shapes,
+/// counts scaled by k): enough to place a join, and a bound on the search's cost at millions
+/// of points.
+const SEARCH_POINTS: usize = 3000;
+
 /// Moves the corner of a one-corner join to where its legs run through the most of the points
-/// `near`: the
-/// candidate corners lie on a square lattice of quarter-`w` steps within [`CORNER_SEARCH`]`·w`
-/// of the tangent lines' intersection, each scored by the points within `w/2` of its two
-/// legs (the ends' tangents, measured on a few cells of noisy curve, are off by a degree or
+/// `near`: the candidate corners lie on a lattice of steps of `w` within
+/// [`CORNER_SEARCH`]`·w` of the tangent lines' intersection, then of quarter steps within `w`
+/// of the best, each scored by the points within `w/2` of its two legs (the ends' tangents, measured on a few cells of noisy curve, are off by a degree or
 /// two, which is a noise width or more at the corner of a long gap).
 fn place_corner(near: &[Point], poly: &mut [Point], w: f64) {
     if poly.len() != 3 {
         return;
     }
     let (pa, pb, c0) = (poly[0], poly[2], poly[1]);
-    let half2 = 0.25 * w * w;
-    let score = |c: Point| {
-        near.iter()
-            .filter(|q| q.dist2_to_segment(pa, c).min(q.dist2_to_segment(c, pb)) <= half2)
-            .count()
-    };
-    let steps = (4.0 * CORNER_SEARCH) as i32;
-    let mut best = (score(c0), 0i32, 0i32);
-    for i in -steps..=steps {
-        for j in -steps..=steps {
-            let c = c0 + Point::new(i as f64, j as f64) * (0.25 * w);
-            let n = score(c);
-            // Ties go to the candidate nearest the intersection.
-            if n > best.0 || (n == best.0 && i * i + j * j < best.1 * best.1 + best.2 * best.2) {
-                best = (n, i, j);
+    let score = |c: Point| count_within(near, &[pa, c, pb], 0.5 * w);
+    // Coarse (steps of w over the whole reach), then fine (quarter steps round the best).
+    let mut centre = c0;
+    for (step, reach) in [(w, CORNER_SEARCH * w), (0.25 * w, w)] {
+        let k = (reach / step).round() as i32;
+        let mut best = (score(centre), 0i32, 0i32);
+        for i in -k..=k {
+            for j in -k..=k {
+                let n = score(centre + Point::new(i as f64, j as f64) * step);
+                // Ties go to the candidate nearest the centre.
+                if n > best.0 || (n == best.0 && i * i + j * j < best.1 * best.1 + best.2 * best.2)
+                {
+                    best = (n, i, j);
+                }
             }
         }
+        centre = centre + Point::new(best.1 as f64, best.2 as f64) * step;
     }
-    poly[1] = c0 + Point::new(best.1 as f64, best.2 as f64) * (0.25 * w);
+    poly[1] = centre;
 }
 
 /// A bin of a join's corridor counts as covered when it holds at least this fraction of the
 /// mean bin count (and more than the background's share): a curve's density varies slowly
 /// along a join, while points that clump at one end of it are another curve's.
-const EVEN_SHARE: f64 = 0.25;
+pub const EVEN_SHARE: f64 = 0.25;
 
 /// A passing join of the worse score replaces the better-scored one when it leaves at least
 /// this many fewer bins of its corridor uncovered.
-const UNCOVERED_MARGIN: usize = 2;
+pub const UNCOVERED_MARGIN: usize = 2;
 
 /// Reach of the corner search of a one-corner join, in corridor half-widths.
-const CORNER_SEARCH: f64 = 4.0;
+pub const CORNER_SEARCH: f64 = 4.0;
 
 /// Counts the points within `w` of `poly` off its first and last `skip` of arc that are
 /// nearer to it than to every curve of `set` (but the `fragments` it would replace): points a
@@ -418,6 +525,7 @@ const CORNER_SEARCH: f64 = 4.0;
 fn evidence(
     grid: &OccupancyGrid,
     points: &[Point],
+    cells: &mut Cells,
     set: &CurveSet,
     fragments: &[usize],
     poly: &[Point],
@@ -458,7 +566,9 @@ fn evidence(
     let bin_len = (2.0 * w).max(2.0 * grid.h);
     let bins = ((counted / bin_len).floor() as usize).max(1);
     let mut per_bin = vec![0usize; bins];
-    for_points_near(grid, points, poly, w, |q| {
+    cells.clear();
+    cells.add_near(grid, poly, w);
+    for_points_in(grid, points, &cells.list, |q| {
         let (s, d) = locate(poly, &cum, q);
         if d <= w
             && s >= skip
@@ -472,9 +582,6 @@ fn evidence(
     let mu = background.max(0.0) * 2.0 * w * counted;
     let n: usize = per_bin.iter().sum();
     let share = (mu / bins as f64).max(EVEN_SHARE * n as f64 / bins as f64);
-    if std::env::var("RC_GAPS_DEBUG").is_ok() {
-        eprintln!("bins {per_bin:?}");
-    }
     Some(Evidence {
         n,
         mu,
@@ -597,12 +704,6 @@ pub fn join_gaps(
             }
         }
     }
-    if std::env::var("RC_GAPS_DEBUG").is_ok() {
-        for (k, e) in ends.iter().enumerate() {
-            eprintln!("end {k}: curve {} at {:?} t {:?}", e.curve, set.vertices[e.v as usize], e.t);
-        }
-        eprintln!("w {w} skip {skip} h {h} bg {background}");
-    }
     if ends.len() < 2 || ends.len() > MAX_ENDS {
         return (set.clone(), report);
     }
@@ -625,16 +726,22 @@ pub fn join_gaps(
     let mut joins: Vec<(usize, usize, Join, Vec<usize>)> = Vec::new();
     // The level is shared among the candidate pairs (Bonferroni).
     let log_max = (p.max_p / candidates.len().max(1) as f64).ln();
+    let mut cells = Cells::new(grid);
+    let mut searches = 0;
     for (_, a, b) in candidates {
-        let dbg = std::env::var("RC_GAPS_DEBUG").is_ok();
         if used[a] || used[b] {
             continue;
+        }
+        searches += 1;
+        if searches > MAX_SEARCHES {
+            break;
         }
         let (ea, eb) = (&ends[a], &ends[b]);
         let own = [ea.curve, eb.curve];
         let shapes = best_join(
             grid,
             points,
+            &mut cells,
             pos(ea),
             ea,
             pos(eb),
@@ -649,21 +756,16 @@ pub fn join_gaps(
         let mut chosen: Option<(usize, Join, Vec<usize>)> = None;
         for join in shapes {
             let poly = &join.poly;
-            let Some(fragments) = clear_of_curves(set, poly, w, skip, own)
-                .filter(|f| f.iter().all(|&c| !touched[c]))
-            else {
-                if dbg {
-                    eprintln!("cand {a}-{b} {:?} blocked", poly);
-                }
-                continue;
-            };
-            let Some(ev) = evidence(grid, points, set, &fragments, poly, w, skip, background)
+            let Some(fragments) =
+                clear_of_curves(set, poly, w, skip, own).filter(|f| f.iter().all(|&c| !touched[c]))
             else {
                 continue;
             };
-            if dbg {
-                eprintln!("cand {a}-{b} {:?} {:?} logp {:.1}", join.corner, ev, log_tail(ev.n, ev.mu));
-            }
+            let Some(ev) = evidence(
+                grid, points, &mut cells, set, &fragments, poly, w, skip, background,
+            ) else {
+                continue;
+            };
             report.tested += 1;
             let passes = log_tail(ev.n, ev.mu) <= log_max
                 && ev.n as f64 >= p.min_excess * ev.mu
