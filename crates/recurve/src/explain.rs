@@ -174,6 +174,21 @@ impl Reconstruction {
                 self.stats.corners_restored, self.stats.piece_corners
             ));
         }
+        let g = &self.stats.gaps;
+        if g.joined > 0 {
+            line(format!(
+                "  long gaps: {} joined ({} round a corner, {} fragments along them replaced), \
+                 of {} tested: the points along each are the background's with probability \
+                 under {} / pairs, over {}x its count, and evenly along at least {:.0} % of it",
+                g.joined,
+                g.corners,
+                g.fragments,
+                g.tested,
+                p.all.gaps.max_p,
+                p.all.gaps.min_excess,
+                100.0 * p.all.gaps.min_coverage
+            ));
+        }
         if self.stats.polygons > 0 {
             line(format!(
                 "  polygons: {} curves refitted as polygons (straight sides between corners the \

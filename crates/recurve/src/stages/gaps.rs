@@ -151,6 +151,15 @@ fn anchor(pos: &[Point], inc: &[u32], verts: &[u32], first: bool, skip: f64) -> 
     (at(k), k)
 }
 
+/// The vertices of an end's hook (beyond its anchor), end vertex included.
+fn hook_of(verts: &[u32], e: &End) -> Vec<u32> {
+    if verts.first() == Some(&e.v) {
+        verts[..e.trim].to_vec()
+    } else {
+        verts[verts.len() - e.trim..].to_vec()
+    }
+}
+
 /// The line an end's stretch follows: total least squares over the vertices from `skip` to
 /// `reach` of arc from the end (past the hook the medial axis often leaves there), oriented
 /// outwards; the end vertex's foot on it. Falls back to the chord tangent.
@@ -212,13 +221,19 @@ struct Join {
     corner: Option<usize>,
 }
 
-/// Whether ends `ea`, `eb` (positions `pa`, `pb`) face each other: each outward tangent has a
-/// component towards the other end.
+/// Whether ends `ea`, `eb` (positions `pa`, `pb`) face each other: neither outward tangent
+/// points away from the other end by more than [`U_TURN_DEG`] past square (two ends side by
+/// side, pointing the same way, are the two sides of a U-turn).
 fn facing(pa: Point, ea: &End, pb: Point, eb: &End) -> bool {
+    let slack = -U_TURN_DEG.to_radians().sin();
     (pb - pa)
         .normalized()
-        .is_some_and(|u| ea.t.dot(u) > 0.0 && eb.t.dot(-u) > 0.0)
+        .is_some_and(|u| ea.t.dot(u) >= slack && eb.t.dot(-u) >= slack)
 }
+
+/// How far, degrees, past square to the line between them two ends may point for a smooth
+/// join: the ends of a U-turn are square to it, give or take their lines' noise.
+pub const U_TURN_DEG: f64 = 15.0;
 
 /// The corner join: round the intersection of the ends' lines, where they meet ahead of both
 /// ends at an interior angle of at least `min_angle_deg` (and not nearly straight).
@@ -501,7 +516,7 @@ fn place_corner(near: &[Point], poly: &mut [Point], w: f64) {
                 }
             }
         }
-        centre = centre + Point::new(best.1 as f64, best.2 as f64) * step;
+        centre += Point::new(best.1 as f64, best.2 as f64) * step;
     }
     poly[1] = centre;
 }
@@ -510,6 +525,10 @@ fn place_corner(near: &[Point], poly: &mut [Point], w: f64) {
 /// mean bin count (and more than the background's share): a curve's density varies slowly
 /// along a join, while points that clump at one end of it are another curve's.
 pub const EVEN_SHARE: f64 = 0.25;
+
+/// A bin of a join's corridor counts towards its evidence at most this many times the median
+/// bin.
+pub const CLUMP_CAP: f64 = 2.0;
 
 /// A passing join of the worse score replaces the better-scored one when it leaves at least
 /// this many fewer bins of its corridor uncovered.
@@ -580,7 +599,12 @@ fn evidence(
         }
     });
     let mu = background.max(0.0) * 2.0 * w * counted;
-    let n: usize = per_bin.iter().sum();
+    // Each bin counts at most CLUMP_CAP times the median bin: a dense clump where the join
+    // meets another curve's points is not evidence for the stretch between.
+    let mut sorted = per_bin.clone();
+    sorted.sort_unstable();
+    let cap = (CLUMP_CAP * sorted[bins / 2] as f64).ceil() as usize;
+    let n: usize = per_bin.iter().map(|&c| c.min(cap.max(1))).sum();
     let share = (mu / bins as f64).max(EVEN_SHARE * n as f64 / bins as f64);
     Some(Evidence {
         n,
@@ -594,7 +618,8 @@ fn evidence(
 }
 
 /// Whether `poly` runs through empty space: it crosses no edge of `set`, and no vertex of
-/// `set` lies within `w` of it except those within `skip` of its two ends. A curve that lies
+/// `set` lies within `w` of it except those within `skip` of its two ends and the ends'
+/// hooks (`hooks`, cut off when the join is made). A curve that lies
 /// wholly within `2w` of it, other than the ends' own (`own`), is a fragment of the stretch
 /// the join restores rather than an obstacle: `Some` lists those, `None` is blocked.
 fn clear_of_curves(
@@ -603,9 +628,11 @@ fn clear_of_curves(
     w: f64,
     skip: f64,
     own: [usize; 2],
+    hooks: &[u32],
 ) -> Option<Vec<usize>> {
     let (pa, pb) = (poly[0], poly[poly.len() - 1]);
     let near_end = |q: Point| q.dist(pa) <= skip || q.dist(pb) <= skip;
+    let hook = |v: u32| hooks.contains(&v);
     let dist2 = |q: Point| {
         poly.windows(2)
             .map(|s| q.dist2_to_segment(s[0], s[1]))
@@ -615,12 +642,13 @@ fn clear_of_curves(
     for (ci, c) in set.curves.iter().enumerate() {
         let crossing = c.edges().any(|(x, y)| {
             let (p, q) = (set.vertices[x as usize], set.vertices[y as usize]);
-            !near_end(p) && !near_end(q) && poly.windows(2).any(|s| crosses(s[0], s[1], p, q))
+            !(hook(x) || hook(y) || near_end(p) || near_end(q))
+                && poly.windows(2).any(|s| crosses(s[0], s[1], p, q))
         });
         let touching = crossing
             || c.verts.iter().any(|&v| {
                 let q = set.vertices[v as usize];
-                !near_end(q) && dist2(q) <= w * w
+                !hook(v) && !near_end(q) && dist2(q) <= w * w
             });
         if !touching {
             continue;
@@ -738,6 +766,10 @@ pub fn join_gaps(
         }
         let (ea, eb) = (&ends[a], &ends[b]);
         let own = [ea.curve, eb.curve];
+        let hooks: Vec<u32> = [ea, eb]
+            .iter()
+            .flat_map(|e| hook_of(&set.curves[e.curve].verts, e))
+            .collect();
         let shapes = best_join(
             grid,
             points,
@@ -756,8 +788,8 @@ pub fn join_gaps(
         let mut chosen: Option<(usize, Join, Vec<usize>)> = None;
         for join in shapes {
             let poly = &join.poly;
-            let Some(fragments) =
-                clear_of_curves(set, poly, w, skip, own).filter(|f| f.iter().all(|&c| !touched[c]))
+            let Some(fragments) = clear_of_curves(set, poly, w, skip, own, &hooks)
+                .filter(|f| f.iter().all(|&c| !touched[c]))
             else {
                 continue;
             };
@@ -883,4 +915,158 @@ pub fn join_gaps(
         },
         report,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stages::grid;
+    use crate::test_util::{gauss, uniform_points, Lcg};
+
+    /// `n` noisy samples, evenly spaced by arc length, of the open polyline `path`.
+    fn noisy_path(path: &[Point], n: usize, sigma: f64, seed: u64) -> Vec<Point> {
+        let lens: Vec<f64> = path.windows(2).map(|s| s[0].dist(s[1])).collect();
+        let total: f64 = lens.iter().sum();
+        let mut lcg = Lcg(seed);
+        (0..n)
+            .map(|i| {
+                let mut s = total * (i as f64 + 0.5) / n as f64;
+                let mut k = 0;
+                while s > lens[k] {
+                    s -= lens[k];
+                    k += 1;
+                }
+                let p = path[k].lerp(path[k + 1], s / lens[k]);
+                p + Point::new(gauss(&mut lcg, sigma), gauss(&mut lcg, sigma))
+            })
+            .collect()
+    }
+
+    /// Open curves along the straight runs `runs` (each from its first to its second point),
+    /// vertices a hundredth apart.
+    fn curves(runs: &[(Point, Point)]) -> CurveSet {
+        let mut set = CurveSet::default();
+        for (k, &(a, b)) in runs.iter().enumerate() {
+            let n = (a.dist(b) / 0.01).round() as usize;
+            let base = set.vertices.len() as u32;
+            set.vertices
+                .extend((0..=n).map(|i| a.lerp(b, i as f64 / n as f64)));
+            set.curves.push(CurveRef {
+                segment: k as u32,
+                verts: (base..=base + n as u32).collect(),
+                closed: false,
+            });
+        }
+        set
+    }
+
+    const SIGMA: f64 = 0.005;
+    /// Outliers per unit area (the box is the unit square).
+    const BACKGROUND: usize = 3000;
+
+    fn run(set: &CurveSet, pts: &[Point]) -> (CurveSet, GapReport) {
+        let g = grid::build(pts, Point::new(1.0, 1.0), 50, 1 << 20).unwrap();
+        join_gaps(
+            set,
+            &g,
+            pts,
+            SIGMA,
+            BACKGROUND as f64,
+            25.0,
+            &GapParams::default(),
+        )
+    }
+
+    fn l_curves() -> CurveSet {
+        curves(&[
+            (Point::new(0.8, 0.2), Point::new(0.5, 0.2)),
+            (Point::new(0.2, 0.8), Point::new(0.2, 0.5)),
+        ])
+    }
+
+    #[test]
+    fn a_sparse_corner_among_outliers_is_joined_round_its_corner() {
+        // An L sampled at 100 points per unit length among 3000 outliers per unit area (60
+        // per unit length in the corridor): the two curves stop short of the corner.
+        let corner = Point::new(0.2, 0.2);
+        let l = [Point::new(0.8, 0.2), corner, Point::new(0.2, 0.8)];
+        let mut pts = noisy_path(&l, 120, SIGMA, 3);
+        pts.extend(uniform_points(BACKGROUND, 1.0, 4));
+        let (out, report) = run(&l_curves(), &pts);
+        assert_eq!((report.joined, report.corners), (1, 1), "{report:?}");
+        assert_eq!(out.curves.len(), 1);
+        let apex = out.vertices[report.apexes[0] as usize];
+        assert!(apex.dist(corner) < 3.0 * SIGMA, "{apex:?}");
+        // The joined curve runs from one far end to the other.
+        let c = &out.curves[0];
+        let ends = [c.verts[0], c.verts[c.verts.len() - 1]].map(|v| out.vertices[v as usize]);
+        assert!(
+            ends.iter().any(|e| e.dist(l[0]) < 1e-9) && ends.iter().any(|e| e.dist(l[2]) < 1e-9)
+        );
+    }
+
+    #[test]
+    fn ends_are_not_joined_across_background_alone() {
+        // The same curves and outliers, but no samples in the gap.
+        let mut pts = noisy_path(&[Point::new(0.8, 0.2), Point::new(0.5, 0.2)], 30, SIGMA, 3);
+        pts.extend(noisy_path(
+            &[Point::new(0.2, 0.5), Point::new(0.2, 0.8)],
+            30,
+            SIGMA,
+            5,
+        ));
+        pts.extend(uniform_points(BACKGROUND, 1.0, 4));
+        let (out, report) = run(&l_curves(), &pts);
+        assert_eq!(report.joined, 0, "{report:?}");
+        assert_eq!(out, l_curves());
+    }
+
+    #[test]
+    fn a_round_gap_is_joined_smoothly_along_its_points() {
+        // Two parallel curves whose points turn round a half-circle of radius 0.2 to the right.
+        let (centre, r) = (Point::new(0.6, 0.5), 0.2);
+        let arc: Vec<Point> = (0..=32)
+            .map(|k| {
+                let t = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * k as f64 / 32.0;
+                centre + Point::new(t.cos(), t.sin()) * r
+            })
+            .collect();
+        let mut pts = noisy_path(&arc, 100, SIGMA, 7);
+        pts.extend(uniform_points(BACKGROUND, 1.0, 8));
+        let set = curves(&[
+            (Point::new(0.2, 0.3), Point::new(0.6, 0.3)),
+            (Point::new(0.2, 0.7), Point::new(0.6, 0.7)),
+        ]);
+        let (out, report) = run(&set, &pts);
+        assert_eq!((report.joined, report.corners), (1, 0), "{report:?}");
+        assert_eq!(out.curves.len(), 1);
+        let worst = out.curves[0]
+            .verts
+            .iter()
+            .map(|&v| out.vertices[v as usize])
+            .filter(|p| p.x > 0.6)
+            .map(|p| (p.dist(centre) - r).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 3.0 * SIGMA, "{worst}");
+    }
+
+    #[test]
+    fn switched_off_it_returns_the_curves_as_they_are() {
+        let corner = Point::new(0.2, 0.2);
+        let mut pts = noisy_path(
+            &[Point::new(0.8, 0.2), corner, Point::new(0.2, 0.8)],
+            120,
+            SIGMA,
+            3,
+        );
+        pts.extend(uniform_points(BACKGROUND, 1.0, 4));
+        let g = grid::build(&pts, Point::new(1.0, 1.0), 50, 1 << 20).unwrap();
+        let p = GapParams {
+            enabled: false,
+            ..GapParams::default()
+        };
+        let (out, report) = join_gaps(&l_curves(), &g, &pts, SIGMA, BACKGROUND as f64, 25.0, &p);
+        assert_eq!(out, l_curves());
+        assert_eq!(report, GapReport::default());
+    }
 }
