@@ -7,7 +7,7 @@ use serde::de::DeserializeOwned;
 use std::path::Path;
 
 /// File names, in pipeline order.
-pub const FILES: [&str; 14] = [
+pub const FILES: [&str; 15] = [
     "01-normalize.json",
     "02-grid.json",
     "03-segments.json",
@@ -22,6 +22,7 @@ pub const FILES: [&str; 14] = [
     "09b-refit-curves.json",
     "02b-bridges.json",
     "10e-polygon-curves.json",
+    "10g-gap-curves.json",
 ];
 
 fn put<T: serde::Serialize>(dir: &Path, name: &str, value: &T) -> Result<()> {
@@ -56,6 +57,7 @@ pub fn write_stages(rec: &Reconstruction, dir: &Path) -> Result<()> {
     put(dir, FILES[11], &rec.refit_curves)?;
     put(dir, FILES[12], &rec.bridges)?;
     put(dir, FILES[13], &rec.polygon_curves)?;
+    put(dir, FILES[14], &rec.gap_curves)?;
     Ok(())
 }
 

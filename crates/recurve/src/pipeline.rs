@@ -253,8 +253,11 @@ pub struct Reconstruction {
     pub smoothed_curves: CurveSet,
     /// Stage 10b: corners restored, open ends extended (unit-box coordinates).
     pub refined_curves: CurveSet,
+    /// Stage 10g: open ends joined across long gaps where the points run along the join
+    /// (unit-box coordinates; the others as in `refined_curves`).
+    pub gap_curves: CurveSet,
     /// Stage 10e: straight-sided curves refitted as polygons (unit-box coordinates; the
-    /// others as in `refined_curves`).
+    /// others as in `gap_curves`).
     pub polygon_curves: CurveSet,
     /// Stages 10c, 10f and 10d: through the samples when they are clean, polished to local
     /// quadratic fits of the points otherwise (polygons and corner apexes as in
@@ -284,6 +287,7 @@ impl Reconstruction {
         self.refit_curves.validate("refit")?;
         self.smoothed_curves.validate("feature")?;
         self.refined_curves.validate("corners")?;
+        self.gap_curves.validate("gaps")?;
         self.polygon_curves.validate("polygon")?;
         self.final_curves.validate("interpolate")?;
         for c in &self.curves {
@@ -924,7 +928,7 @@ impl Pipeline {
         lap(&mut t.corners);
 
         // Stage 10g: long gaps, on the evidence of all the grid's points.
-        let (refined_curves, gap_report) = match noise_width {
+        let (gap_curves, gap_report) = match noise_width {
             Some(noise) => gaps::join_gaps(
                 &refined_curves,
                 &grid,
@@ -934,12 +938,12 @@ impl Pipeline {
                 p.corners.min_angle_deg,
                 &p.gaps,
             ),
-            _ => (refined_curves, Default::default()),
+            _ => (refined_curves.clone(), Default::default()),
         };
         lap(&mut t.gaps);
 
         let (polygon_curves, polygons) = polygon::refit(
-            &refined_curves,
+            &gap_curves,
             &index,
             grid.h,
             noise_width,
@@ -976,7 +980,7 @@ impl Pipeline {
         // past the pool Stage 10b left) and the apexes of restored corners stay as they are.
         let polish_report = match noise_width {
             Some(noise) if p.polish.enabled && !interpolation.applied && !interpolation.crust => {
-                let pool = refined_curves.vertices.len();
+                let pool = gap_curves.vertices.len();
                 let skip: Vec<bool> = final_curves
                     .curves
                     .iter()
@@ -1090,6 +1094,7 @@ impl Pipeline {
             refit_curves,
             smoothed_curves,
             refined_curves,
+            gap_curves,
             polygon_curves,
             final_curves,
             interpolation,

@@ -22,9 +22,10 @@
 //!   intersection, to where its two legs run through the most points (the ends' directions,
 //!   measured on a few cells of noisy curve, are off by a degree or two, a noise width or
 //!   more at the corner of a long gap);
-//! - **a smooth join**, where the ends face each other: the cubic Bézier leaving each end
-//!   along its line, its two arms (0 to 1.2 chords each, [`BEZIER_ARMS`]) chosen for the most
-//!   points.
+//! - **a smooth join**, where the ends face each other (neither points away from the other by
+//!   more than [`U_TURN_DEG`] past square, so the two sides of a U-turn qualify): the cubic
+//!   Bézier leaving each end along its line, its two arms (0 to 1.2 chords each,
+//!   [`BEZIER_ARMS`]) chosen for the most points.
 //!
 //! Each is scored by its points within `w/2` less the background's share of that strip (so a
 //! longer path gains nothing from the background alone), the corner's score raised by
@@ -32,16 +33,18 @@
 //! corner unless a smooth join is clearly better.
 //!
 //! A shape must run through empty space: it may not cross a curve, nor pass within `w` of a
-//! curve's vertex other than near its own two ends; a curve lying wholly within `2w` of it is
-//! a fragment of the stretch it restores, and is replaced by it. Its evidence is counted in a
-//! corridor of half-width `w = max(2σ̂, h/2)` along it, leaving out `max(h, 2w)` of arc at
-//! each end, and only from points nearer to it than to any other curve (points a curve already
-//! explains are not evidence for another beside it); `μ = λ·2w·L` are expected of the
-//! background. The join is made when
+//! curve's vertex other than near its own two ends (and the hooks it cuts off); a curve lying
+//! wholly within `2w` of it is a fragment of the stretch it restores, and is replaced by it.
+//! Its evidence is counted in a corridor of half-width `w = max(2σ̂, h/2)` along it, leaving
+//! out `max(h, 2w)` of arc at each end, and only from points nearer to it than to any other
+//! curve (points a curve already explains are not evidence for another beside it);
+//! `μ = λ·2w·L` are expected of the background. The join is made when
 //!
-//! - the count is significant: `P(N ≥ n | μ)` (Chernoff bound `e^(−μ)·(eμ/n)^n`,
-//!   conservative) at most [`GapParams::max_p`] shared among the candidate pairs
-//!   (Bonferroni);
+//! - the count (each bin of the coverage test below counted at most [`CLUMP_CAP`] times the
+//!   median bin: a dense clump where the join meets another curve's points, a horse's hoof,
+//!   is not evidence for the stretch between) is significant: `P(N ≥ n | μ)` (Chernoff
+//!   bound `e^(−μ)·(eμ/n)^n`, conservative) at most [`GapParams::max_p`] shared among the
+//!   candidate pairs (Bonferroni);
 //! - it is a curve's and not a slight excess: `n ≥` [`GapParams::min_excess`]`·μ`;
 //! - the points lie all along it, not in a clump where it meets something: of bins of
 //!   `max(2w, 2h)` of arc, at least [`GapParams::min_coverage`] hold more than the
@@ -58,10 +61,25 @@
 //! stage rarely has anything to do (Stage 2b and 10b's end linking close sampling gaps), and
 //! ends whose gap holds no points are never joined.
 //!
-//! Measured: see the module's entry in ARCHITECTURE.md's deviation table and BENCHMARKS.md.
-//! Cost: the free ends are few (at most [`MAX_ENDS`]); each candidate reads the grid cells of
-//! its shapes' hull, and the search scores 81 Béziers and 1089 corner positions over those
-//! points.
+//! **Measured** (issue 4's harness: the 51 shared cases with a truth and their 141 fresh
+//! draws; 67 more draws of 10 cases; 88 draws of 11 shapes with 50 and 130 % outliers, 1 %
+//! noise, uniform and 10×-varying density): the shared non-uniform rectangle with 130 %
+//! outliers 0.201 → 0.019 with the right topology (its fresh draws 0.209 → 0.013 and
+//! 0.222 → 0.024; the third draw's sparsest corner stays below the excess test, 0.191 →
+//! 0.192), the glyph g with 6.4× outliers 0.124–0.178 → 0.035–0.126 on its three fresh
+//! draws, a clean non-uniform glyph B's draw 0.033 → 0.028, nothing else of the 192 runs; of
+//! the 88 outlier draws 15 better (non-uniform ellipses 0.118 → 0.014 and 0.114 → 0.033,
+//! rectangles 0.198 → 0.013 and 0.155 → 0.015, a star 0.074 → 0.026, a sine 0.085 → 0.047,
+//! all but the last rectangle with the right topology now), none worse by more than 0.1 %;
+//! nothing changed on the 67 draws.
+//!
+//! **Cost**: the free ends are few (at most [`MAX_ENDS`], and at most [`MAX_SEARCHES`] pairs
+//! searched, closest first). A search reads the grid cells within reach of its shapes, scores
+//! 81 Béziers and 162 corner positions (a coarse lattice of steps of `w`, then quarter steps)
+//! over at most [`SEARCH_POINTS`] of their points, and the evidence reads the cells along the
+//! chosen shape: 0.09 s on a 22 000-point glyph with 6.4× outliers and 19 joins tested, 0.3 s
+//! at 2.3 million points (a script with 130 % outliers), nothing where no curve has a free
+//! end.
 
 use crate::geom::Point;
 use crate::stages::corners::{end_tangent, fit_line};
@@ -118,10 +136,10 @@ pub const MAX_CORNER_DEG: f64 = 150.0;
 
 /// Ends looked at, at most (the closest pairs first): more free ends than this are a scatter
 /// of pieces, not a few curves with gaps.
-const MAX_ENDS: usize = 64;
+pub const MAX_ENDS: usize = 64;
 
 /// Candidate pairs whose shapes are searched, at most (the closest first).
-const MAX_SEARCHES: usize = 32;
+pub const MAX_SEARCHES: usize = 32;
 
 /// A free end: its curve, the vertex, its outward tangent, and a point of the line the end's
 /// stretch follows.
@@ -488,13 +506,14 @@ fn count_within(pts: &[Point], poly: &[Point], r: f64) -> usize {
 /// The shape searches score at most this many points (every k-th of those near the shapes,
 /// counts scaled by k): enough to place a join, and a bound on the search's cost at millions
 /// of points.
-const SEARCH_POINTS: usize = 3000;
+pub const SEARCH_POINTS: usize = 3000;
 
 /// Moves the corner of a one-corner join to where its legs run through the most of the points
 /// `near`: the candidate corners lie on a lattice of steps of `w` within
 /// [`CORNER_SEARCH`]`·w` of the tangent lines' intersection, then of quarter steps within `w`
-/// of the best, each scored by the points within `w/2` of its two legs (the ends' tangents, measured on a few cells of noisy curve, are off by a degree or
-/// two, which is a noise width or more at the corner of a long gap).
+/// of the best, each scored by the points within `w/2` of its two legs (the ends' tangents,
+/// measured on a few cells of noisy curve, are off by a degree or two, which is a noise width
+/// or more at the corner of a long gap).
 fn place_corner(near: &[Point], poly: &mut [Point], w: f64) {
     if poly.len() != 3 {
         return;
