@@ -534,6 +534,7 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>, repeat: usize, threads: &[usiz
         "refit",
         "feature",
         "corners",
+        "gaps",
         "polygon",
         "interpolate",
         "polish",
