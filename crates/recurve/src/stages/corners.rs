@@ -448,7 +448,7 @@ const APEX_ON_POINTS: f64 = 0.7;
 const APEX_MIN_COUNT: f64 = 30.0;
 
 /// Squared distance from `p` to the polyline `poly` (open).
-fn dist2_polyline(p: Point, poly: &[Point]) -> f64 {
+pub(crate) fn dist2_polyline(p: Point, poly: &[Point]) -> f64 {
     poly.windows(2)
         .map(|w| p.dist2_to_segment(w[0], w[1]))
         .fold(f64::INFINITY, f64::min)
@@ -944,16 +944,7 @@ fn link_ends(set: &CurveSet, radius: &[f64], h: f64, report: &mut CornerReport) 
     }
     pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
     let mut used = vec![false; ends.len()];
-    // Curves as vertex lists; a linked curve's list moves to the survivor, `alias` follows it.
-    let mut curves: Vec<Option<crate::stages::projection::CurveRef>> =
-        set.curves.iter().cloned().map(Some).collect();
-    let mut alias: Vec<usize> = (0..curves.len()).collect();
-    let find = |alias: &Vec<usize>, mut c: usize| {
-        while alias[c] != c {
-            c = alias[c];
-        }
-        c
-    };
+    let mut curves = crate::stages::projection::Joining::new(set);
     let mut vertices = set.vertices.clone();
     for (_, a, b, overlap) in pairs {
         if used[a] || used[b] {
@@ -966,9 +957,9 @@ fn link_ends(set: &CurveSet, radius: &[f64], h: f64, report: &mut CornerReport) 
             vertices[va as usize] = m;
             vertices[vb as usize] = m;
         }
-        let (ca, cb) = (find(&alias, ends[a].0), find(&alias, ends[b].0));
+        let (ca, cb) = (curves.find(ends[a].0), curves.find(ends[b].0));
         if ca == cb {
-            let Some(c) = curves[ca].as_mut() else {
+            let Some(c) = curves.get_mut(ca) else {
                 continue;
             };
             if c.verts.len() >= 3 && !c.closed {
@@ -979,31 +970,18 @@ fn link_ends(set: &CurveSet, radius: &[f64], h: f64, report: &mut CornerReport) 
             }
             continue;
         }
-        let (Some(mut x), Some(mut y)) = (curves[ca].take(), curves[cb].take()) else {
+        let Some((mut x, y)) = curves.take_facing(ca, va, cb, vb) else {
             continue;
         };
-        // Orient x to end at va and y to start at vb.
-        if x.verts.first() == Some(&va) {
-            x.verts.reverse();
-        }
-        if y.verts.last() == Some(&vb) {
-            y.verts.reverse();
-        }
-        if x.verts.last() != Some(&va) || y.verts.first() != Some(&vb) {
-            curves[ca] = Some(x);
-            curves[cb] = Some(y);
-            continue;
-        }
         x.verts.extend(y.verts);
-        curves[ca] = Some(x);
-        alias[cb] = ca;
+        curves.merged(ca, cb, x);
         used[a] = true;
         used[b] = true;
         report.ends_linked += 1;
     }
     CurveSet {
         vertices,
-        curves: curves.into_iter().flatten().collect(),
+        curves: curves.into_curves(),
     }
 }
 

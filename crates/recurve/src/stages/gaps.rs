@@ -81,10 +81,10 @@
 //! at 2.3 million points (a script with 130 % outliers), nothing where no curve has a free
 //! end.
 
-use crate::geom::Point;
-use crate::stages::corners::{end_tangent, fit_line};
+use crate::geom::{arc_lengths, line_intersection, Point};
+use crate::stages::corners::{dist2_polyline, end_tangent, fit_line};
 use crate::stages::grid::OccupancyGrid;
-use crate::stages::projection::{CurveRef, CurveSet};
+use crate::stages::projection::{CurveSet, Joining};
 use crate::stages::untangle::crosses;
 
 /// Parameters of Stage 10g.
@@ -219,7 +219,9 @@ struct Evidence {
     bins: usize,
 }
 
-/// Natural log of the Chernoff bound on `P(N ≥ n)` for `N` Poisson with mean `mu`.
+/// Natural log of the Chernoff bound on `P(N ≥ n)` for `N` Poisson with mean `mu`. Stage 3's
+/// `components::poisson_tail` sums the distribution instead, but as `1 − cdf`, which is 0 in
+/// floating point below about 1e-16, and the levels here reach e^-80.
 fn log_tail(n: usize, mu: f64) -> f64 {
     let n = n as f64;
     if n <= mu {
@@ -257,15 +259,9 @@ pub const U_TURN_DEG: f64 = 15.0;
 /// ends at an interior angle of at least `min_angle_deg` (and not nearly straight).
 fn corner_join(pa: Point, ea: &End, pb: Point, eb: &End, min_angle_deg: f64) -> Option<Join> {
     let (ta, tb) = (ea.t, eb.t);
-    // The ends' lines: on_a + s·ta = on_b + s'·tb.
-    let det = ta.cross(tb);
-    if det.abs() < 1e-9 {
-        return None;
-    }
-    let d = eb.on - ea.on;
-    let s = d.cross(tb) / det;
-    let s2 = d.cross(ta) / det;
-    if s <= 0.0 || s2 <= 0.0 {
+    let c = line_intersection(ea.on, ta, eb.on, tb)?;
+    // Ahead of both ends.
+    if (c - ea.on).dot(ta) <= 0.0 || (c - eb.on).dot(tb) <= 0.0 {
         return None;
     }
     // Interior angle at the corner: between the legs back to the two ends.
@@ -274,7 +270,7 @@ fn corner_join(pa: Point, ea: &End, pb: Point, eb: &End, min_angle_deg: f64) -> 
         return None;
     }
     Some(Join {
-        poly: vec![pa, ea.on + ta * s, pb],
+        poly: vec![pa, c, pb],
         corner: Some(1),
     })
 }
@@ -391,14 +387,6 @@ fn locate(poly: &[Point], cum: &[f64], q: Point) -> (f64, f64) {
         }
     }
     best
-}
-
-fn cumulative(poly: &[Point]) -> Vec<f64> {
-    let mut cum = vec![0.0];
-    for w in poly.windows(2) {
-        cum.push(cum.last().copied().unwrap_or(0.0) + w[0].dist(w[1]));
-    }
-    cum
 }
 
 /// A set of grid cells, in the order they were added (a mark per cell of the grid, cleared
@@ -571,7 +559,7 @@ fn evidence(
     skip: f64,
     background: f64,
 ) -> Option<Evidence> {
-    let cum = cumulative(poly);
+    let cum = arc_lengths(poly, false);
     let len = *cum.last()?;
     let counted = len - 2.0 * skip;
     if counted < 2.0 * w {
@@ -652,11 +640,7 @@ fn clear_of_curves(
     let (pa, pb) = (poly[0], poly[poly.len() - 1]);
     let near_end = |q: Point| q.dist(pa) <= skip || q.dist(pb) <= skip;
     let hook = |v: u32| hooks.contains(&v);
-    let dist2 = |q: Point| {
-        poly.windows(2)
-            .map(|s| q.dist2_to_segment(s[0], s[1]))
-            .fold(f64::INFINITY, f64::min)
-    };
+    let dist2 = |q: Point| dist2_polyline(q, poly);
     let mut fragments = Vec::new();
     for (ci, c) in set.curves.iter().enumerate() {
         let crossing = c.edges().any(|(x, y)| {
@@ -851,17 +835,10 @@ pub fn join_gaps(
     // Splice each join in: the stretch's vertices go to the pool; the curves are concatenated
     // (or closed) through them, following aliases as curves merge.
     let mut vertices = set.vertices.clone();
-    let mut curves: Vec<Option<CurveRef>> = set.curves.iter().cloned().map(Some).collect();
-    let mut alias: Vec<usize> = (0..curves.len()).collect();
-    let find = |alias: &Vec<usize>, mut c: usize| {
-        while alias[c] != c {
-            c = alias[c];
-        }
-        c
-    };
+    let mut curves = Joining::new(set);
     for (a, b, join, fragments) in joins {
         for c in fragments {
-            curves[c] = None;
+            curves.remove(c);
             report.fragments += 1;
         }
         let (ea, eb) = (&ends[a], &ends[b]);
@@ -869,9 +846,9 @@ pub fn join_gaps(
         let base = vertices.len() as u32;
         vertices.extend(inner.iter().copied());
         let ids: Vec<u32> = (0..inner.len() as u32).map(|k| base + k).collect();
-        let (ca, cb) = (find(&alias, ea.curve), find(&alias, eb.curve));
+        let (ca, cb) = (curves.find(ea.curve), curves.find(eb.curve));
         if ca == cb {
-            let Some(c) = curves[ca].as_mut() else {
+            let Some(c) = curves.get_mut(ca) else {
                 continue;
             };
             // The ends of one curve: their hooks cut off, it is closed through the stretch.
@@ -894,32 +871,19 @@ pub fn join_gaps(
             }
             c.closed = true;
         } else {
-            let (Some(mut x), Some(mut y)) = (curves[ca].take(), curves[cb].take()) else {
-                continue;
-            };
-            if x.verts.first() == Some(&ea.v) {
-                x.verts.reverse();
-            }
-            if y.verts.last() == Some(&eb.v) {
-                y.verts.reverse();
-            }
-            if x.verts.last() != Some(&ea.v) || y.verts.first() != Some(&eb.v) {
-                curves[ca] = Some(x);
-                curves[cb] = Some(y);
+            let Some((mut x, mut y)) = curves.take_facing(ca, ea.v, cb, eb.v) else {
                 vertices.truncate(base as usize);
                 continue;
-            }
+            };
             if x.verts.len() <= ea.trim + 1 || y.verts.len() <= eb.trim + 1 {
-                curves[ca] = Some(x);
-                curves[cb] = Some(y);
+                curves.put_back(ca, x, cb, y);
                 vertices.truncate(base as usize);
                 continue;
             }
             x.verts.truncate(x.verts.len() - ea.trim);
             x.verts.extend(ids.iter().copied());
             x.verts.extend(y.verts.drain(eb.trim..));
-            curves[ca] = Some(x);
-            alias[cb] = ca;
+            curves.merged(ca, cb, x);
         }
         report.joined += 1;
         if let Some(k) = corner {
@@ -930,7 +894,7 @@ pub fn join_gaps(
     (
         CurveSet {
             vertices,
-            curves: curves.into_iter().flatten().collect(),
+            curves: curves.into_curves(),
         },
         report,
     )
@@ -940,6 +904,7 @@ pub fn join_gaps(
 mod tests {
     use super::*;
     use crate::stages::grid;
+    use crate::stages::projection::CurveRef;
     use crate::test_util::{gauss, uniform_points, Lcg};
 
     /// `n` noisy samples, evenly spaced by arc length, of the open polyline `path`.

@@ -127,6 +127,83 @@ impl CurveSet {
     }
 }
 
+/// The curves of a [`CurveSet`] while their ends are joined (Stage 10b's end links, Stage
+/// 10g's long gaps): a curve joined onto another moves into the survivor's slot, and its old
+/// index follows it there.
+pub(crate) struct Joining {
+    curves: Vec<Option<CurveRef>>,
+    alias: Vec<usize>,
+}
+
+impl Joining {
+    pub(crate) fn new(set: &CurveSet) -> Joining {
+        Joining {
+            curves: set.curves.iter().cloned().map(Some).collect(),
+            alias: (0..set.curves.len()).collect(),
+        }
+    }
+
+    /// The slot that now holds what was curve `c`.
+    pub(crate) fn find(&self, mut c: usize) -> usize {
+        while self.alias[c] != c {
+            c = self.alias[c];
+        }
+        c
+    }
+
+    /// The curve in slot `c`, unless it was removed.
+    pub(crate) fn get_mut(&mut self, c: usize) -> Option<&mut CurveRef> {
+        self.curves[c].as_mut()
+    }
+
+    /// Removes the curve in slot `c`.
+    pub(crate) fn remove(&mut self, c: usize) {
+        self.curves[c] = None;
+    }
+
+    /// Takes the curves of slots `ca` and `cb` (distinct), the first turned to end at `va` and
+    /// the second to start at `vb`; `None`, both left in place, where they do not end there.
+    pub(crate) fn take_facing(
+        &mut self,
+        ca: usize,
+        va: u32,
+        cb: usize,
+        vb: u32,
+    ) -> Option<(CurveRef, CurveRef)> {
+        let (Some(mut x), Some(mut y)) = (self.curves[ca].take(), self.curves[cb].take()) else {
+            return None;
+        };
+        if x.verts.first() == Some(&va) {
+            x.verts.reverse();
+        }
+        if y.verts.last() == Some(&vb) {
+            y.verts.reverse();
+        }
+        if x.verts.last() != Some(&va) || y.verts.first() != Some(&vb) {
+            self.put_back(ca, x, cb, y);
+            return None;
+        }
+        Some((x, y))
+    }
+
+    /// Puts back two curves [`take_facing`](Self::take_facing) took.
+    pub(crate) fn put_back(&mut self, ca: usize, x: CurveRef, cb: usize, y: CurveRef) {
+        self.curves[ca] = Some(x);
+        self.curves[cb] = Some(y);
+    }
+
+    /// Stores `joined`, the curves of slots `ca` and `cb` made one, in slot `ca`.
+    pub(crate) fn merged(&mut self, ca: usize, cb: usize, joined: CurveRef) {
+        self.curves[ca] = Some(joined);
+        self.alias[cb] = ca;
+    }
+
+    /// The curves left, in slot order.
+    pub(crate) fn into_curves(self) -> Vec<CurveRef> {
+        self.curves.into_iter().flatten().collect()
+    }
+}
+
 /// Output of Stage 9: the initial curves, plus the skeleton curves they were projected from.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct InitialCurves {
