@@ -182,6 +182,10 @@ pub struct Stats {
     pub links_unsupported: usize,
     /// Short spurs removed (Stage 10b).
     pub spurs_dropped: usize,
+    /// Spurs removed for want of points along them (Stage 10b,
+    /// [`crate::stages::corners::drop_unsupported_spurs`]).
+    #[serde(default)]
+    pub spurs_unsupported: usize,
     /// Open ends joined across long gaps on the input points' evidence (Stage 10g,
     /// [`crate::stages::gaps`]).
     #[serde(default)]
@@ -923,6 +927,7 @@ impl Pipeline {
             grid.h,
             p.prune.branch_length * grid.h,
             noise_width,
+            estimates.background_density,
             &p.corners,
         );
         lap(&mut t.corners);
@@ -1050,6 +1055,7 @@ impl Pipeline {
             links_dropped: corner_report.links_dropped,
             links_unsupported: corner_report.links_unsupported,
             spurs_dropped: corner_report.spurs_dropped,
+            spurs_unsupported: corner_report.spurs_unsupported,
             gaps: gap_report,
             self_crossings_undone: crossings_undone,
             polygons,

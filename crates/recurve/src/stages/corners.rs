@@ -46,7 +46,11 @@
 //! **End linking.** Open ends that face each other across a gap of at most `max(4h, 2r)` are
 //! joined (closest pairs first, anti-parallel end tangents): a
 //! sampling gap slightly wider than a cell, or a pinch of a one-cell band, breaks the skeleton
-//! and turns a closed curve into an open one.
+//! and turns a closed curve into an open one. The two ends of one curve close it only where
+//! the curve is at least π times longer than their gap: the ends of a short straight curve
+//! point away from each other on one line too, like ends that passed each other, and were
+//! folded into a loop of no area (a fragment beside a sparse stretch of an S among 50 %
+//! outliers: an extra closed curve, topology wrong).
 //!
 //! **Crossings.** Curves that cross are re-paired into two through-curves meeting at their
 //! crossing point, after end linking (see [`crate::stages::crossing`]).
@@ -62,6 +66,11 @@
 //! 17/20 → 18/20 (a glyph's dot touching its counter), outlier group median 0.0353 → 0.0324
 //! (with the former junctions dropped from the curves; 0.0332 without); a 130 %-outlier
 //! glyph R, wrong before and after, 0.083 → 0.097.
+//!
+//! **Unsupported spurs.** Then stretches from a junction to a free end that are weak beside
+//! the curves at their junction and whose far half holds no significant excess over the
+//! background are removed ([`drop_unsupported_spurs`]): a branch of the medial axis into an
+//! outlier clump beside a curve.
 //!
 //! **Open ends.** The last `max(3h, 2r)` of an open curve is where the medial axis forks
 //! towards the corners of the band's end (pruning case (c) keeps one fork, which bends the
@@ -125,6 +134,12 @@ pub struct CornerParams {
     /// "spur" is often the tip of a real sharp notch, and removing it raised the Hausdorff
     /// distance there and on two outlier cases (outlier-case median 0.042 → 0.055).
     pub drop_spurs: bool,
+    /// Remove spurs of any length — stretches from a junction to a free end — that carry
+    /// under [`LINK_SUPPORT`] of the points per length of the curves at their junction and
+    /// whose far half holds no significant excess over the background (see
+    /// [`drop_unsupported_spurs`]). Default `true`.
+    #[serde(default = "yes")]
+    pub drop_unsupported_spurs: bool,
     /// Also look for corners between straight pieces of the points (see
     /// [`crate::stages::pieces`]) where the vertex arms found none. Default `true`.
     #[serde(default = "yes")]
@@ -161,6 +176,7 @@ impl Default for CornerParams {
             join_crossings: true,
             drop_links: true,
             drop_spurs: false,
+            drop_unsupported_spurs: true,
             piece_corners: true,
             refine_pass: true,
         }
@@ -190,6 +206,9 @@ pub struct CornerReport {
     pub links_unsupported: usize,
     /// Short spurs removed.
     pub spurs_dropped: usize,
+    /// Spurs of any length removed for want of points (see [`drop_unsupported_spurs`]).
+    #[serde(default)]
+    pub spurs_unsupported: usize,
     /// Of [`corners`](Self::corners), those found between straight pieces of the points (see
     /// [`crate::stages::pieces`]).
     #[serde(default)]
@@ -573,10 +592,15 @@ pub fn drop_links(
                 .any(|p| (p[0], p[1]) == (a, b) || (p[0], p[1]) == (b, a))
         })
         .count();
-    // A junction lies off the curves, pulled towards the link (as at an X, see
-    // `stages::crossing`): where a curve now runs through a former junction, that vertex is
-    // dropped, so the curve runs past it. (Dropping its neighbours within one or two cells
-    // as well was worse: the outlier median went 0.0324 → 0.0328 and 0.0357.)
+    drop_former_junctions(&mut out, &former);
+    out
+}
+
+/// A junction lies off the curves, pulled towards the link (as at an X, see
+/// `stages::crossing`): where a curve of `out` now runs through a `former` junction, that
+/// vertex is dropped, so the curve runs past it. (Dropping its neighbours within one or two
+/// cells as well was worse: the outlier median went 0.0324 → 0.0328 and 0.0357.)
+fn drop_former_junctions(out: &mut CurveSet, former: &[u32]) {
     let inc = out.incidence();
     for c in &mut out.curves {
         let n = c.verts.len();
@@ -595,6 +619,150 @@ pub fn drop_links(
             c.verts = kept;
         }
     }
+}
+
+/// Largest probability that a spur's points are the background's alone for it to stay (see
+/// [`drop_unsupported_spurs`]; the level of Stage 10g's joins).
+const SPUR_MAX_P: f64 = 1e-3;
+/// A spur stays only where its points are at least this many times the background's (as
+/// Stage 10g's joins).
+const SPUR_MIN_EXCESS: f64 = 1.5;
+
+/// Points of `index` within `width` of the polyline `verts` (from a junction) off its first
+/// `2·width` of arc, and the background's expected share of them (`background` points per
+/// unit area over the same area): discs every half width, each point counted by the disc
+/// whose centre is nearest to it among its own and its two neighbours on either side (once
+/// on straight stretches; on a sharp bend a point may count twice, which only keeps a spur).
+fn corridor_count(
+    set: &CurveSet,
+    verts: &[u32],
+    index: &PointIndex,
+    width: f64,
+    from: f64,
+    background: f64,
+) -> (usize, f64) {
+    let mut discs = Vec::new();
+    let (mut arc, mut next) = (0.0, from);
+    for w in verts.windows(2) {
+        let (p, q) = (set.vertices[w[0] as usize], set.vertices[w[1] as usize]);
+        let l = p.dist(q);
+        while next <= arc + l {
+            discs.push(p + (q - p) * ((next - arc) / l));
+            next += 0.5 * width;
+        }
+        arc += l;
+    }
+    if discs.is_empty() {
+        return (0, 0.0);
+    }
+    let mut n = 0;
+    for (i, &c) in discs.iter().enumerate() {
+        let around = &discs[i.saturating_sub(2)..(i + 3).min(discs.len())];
+        index.for_each_near(c, width, |x| {
+            let own = x.dist2(c);
+            if around.iter().all(|&o| x.dist2(o) >= own) {
+                n += 1;
+            }
+        });
+    }
+    let covered = (arc - from).max(0.0);
+    let area = 2.0 * width * covered + std::f64::consts::PI * width * width;
+    (n, background.max(0.0) * area)
+}
+
+/// Removes spurs — stretches from a junction to a free end, a whole open curve or the end of
+/// a longer one — that the points do not support. Among outliers a clump next to a curve
+/// widens its band, and the medial axis sends a branch into it that is longer than pruning
+/// removes (a 1 %-noise crossing with 50 % outliers: a 0.12-long branch off one curve, 0.059
+/// of the diagonal). A spur goes when both hold:
+/// - its points per length are under [`LINK_SUPPORT`] of those of the curves meeting it at
+///   the junction (the test of [`drop_links`]' unsupported links, measured the same way from
+///   the junction outwards): a true stroke carries about as many as its neighbours;
+/// - the far half of it (from the junction, at least `2·width` off it) holds no significant
+///   excess over the background: the count `n` of points within `width` of it is under
+///   1.5 times the background's expected `μ`, or the Chernoff bound on `P(N ≥ n)` exceeds
+///   1e-3 shared among the spurs tested (the test of Stage 10g's joins). A stroke sampled ten
+///   times more sparsely than the strokes it meets (a non-uniformly sampled A's crossbar) is
+///   as weak beside them, but its points lie along all of it; a clump's branch has the
+///   clump's points at its base and only the background's beyond (the crossing's: 10
+///   points against 3.8 expected, the crossbar's 12 and 35 against none).
+///
+/// `background` is the outliers' density (points per unit area, Stage 3's model). Curves left
+/// meeting end to end are joined, and the former junctions dropped from the curves running
+/// through them.
+pub fn drop_unsupported_spurs(
+    set: &CurveSet,
+    index: &PointIndex,
+    width: f64,
+    background: f64,
+    report: &mut CornerReport,
+) -> CurveSet {
+    let inc = set.incidence();
+    let all = stretches(set, &inc);
+    // Each stretch from a junction to a free end, oriented from the junction.
+    let spur_of = |span: &Vec<u32>| -> Option<Vec<u32>> {
+        let (a, b) = (span[0] as usize, span[span.len() - 1] as usize);
+        match (inc[a], inc[b]) {
+            (j, 1) if j >= 3 => Some(span.clone()),
+            (1, j) if j >= 3 => Some(span.iter().rev().copied().collect()),
+            _ => None,
+        }
+    };
+    let mut weak: Vec<Vec<u32>> = Vec::new();
+    for (i, span) in all.iter().enumerate() {
+        let Some(spur) = spur_of(span) else { continue };
+        let Some(own) = support(set, &spur, index, width, f64::INFINITY) else {
+            continue;
+        };
+        let beside = support_beside(set, &all, i, &[spur[0]], index, width);
+        if beside.is_some_and(|m| own < LINK_SUPPORT * m) {
+            weak.push(spur);
+        }
+    }
+    // A sparse stroke is as weak beside its neighbours: it stays where the far half of it
+    // stands out of the background significantly.
+    let log_max = (SPUR_MAX_P / weak.len().max(1) as f64).ln();
+    weak.retain(|spur| {
+        let half = (0.5 * set.length_of(spur)).max(2.0 * width);
+        let (n, mu) = corridor_count(set, spur, index, width, half, background);
+        let significant =
+            n as f64 >= SPUR_MIN_EXCESS * mu && crate::stages::gaps::log_tail(n, mu) <= log_max;
+        !significant
+    });
+    if weak.is_empty() {
+        return set.clone();
+    }
+    let mut out = CurveSet {
+        vertices: set.vertices.clone(),
+        curves: Vec::with_capacity(set.curves.len()),
+    };
+    let mut former = Vec::new();
+    for c in &set.curves {
+        let mut verts = c.verts.clone();
+        if !c.closed {
+            for spur in &weak {
+                let n = verts.len();
+                if n >= spur.len() && verts[..spur.len()].iter().eq(spur.iter().rev()) {
+                    verts.drain(..spur.len() - 1);
+                } else if n >= spur.len() && verts[n - spur.len()..] == spur[..] {
+                    verts.truncate(n - spur.len() + 1);
+                } else {
+                    continue;
+                }
+                former.push(spur[0]);
+                report.spurs_unsupported += 1;
+            }
+        }
+        if verts.len() >= 2 {
+            out.curves.push(CurveRef {
+                segment: c.segment,
+                verts,
+                closed: c.closed,
+            });
+        }
+    }
+    join_end_to_end(&mut out);
+    drop_former_junctions(&mut out, &former);
     out
 }
 
@@ -703,33 +871,47 @@ fn unsupported_links(
         let Some(own) = support(set, span, index, width, f64::INFINITY) else {
             continue;
         };
-        let reach = set.length_of(span).max(8.0 * width) + 2.0 * width;
-        let mut beside: Vec<f64> = Vec::new();
-        for (j, other) in all.iter().enumerate() {
-            if j == i {
-                continue;
-            }
-            for (end, rev) in [(other[0], false), (other[other.len() - 1], true)] {
-                if end == a || end == b {
-                    let oriented: Vec<u32> = if rev {
-                        other.iter().rev().copied().collect()
-                    } else {
-                        other.clone()
-                    };
-                    beside.extend(support(set, &oriented, index, width, reach));
-                }
-            }
-        }
-        if beside.is_empty() {
-            continue;
-        }
-        beside.sort_by(f64::total_cmp);
-        let median = beside[beside.len() / 2];
-        if own < LINK_SUPPORT * median {
+        let beside = support_beside(set, &all, i, &[a, b], index, width);
+        if beside.is_some_and(|m| own < LINK_SUPPORT * m) {
             out.push(span.clone());
         }
     }
     out
+}
+
+/// The median [`support`] of the stretches of `all` (but stretch `i`) that meet one of
+/// `junctions` with an end, each measured from that junction over stretch `i`'s length (at
+/// least 8 widths); `None` where none meets them.
+fn support_beside(
+    set: &CurveSet,
+    all: &[Vec<u32>],
+    i: usize,
+    junctions: &[u32],
+    index: &PointIndex,
+    width: f64,
+) -> Option<f64> {
+    let reach = set.length_of(&all[i]).max(8.0 * width) + 2.0 * width;
+    let mut beside: Vec<f64> = Vec::new();
+    for (j, other) in all.iter().enumerate() {
+        if j == i {
+            continue;
+        }
+        for (end, rev) in [(other[0], false), (other[other.len() - 1], true)] {
+            if junctions.contains(&end) {
+                let oriented: Vec<u32> = if rev {
+                    other.iter().rev().copied().collect()
+                } else {
+                    other.clone()
+                };
+                beside.extend(support(set, &oriented, index, width, reach));
+            }
+        }
+    }
+    if beside.is_empty() {
+        return None;
+    }
+    beside.sort_by(f64::total_cmp);
+    Some(beside[beside.len() / 2])
 }
 
 /// The curves of `set` with the links of [`drop_links`] cut out (whole open curves, and
@@ -946,18 +1128,29 @@ fn link_ends(set: &CurveSet, radius: &[f64], h: f64, report: &mut CornerReport) 
     let mut used = vec![false; ends.len()];
     let mut curves = crate::stages::projection::Joining::new(set);
     let mut vertices = set.vertices.clone();
-    for (_, a, b, overlap) in pairs {
+    for (d, a, b, overlap) in pairs {
         if used[a] || used[b] {
             continue;
         }
         let (va, vb) = (ends[a].2, ends[b].2);
+        let (ca, cb) = (curves.find(ends[a].0), curves.find(ends[b].0));
+        // Two ends of one curve close it only where the curve is at least π times longer
+        // than their gap (a loop through both): the two ends of a short straight curve also
+        // point away from each other along one line, and "meeting half-way" folded such a
+        // curve (a fragment beside a sparse stretch among outliers) into a loop of no area.
+        if ca == cb
+            && curves
+                .get_mut(ca)
+                .is_none_or(|c| set.length_of(&c.verts) < std::f64::consts::PI * d)
+        {
+            continue;
+        }
         if overlap {
             // Ends that passed each other meet half-way.
             let m = vertices[va as usize].mid(vertices[vb as usize]);
             vertices[va as usize] = m;
             vertices[vb as usize] = m;
         }
-        let (ca, cb) = (curves.find(ends[a].0), curves.find(ends[b].0));
         if ca == cb {
             let Some(c) = curves.get_mut(ca) else {
                 continue;
@@ -1012,7 +1205,9 @@ fn close_gapped_curves(set: &mut CurveSet, radius: &[f64], h: f64, report: &mut 
             .copied()
             .unwrap_or(h)
             .max(radius.get(b).copied().unwrap_or(h));
-        if gap > (CLOSE_REACH_CELLS * h).max(4.0 * r) || set.length_of(&c.verts) < 10.0 * gap {
+        if gap > (CLOSE_REACH_CELLS * h).max(4.0 * r)
+            || set.length_of(&c.verts) < CLOSE_MIN_LENGTH_RATIO * gap
+        {
             continue;
         }
         let reach = (2.0 * r).max(3.0 * h);
@@ -1036,6 +1231,9 @@ fn close_gapped_curves(set: &mut CurveSet, radius: &[f64], h: f64, report: &mut 
 
 /// Largest gap, in cells, across which an open curve is closed onto itself.
 const CLOSE_REACH_CELLS: f64 = 8.0;
+/// `close_gapped_curves` closes an open curve onto itself only when it is at least this many
+/// times longer than the gap between its ends: one long curve returning to itself is a loop.
+const CLOSE_MIN_LENGTH_RATIO: f64 = 10.0;
 
 /// Ends at most this many cells apart (or two inscribed radii, if more) may be joined.
 const LINK_REACH_CELLS: f64 = 4.0;
@@ -1046,7 +1244,10 @@ const LINK_MAX_ANGLE_DEG: f64 = 60.0;
 
 /// Restores corners and extends open ends of every curve of `set` (unit-box coordinates).
 ///
-/// `spur_length` is the pruning threshold `ξ` in unit-box units (see [`drop_spurs`]).
+/// `spur_length` is the pruning threshold `ξ` in unit-box units (see [`drop_spurs`]);
+/// `noise` is Stage 9b's noise width and `background` Stage 3's outlier density (points per
+/// unit area, see [`drop_unsupported_spurs`]).
+#[allow(clippy::too_many_arguments)]
 pub fn refine(
     set: &CurveSet,
     radius: &[f64],
@@ -1054,6 +1255,7 @@ pub fn refine(
     h: f64,
     spur_length: f64,
     noise: Option<f64>,
+    background: f64,
     p: &CornerParams,
 ) -> (CurveSet, CornerReport) {
     let mut report = CornerReport::default();
@@ -1076,6 +1278,10 @@ pub fn refine(
     if p.drop_links {
         let width = noise.unwrap_or(0.0).max(0.5 * h);
         work = drop_links(&work, spur_length, h, Some((index, width)), &mut report);
+    }
+    if p.drop_unsupported_spurs {
+        let width = noise.unwrap_or(0.0).max(0.5 * h);
+        work = drop_unsupported_spurs(&work, index, width, background, &mut report);
     }
     if p.extend_ends {
         extend_ends(&mut work, radius, index, h, p.trim_noisy_ends, &mut report);
@@ -1993,6 +2199,109 @@ mod tests {
         let (out, report) = run(&pts);
         assert_eq!((report.links_dropped, report.links_unsupported), (0, 0));
         assert_eq!(out, set);
+    }
+
+    #[test]
+    fn spurs_without_points_along_them_are_dropped() {
+        // A straight curve through a junction at (0.5, 0.5), and a 0.2-long spur from it
+        // into a field of outliers (one per 0.04 × 0.04, against a sample every 0.003 on the
+        // curve): the spur carries the outliers' points alone, so it goes, and the two halves
+        // become one curve without the junction.
+        let p = Point::new;
+        let vertices = vec![
+            p(0.1, 0.5),
+            p(0.3, 0.5),
+            p(0.5, 0.5), // 2: the junction
+            p(0.7, 0.5),
+            p(0.9, 0.5),
+            p(0.5, 0.6),
+            p(0.5, 0.7), // 6: the spur's free end
+        ];
+        let curve = |verts: Vec<u32>| CurveRef {
+            segment: 0,
+            verts,
+            closed: false,
+        };
+        let set = CurveSet {
+            vertices: vertices.clone(),
+            curves: vec![
+                curve(vec![0, 1, 2]),
+                curve(vec![2, 3, 4]),
+                curve(vec![6, 5, 2]),
+            ],
+        };
+        let mut pts = points_along(&[p(0.1, 0.5), p(0.9, 0.5)], 0.003, 0.003);
+        for i in 0..25 {
+            for j in 0..25 {
+                pts.push(p(0.02 + 0.04 * i as f64, 0.01 + 0.04 * j as f64));
+            }
+        }
+        let run = |pts: &[Point], background: f64| {
+            let (g, c) = indexed(pts);
+            let index = PointIndex::new(pts, &g, &c);
+            let mut report = CornerReport::default();
+            let out = drop_unsupported_spurs(&set, &index, 0.01, background, &mut report);
+            out.validate("spurs").unwrap();
+            (out, report.spurs_unsupported)
+        };
+        // A sparse stroke along the spur (a sample every 0.03, a tenth of the curve's) and no
+        // outliers: as weak beside the curve, but its points are not the background's.
+        let mut sparse = points_along(&[p(0.1, 0.5), p(0.9, 0.5)], 0.003, 0.003);
+        sparse.extend(points_along(&[p(0.5, 0.53), p(0.5, 0.7)], 0.03, 0.003));
+        let (out, dropped) = run(&sparse, 0.0);
+        assert_eq!((dropped, &out), (0, &set));
+        let background = 25.0 * 25.0;
+        let (out, dropped) = run(&pts, background);
+        assert_eq!(dropped, 1);
+        assert_eq!(out.curves.len(), 1);
+        let mut verts = out.curves[0].verts.clone();
+        if verts[0] != 0 {
+            verts.reverse();
+        }
+        assert_eq!(verts, vec![0, 1, 3, 4]);
+        // A stroke along the spur (as many points per length as the curve): it stays.
+        pts.extend(points_along(&[p(0.5, 0.503), p(0.5, 0.7)], 0.003, 0.003));
+        let (out, dropped) = run(&pts, background);
+        assert_eq!((dropped, &out), (0, &set));
+    }
+
+    #[test]
+    fn the_two_ends_of_a_short_straight_curve_do_not_close_it() {
+        // Its outward tangents are anti-parallel on one line, as of two ends that passed
+        // each other; a long curve whose ends passed each other is closed.
+        let straight = CurveSet {
+            vertices: (0..6)
+                .map(|k| Point::new(0.5, 0.4 + 0.01 * k as f64))
+                .collect(),
+            curves: vec![CurveRef {
+                segment: 0,
+                verts: (0..6).collect(),
+                closed: false,
+            }],
+        };
+        let radius = vec![0.0; 6];
+        let mut report = CornerReport::default();
+        let out = link_ends(&straight, &radius, 0.02, &mut report);
+        assert_eq!((report.ends_linked, &out), (0, &straight));
+        // A circle of radius 0.2 whose ends overlap by 0.01 of arc.
+        let n = 64;
+        let loop_set = CurveSet {
+            vertices: (0..=n)
+                .map(|k| {
+                    let a = (std::f64::consts::TAU + 0.05) * k as f64 / n as f64;
+                    Point::new(0.5 + 0.2 * a.cos(), 0.5 + 0.2 * a.sin())
+                })
+                .collect(),
+            curves: vec![CurveRef {
+                segment: 0,
+                verts: (0..=n as u32).collect(),
+                closed: false,
+            }],
+        };
+        let radius = vec![0.0; n + 1];
+        let out = link_ends(&loop_set, &radius, 0.02, &mut report);
+        assert_eq!(report.ends_linked, 1);
+        assert!(out.curves[0].closed);
     }
 
     #[test]

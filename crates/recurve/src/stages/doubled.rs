@@ -25,7 +25,12 @@
 //! - both bands hold points: the median smaller weight is at least [`MIN_WEIGHT`];
 //! - the points show a valley between the bands: pooled over the windows, the density
 //!   within a quarter of the half-distance of the midline is at most [`MAX_DIP`] of the
-//!   density within a quarter of the half-distance of the two means.
+//!   density within a quarter of the half-distance of the two means, both less the
+//!   background's share (the two-band model's uniform component, spread evenly over the
+//!   band). Outliers fill the valley as much as the peaks: a nut among 130 % outliers
+//!   (hexagon and bore merged into one rounded curve between them, Hausdorff 0.057) measured
+//!   0.62 on the raw counts and 0.54 with the background taken off; it is split now (0.019,
+//!   topology right, on both of two draws; nothing else changed on 347 runs).
 //!
 //! The valley test is what keeps thick single bands whole. A band of uniform width (a thick
 //! pen stroke, a thresholded image) is fitted better by two normals than by one, and passes
@@ -386,7 +391,22 @@ fn fit_band(curve: usize, st: &[(f64, f64)], length: f64, sigma: f64) -> Option<
             .map(|&w| wt[w].min(1.0 - wt[w]))
             .collect::<Vec<_>>(),
     );
-    let (mut inner, mut peaks) = (0usize, 0usize);
+    // Counts in the inner and the peak intervals, less the background's share of each (the
+    // model's uniform component, spread evenly over the band `[-band, band]`): outliers fill
+    // the valley as much as the peaks, and the test is about the curves' points.
+    let (mut inner, mut peaks) = (0.0, 0.0);
+    let clipped = |a: f64, b: f64| (b.min(band) - a.max(-band)).max(0.0);
+    for w in 0..nb {
+        if sep[w] < MIN_SEPARATION || count[w] == 0 {
+            continue;
+        }
+        let (mid, half) = (0.5 * (m1[w] + m2[w]), 0.5 * (m2[w] - m1[w]).abs());
+        let per_offset = beta2 * count[w] as f64 * uniform;
+        inner -= per_offset * clipped(mid - 0.25 * half, mid + 0.25 * half);
+        peaks -= per_offset
+            * (clipped(mid - 1.25 * half, mid - 0.75 * half)
+                + clipped(mid + 0.75 * half, mid + 1.25 * half));
+    }
     for k in 0..n {
         let w = win[k];
         if sep[w] < MIN_SEPARATION {
@@ -395,16 +415,16 @@ fn fit_band(curve: usize, st: &[(f64, f64)], length: f64, sigma: f64) -> Option<
         let half = 0.5 * (m2[w] - m1[w]).abs();
         let u = (st[k].1 - 0.5 * (m1[w] + m2[w])).abs() / half;
         if u < 0.25 {
-            inner += 1;
+            inner += 1.0;
         } else if (0.75..1.25).contains(&u) {
-            peaks += 1;
+            peaks += 1.0;
         }
     }
     // The inner interval is half as wide as the two peak intervals together.
-    let dip = if peaks == 0 {
+    let dip = if peaks <= 0.0 {
         f64::INFINITY
     } else {
-        2.0 * inner as f64 / peaks as f64
+        (2.0 * inner / peaks).max(0.0)
     };
     Some(BandTest {
         curve,
@@ -471,6 +491,23 @@ mod tests {
             "{t:?}"
         );
         assert!(t.dip > MAX_DIP && !t.doubled(), "{t:?}");
+    }
+
+    #[test]
+    fn two_bands_among_outliers_are_doubled() {
+        // The bands of the first test, with as many outliers spread over
+        // the band as points on the two curves: they fill the valley as much as the peaks
+        // (raw dip about 0.6), and the background's share is taken off both.
+        let st = offsets_of(8000, |r| {
+            if r.next_f64() < 0.5 {
+                0.12 * (r.next_f64() - 0.5)
+            } else {
+                let side = if r.next_f64() < 0.5 { -0.0175 } else { 0.0175 };
+                side + gauss(r, 0.01)
+            }
+        });
+        let t = test_of(&st, 0.02);
+        assert!(t.doubled(), "{t:?}");
     }
 
     #[test]

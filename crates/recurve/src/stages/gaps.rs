@@ -14,7 +14,11 @@
 //! unit area). Every pair of free ends of open curves (the two ends of one curve included) is
 //! a candidate, closest first. Each end has a line: a total-least-squares fit to the last
 //! `max(6h, 8w)` of its curve, past the hook the medial axis often leaves in the last cell,
-//! which is cut off (the join starts a cell inside). Two shapes are fitted to the points:
+//! which is cut off (the join starts a cell inside). A curve shorter than that reach gives
+//! its ends no direction and has no candidate ends (it can still be a fragment, below): a
+//! hook of a few cells beside a sparse side of a non-uniform rectangle with 130 % outliers
+//! drew the side's join towards it and off the side (0.013 → 0.079, topology lost, once the
+//! hook was no longer folded into a loop by Stage 10b). Two shapes are fitted to the points:
 //!
 //! - **a corner**, where the ends' lines meet ahead of both at an interior angle between
 //!   [`crate::stages::corners::CornerParams::min_angle_deg`] and [`MAX_CORNER_DEG`]: the
@@ -222,7 +226,7 @@ struct Evidence {
 /// Natural log of the Chernoff bound on `P(N ≥ n)` for `N` Poisson with mean `mu`. Stage 3's
 /// `components::poisson_tail` sums the distribution instead, but as `1 − cdf`, which is 0 in
 /// floating point below about 1e-16, and the levels here reach e^-80.
-fn log_tail(n: usize, mu: f64) -> f64 {
+pub(crate) fn log_tail(n: usize, mu: f64) -> f64 {
     let n = n as f64;
     if n <= mu {
         return 0.0;
@@ -710,9 +714,13 @@ pub fn join_gaps(
     let w = (2.0 * noise).max(0.5 * h);
     let skip = h.max(2.0 * w);
     let inc = set.incidence();
+    let reach = (6.0 * h).max(8.0 * w);
     let mut ends = Vec::new();
     for (ci, c) in set.curves.iter().enumerate() {
-        if c.closed || c.verts.len() < 3 {
+        // A curve shorter than an end line's reach gives its ends no direction (a hook of a
+        // few cells beside a sparse stretch pointed its join away from the side it lies on);
+        // it can still be a join's fragment.
+        if c.closed || c.verts.len() < 3 || set.length_of(&c.verts) < reach {
             continue;
         }
         for first in [true, false] {
@@ -721,7 +729,6 @@ pub fn join_gaps(
             if inc[v as usize] != 1 {
                 continue;
             }
-            let reach = (6.0 * h).max(8.0 * w);
             if let Some((t, on)) = end_line(&set.vertices, &c.verts, first, h, reach) {
                 let (anchor, trim) = anchor(&set.vertices, &inc, &c.verts, first, h);
                 ends.push(End {
