@@ -50,7 +50,10 @@
 //! the curve is at least π times longer than their gap: the ends of a short straight curve
 //! point away from each other on one line too, like ends that passed each other, and were
 //! folded into a loop of no area (a fragment beside a sparse stretch of an S among 50 %
-//! outliers: an extra closed curve, topology wrong).
+//! outliers: an extra closed curve, topology wrong). After the open ends are traced (below),
+//! ends traced past each other over a gap wider than that reach are cut back to their
+//! midpoint and joined (`link_passed_ends`): the two halves of a non-uniformly sampled
+//! A's crossbar, 4.6 cells apart, ran side by side over the gap as two curves.
 //!
 //! **Crossings.** Curves that cross are re-paired into two through-curves meeting at their
 //! crossing point, after end linking (see [`crate::stages::crossing`]).
@@ -1076,6 +1079,25 @@ pub(crate) fn end_tangent(pos: &[Point], verts: &[u32], end: usize, reach: f64) 
     (e - prev).normalized()
 }
 
+/// The free ends of the open curves of `set` with at least three vertices: `(curve, first,
+/// vertex)` for each end vertex on no other curve (`inc`, the set's incidence, is 1), `first`
+/// when it is the curve's first vertex.
+pub(crate) fn free_ends(set: &CurveSet, inc: &[u32]) -> Vec<(usize, bool, u32)> {
+    let mut out = Vec::new();
+    for (ci, c) in set.curves.iter().enumerate() {
+        if c.closed || c.verts.len() < 3 {
+            continue;
+        }
+        for first in [true, false] {
+            let v = c.verts[if first { 0 } else { c.verts.len() - 1 }];
+            if inc[v as usize] == 1 {
+                out.push((ci, first, v));
+            }
+        }
+    }
+    out
+}
+
 /// Joins open curve ends that face each other across a gap of at most `max(4h, 2r)`: a sampling
 /// gap wider than a cell, or a pinch of the band, breaks the skeleton there. Ends are joined
 /// greedily, closest first; the outward tangents must be anti-parallel within 60° and the
@@ -1086,19 +1108,12 @@ fn link_ends(set: &CurveSet, radius: &[f64], h: f64, report: &mut CornerReport) 
     let pos = &set.vertices;
     // Candidate ends: (curve, which end, vertex, outward tangent, reach).
     let mut ends = Vec::new();
-    for (ci, c) in set.curves.iter().enumerate() {
-        if c.closed || c.verts.len() < 3 {
-            continue;
-        }
-        for end in [0usize, c.verts.len() - 1] {
-            let v = c.verts[end];
-            if inc[v as usize] != 1 {
-                continue;
-            }
-            let r = radius.get(v as usize).copied().unwrap_or(h).max(h);
-            if let Some(t) = end_tangent(pos, &c.verts, end, (2.0 * r).max(3.0 * h)) {
-                ends.push((ci, end, v, t, (2.0 * r).max(LINK_REACH_CELLS * h)));
-            }
+    for (ci, first, v) in free_ends(set, &inc) {
+        let verts = &set.curves[ci].verts;
+        let end = if first { 0 } else { verts.len() - 1 };
+        let r = radius.get(v as usize).copied().unwrap_or(h).max(h);
+        if let Some(t) = end_tangent(pos, verts, end, (2.0 * r).max(3.0 * h)) {
+            ends.push((ci, end, v, t, (2.0 * r).max(LINK_REACH_CELLS * h)));
         }
     }
     let cos_max = LINK_MAX_ANGLE_DEG.to_radians().cos();
@@ -1168,6 +1183,141 @@ fn link_ends(set: &CurveSet, radius: &[f64], h: f64, report: &mut CornerReport) 
         };
         x.verts.extend(y.verts);
         curves.merged(ca, cb, x);
+        used[a] = true;
+        used[b] = true;
+        report.ends_linked += 1;
+    }
+    CurveSet {
+        vertices,
+        curves: curves.into_curves(),
+    }
+}
+
+/// The points of the stretch of `verts` from its end `first` (its first vertex, else its
+/// last) inwards over `len` of arc.
+fn end_stretch(pos: &[Point], verts: &[u32], first: bool, len: f64) -> Vec<Point> {
+    let n = verts.len();
+    let at = |k: usize| pos[verts[if first { k } else { n - 1 - k }] as usize];
+    let mut out = vec![at(0)];
+    let mut acc = 0.0;
+    for k in 1..n {
+        acc += at(k).dist(at(k - 1));
+        out.push(at(k));
+        if acc >= len {
+            break;
+        }
+    }
+    out
+}
+
+/// Joins open ends that the extension traced past each other: where a sampling gap is wider
+/// than [`link_ends`] reaches (a crossbar sampled sparsely in its middle: its two halves
+/// 4.6 cells apart), each end is traced on through the points of the other's stretch, and
+/// the two run side by side, the wrong way, over the gap and beyond. Two free ends are
+/// joined where their outward tangents are anti-parallel within [`LINK_MAX_ANGLE_DEG`], each
+/// lies behind the other (`(b − a)·t_a < 0` and `(a − b)·t_b < 0`, by the overlap), and each
+/// lies within [`LINK_LATERAL_CELLS`] of the other's stretch over the overlap and two cells
+/// more. Both are cut back to the midpoint of the two ends (the vertices ahead of it along
+/// each end's tangent, or less than a quarter cell behind it, dropped, never a junction) and
+/// joined there; the two ends of one curve close it where the curve is at least π times
+/// longer than the overlap and two cells.
+fn link_passed_ends(set: &CurveSet, h: f64, report: &mut CornerReport) -> CurveSet {
+    let inc = set.incidence();
+    let pos = &set.vertices;
+    // Candidate ends: (curve, first end?, vertex, outward tangent).
+    let mut ends = Vec::new();
+    for (ci, first, v) in free_ends(set, &inc) {
+        let verts = &set.curves[ci].verts;
+        let end = if first { 0 } else { verts.len() - 1 };
+        if let Some(t) = end_tangent(pos, verts, end, 3.0 * h) {
+            ends.push((ci, first, v, t));
+        }
+    }
+    let cos_max = LINK_MAX_ANGLE_DEG.to_radians().cos();
+    let lateral2 = (LINK_LATERAL_CELLS * h).powi(2);
+    let mut pairs = Vec::new();
+    for a in 0..ends.len() {
+        for b in a + 1..ends.len() {
+            let (ea, eb) = (&ends[a], &ends[b]);
+            let (pa, pb) = (pos[ea.2 as usize], pos[eb.2 as usize]);
+            if -ea.3.dot(eb.3) < cos_max || (pb - pa).dot(ea.3) >= 0.0 || (pa - pb).dot(eb.3) >= 0.0
+            {
+                continue;
+            }
+            let overlap = 0.5 * ((pa - pb).dot(ea.3) + (pb - pa).dot(eb.3));
+            let (ca, cb) = (&set.curves[ea.0], &set.curves[eb.0]);
+            if ea.0 == eb.0 && set.length_of(&ca.verts) < std::f64::consts::PI * (overlap + 2.0 * h)
+            {
+                continue;
+            }
+            let beside = |p: Point, c: &CurveRef, first: bool| {
+                dist2_polyline(p, &end_stretch(pos, &c.verts, first, overlap + 2.0 * h)) <= lateral2
+            };
+            if beside(pa, cb, eb.1) && beside(pb, ca, ea.1) {
+                pairs.push((pa.dist(pb), a, b));
+            }
+        }
+    }
+    if pairs.is_empty() {
+        return set.clone();
+    }
+    pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+    let mut used = vec![false; ends.len()];
+    let mut curves = crate::stages::projection::Joining::new(set);
+    let mut vertices = set.vertices.clone();
+    // Drops the vertices before `verts`' last (its end `v`) that lie ahead of `m` along `t`
+    // or less than a quarter cell behind it, never a junction, and leaves at least two.
+    let cut_back = |verts: &mut Vec<u32>, m: Point, t: Point, vertices: &[Point]| {
+        while verts.len() > 2 {
+            let k = verts[verts.len() - 2];
+            if inc[k as usize] > 2 || (vertices[k as usize] - m).dot(t) <= -0.25 * h {
+                break;
+            }
+            verts.remove(verts.len() - 2);
+        }
+    };
+    for (_, a, b) in pairs {
+        if used[a] || used[b] {
+            continue;
+        }
+        let ((_, _, va, ta), (_, _, vb, tb)) = (ends[a], ends[b]);
+        let m = vertices[va as usize].mid(vertices[vb as usize]);
+        let (ca, cb) = (curves.find(ends[a].0), curves.find(ends[b].0));
+        if ca == cb {
+            let Some(c) = curves.get_mut(ca) else {
+                continue;
+            };
+            if c.closed || c.verts.len() < 4 {
+                continue;
+            }
+            // Turned to end at `va`; cut back at both ends; `vb`'s vertex goes, `va` takes
+            // the midpoint and closes the curve.
+            let mut verts = c.verts.clone();
+            if verts.first() == Some(&va) {
+                verts.reverse();
+            }
+            cut_back(&mut verts, m, ta, &vertices);
+            verts.reverse();
+            cut_back(&mut verts, m, tb, &vertices);
+            verts.reverse();
+            if verts.len() < 4 {
+                continue;
+            }
+            verts.remove(0);
+            c.verts = verts;
+            c.closed = true;
+        } else {
+            let Some((mut x, mut y)) = curves.take_facing(ca, va, cb, vb) else {
+                continue;
+            };
+            cut_back(&mut x.verts, m, ta, &vertices);
+            y.verts.reverse();
+            cut_back(&mut y.verts, m, tb, &vertices);
+            y.verts.reverse();
+            x.verts.extend(&y.verts[1..]);
+            curves.merged(ca, cb, x);
+        }
+        vertices[va as usize] = m;
         used[a] = true;
         used[b] = true;
         report.ends_linked += 1;
@@ -1285,6 +1435,9 @@ pub fn refine(
     }
     if p.extend_ends {
         extend_ends(&mut work, radius, index, h, p.trim_noisy_ends, &mut report);
+        if p.link_ends {
+            work = link_passed_ends(&work, h, &mut report);
+        }
     }
     if !p.restore_corners {
         return (work, report);
@@ -2263,6 +2416,50 @@ mod tests {
         pts.extend(points_along(&[p(0.5, 0.503), p(0.5, 0.7)], 0.003, 0.003));
         let (out, dropped) = run(&pts, background);
         assert_eq!((dropped, &out), (0, &set));
+    }
+
+    #[test]
+    fn ends_traced_past_each_other_are_cut_back_and_joined() {
+        // Two halves of a bar, each traced 0.1 past the other's end, 0.01 apart across it
+        // (h = 0.02): one curve, x increasing along it, the join at the ends' midpoint.
+        let mut vertices: Vec<Point> = (0..=10).map(|k| Point::new(0.05 * k as f64, 0.5)).collect();
+        vertices.extend((0..=10).map(|k| Point::new(0.9 - 0.05 * k as f64, 0.51)));
+        let curve = |verts: Vec<u32>| CurveRef {
+            segment: 0,
+            verts,
+            closed: false,
+        };
+        let set = CurveSet {
+            vertices,
+            curves: vec![curve((0..=10).collect()), curve((11..=21).collect())],
+        };
+        let mut report = CornerReport::default();
+        let out = link_passed_ends(&set, 0.02, &mut report);
+        out.validate("passed").unwrap();
+        assert_eq!((report.ends_linked, out.curves.len()), (1, 1));
+        let xs: Vec<f64> = out.curves[0]
+            .verts
+            .iter()
+            .map(|&v| out.vertices[v as usize].x)
+            .collect();
+        let increasing = xs.windows(2).all(|w| w[1] > w[0]);
+        let decreasing = xs.windows(2).all(|w| w[1] < w[0]);
+        assert!(increasing || decreasing, "{xs:?}");
+        assert!(xs.iter().any(|&x| (x - 0.45).abs() < 1e-9), "{xs:?}");
+        assert_eq!(xs.len(), 19, "{xs:?}");
+        // Side by side 0.1 apart (5 cells): two strokes, left alone.
+        let mut far = set.clone();
+        for v in &mut far.vertices[11..] {
+            v.y = 0.6;
+        }
+        let out = link_passed_ends(&far, 0.02, &mut report);
+        assert_eq!(out, far);
+        // One short straight curve: its ends point away from each other on one line.
+        let single = CurveSet {
+            vertices: set.vertices[..11].to_vec(),
+            curves: vec![curve((0..=10).collect())],
+        };
+        assert_eq!(link_passed_ends(&single, 0.02, &mut report), single);
     }
 
     #[test]

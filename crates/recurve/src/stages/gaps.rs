@@ -716,30 +716,24 @@ pub fn join_gaps(
     let inc = set.incidence();
     let reach = (6.0 * h).max(8.0 * w);
     let mut ends = Vec::new();
-    for (ci, c) in set.curves.iter().enumerate() {
+    for (ci, first, v) in crate::stages::corners::free_ends(set, &inc) {
+        let verts = &set.curves[ci].verts;
         // A curve shorter than an end line's reach gives its ends no direction (a hook of a
         // few cells beside a sparse stretch pointed its join away from the side it lies on);
         // it can still be a join's fragment.
-        if c.closed || c.verts.len() < 3 || set.length_of(&c.verts) < reach {
+        if set.length_of(verts) < reach {
             continue;
         }
-        for first in [true, false] {
-            let k = if first { 0 } else { c.verts.len() - 1 };
-            let v = c.verts[k];
-            if inc[v as usize] != 1 {
-                continue;
-            }
-            if let Some((t, on)) = end_line(&set.vertices, &c.verts, first, h, reach) {
-                let (anchor, trim) = anchor(&set.vertices, &inc, &c.verts, first, h);
-                ends.push(End {
-                    curve: ci,
-                    v,
-                    t,
-                    on,
-                    anchor,
-                    trim,
-                });
-            }
+        if let Some((t, on)) = end_line(&set.vertices, verts, first, h, reach) {
+            let (anchor, trim) = anchor(&set.vertices, &inc, verts, first, h);
+            ends.push(End {
+                curve: ci,
+                v,
+                t,
+                on,
+                anchor,
+                trim,
+            });
         }
     }
     if ends.len() < 2 || ends.len() > MAX_ENDS {
