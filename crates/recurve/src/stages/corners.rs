@@ -2549,6 +2549,21 @@ mod tests {
             let out = drop_spurs(&set, &radius, lcg.next_f64(), &mut report);
             out.validate("10b spurs").unwrap();
             assert!(before.iter().zip(&out.incidence()).all(|(b, a)| a <= b));
+            // Ends traced past each other: joins only (a joined end gains its join's edge).
+            let out = link_passed_ends(&set, 0.2 * lcg.next_f64(), &mut report);
+            out.validate("10b passed ends").unwrap();
+            // Unsupported spurs, against random points.
+            if (lcg.next_u64() % 10) == 0 {
+                let pts: Vec<Point> = (0..300)
+                    .map(|_| Point::new(lcg.next_f64(), lcg.next_f64()))
+                    .collect();
+                let (g, c) = indexed(&pts);
+                let index = PointIndex::new(&pts, &g, &c);
+                let width = 0.05 * lcg.next_f64();
+                let out = drop_unsupported_spurs(&set, &index, width, 300.0, &mut report);
+                out.validate("10b unsupported spurs").unwrap();
+                assert!(before.iter().zip(&out.incidence()).all(|(b, a)| a <= b));
+            }
         }
     }
 
