@@ -313,6 +313,21 @@ fn poisson_tail(lambda: f64, m: u32) -> f64 {
     (1.0 - cdf).max(0.0)
 }
 
+/// Natural log of the Chernoff bound on `P(N ≥ n)` for `N` Poisson with mean `mu`
+/// (`e^(−μ)·(eμ/n)^n`, conservative). [`poisson_tail`] sums the distribution instead, but as
+/// `1 − cdf`, which is 0 in floating point below about 1e-16, and the levels of Stage 10g's
+/// joins and Stage 10b's spur test reach e^-80.
+pub(crate) fn poisson_log_tail(n: usize, mu: f64) -> f64 {
+    let n = n as f64;
+    if n <= mu {
+        return 0.0;
+    }
+    if mu <= 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    -mu + n * (1.0 + (mu / n).ln())
+}
+
 /// Estimated density of background (outlier) points, in points per unit area of the unit box.
 ///
 /// Uniform outliers put Poisson-distributed counts into every region of the box, while the

@@ -90,7 +90,8 @@
 
 use rayon::prelude::*;
 
-use crate::geom::{line_intersection, Point};
+use crate::geom::{arc_lengths, line_intersection, point_at_arc, Point};
+use crate::stages::components::poisson_log_tail;
 use crate::stages::pieces;
 pub use crate::stages::projection::PointIndex;
 use crate::stages::projection::{CurveRef, CurveSet};
@@ -644,20 +645,16 @@ fn corridor_count(
     from: f64,
     background: f64,
 ) -> (usize, f64) {
-    let mut discs = Vec::new();
-    let (mut arc, mut next) = (0.0, from);
-    for w in verts.windows(2) {
-        let (p, q) = (set.vertices[w[0] as usize], set.vertices[w[1] as usize]);
-        let l = p.dist(q);
-        while next <= arc + l {
-            discs.push(p + (q - p) * ((next - arc) / l));
-            next += 0.5 * width;
-        }
-        arc += l;
-    }
-    if discs.is_empty() {
+    let poly: Vec<Point> = verts.iter().map(|&v| set.vertices[v as usize]).collect();
+    let cum = arc_lengths(&poly, false);
+    let arc = cum[cum.len() - 1];
+    if poly.len() < 2 || from > arc {
         return (0, 0.0);
     }
+    let count = ((arc - from) / (0.5 * width)).floor() as usize + 1;
+    let discs: Vec<Point> = (0..count)
+        .map(|k| point_at_arc(&poly, false, &cum, from + 0.5 * width * k as f64))
+        .collect();
     let mut n = 0;
     for (i, &c) in discs.iter().enumerate() {
         let around = &discs[i.saturating_sub(2)..(i + 3).min(discs.len())];
@@ -728,8 +725,7 @@ pub fn drop_unsupported_spurs(
     weak.retain(|spur| {
         let half = (0.5 * set.length_of(spur)).max(2.0 * width);
         let (n, mu) = corridor_count(set, spur, index, width, half, background);
-        let significant =
-            n as f64 >= SPUR_MIN_EXCESS * mu && crate::stages::gaps::log_tail(n, mu) <= log_max;
+        let significant = n as f64 >= SPUR_MIN_EXCESS * mu && poisson_log_tail(n, mu) <= log_max;
         !significant
     });
     if weak.is_empty() {
@@ -1425,12 +1421,12 @@ pub fn refine(
         work = joined;
         report.crossings_joined = count;
     }
+    // The support tests' disc radius: the noise width, at least half a cell.
+    let width = noise.unwrap_or(0.0).max(0.5 * h);
     if p.drop_links {
-        let width = noise.unwrap_or(0.0).max(0.5 * h);
         work = drop_links(&work, spur_length, h, Some((index, width)), &mut report);
     }
     if p.drop_unsupported_spurs {
-        let width = noise.unwrap_or(0.0).max(0.5 * h);
         work = drop_unsupported_spurs(&work, index, width, background, &mut report);
     }
     if p.extend_ends {

@@ -86,6 +86,7 @@
 //! end.
 
 use crate::geom::{arc_lengths, line_intersection, Point};
+use crate::stages::components::poisson_log_tail;
 use crate::stages::corners::{dist2_polyline, end_tangent, fit_line};
 use crate::stages::grid::OccupancyGrid;
 use crate::stages::projection::{CurveSet, Joining};
@@ -221,20 +222,6 @@ struct Evidence {
     mu: f64,
     covered: usize,
     bins: usize,
-}
-
-/// Natural log of the Chernoff bound on `P(N ≥ n)` for `N` Poisson with mean `mu`. Stage 3's
-/// `components::poisson_tail` sums the distribution instead, but as `1 − cdf`, which is 0 in
-/// floating point below about 1e-16, and the levels here reach e^-80.
-pub(crate) fn log_tail(n: usize, mu: f64) -> f64 {
-    let n = n as f64;
-    if n <= mu {
-        return 0.0;
-    }
-    if mu <= 0.0 {
-        return f64::NEG_INFINITY;
-    }
-    -mu + n * (1.0 + (mu / n).ln())
 }
 
 /// A candidate join: the polyline from one end to the other, and the index of its corner
@@ -803,7 +790,7 @@ pub fn join_gaps(
                 continue;
             };
             report.tested += 1;
-            let passes = log_tail(ev.n, ev.mu) <= log_max
+            let passes = poisson_log_tail(ev.n, ev.mu) <= log_max
                 && ev.n as f64 >= p.min_excess * ev.mu
                 && ev.covered as f64 >= p.min_coverage * ev.bins as f64;
             let uncovered = ev.bins - ev.covered;
