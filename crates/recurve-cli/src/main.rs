@@ -132,6 +132,10 @@ pub(crate) struct PipelineArgs {
     /// where one closed curve fitted to the points explains them better.
     #[arg(long)]
     pub no_ring: bool,
+    /// Skip the finer-grid check (Stage 11b; not in the paper): keep the density scan's `d`
+    /// even where its curves leave points unexplained and a finer grid's explain them better.
+    #[arg(long)]
+    pub no_finer: bool,
     /// Skip the polish (Stage 10f; not in the paper): keep the vertices where the refit and
     /// the feature filter put them instead of moving them to local quadratic fits of the
     /// points.
@@ -162,6 +166,7 @@ impl PipelineArgs {
         params.corners.restore_corners = !self.no_corners;
         params.corners.extend_ends = !self.no_end_extension;
         params.ring.enabled = !self.no_ring;
+        params.resolution.enabled = !self.no_finer;
         params.polish.enabled = !self.no_polish;
         params
     }

@@ -88,7 +88,7 @@ type Reconstructed<'py> = (
 /// Reconstructs curves from an `(N, 2)` float array; the parameters are the CLI's (`None`
 /// = derived from the data). The GIL is released while the pipeline runs.
 #[pyfunction]
-#[pyo3(signature = (points, depth, tau, xi, iterations, corners, end_extension, ring, polish))]
+#[pyo3(signature = (points, depth, tau, xi, iterations, corners, end_extension, ring, polish, finer))]
 // One argument per CLI flag: the Python wrapper passes them by name.
 #[allow(clippy::too_many_arguments)]
 fn reconstruct<'py>(
@@ -102,6 +102,7 @@ fn reconstruct<'py>(
     end_extension: bool,
     ring: bool,
     polish: bool,
+    finer: bool,
 ) -> PyResult<Reconstructed<'py>> {
     let pts = points_of(points)?;
     let mut params = Params::default().with_xi(xi).with_iterations(iterations);
@@ -115,6 +116,7 @@ fn reconstruct<'py>(
     params.corners.extend_ends = end_extension;
     params.ring.enabled = ring;
     params.polish.enabled = polish;
+    params.resolution.enabled = finer;
     let (curves, used, stats, explanation) = py
         .detach(move || -> recurve::Result<_> {
             let rec = Pipeline::new(params).run(&pts)?;

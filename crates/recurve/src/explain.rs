@@ -82,6 +82,37 @@ impl Reconstruction {
                 f64::NAN
             }
         ));
+        if let Some(r) = self.stats.resolution.as_ref().filter(|r| r.fired()) {
+            let tried: Vec<String> = r
+                .candidates
+                .iter()
+                .map(|c| match c.loglik {
+                    Some(l) => format!(
+                        "{} ({:+.3} nats per point)",
+                        c.depth,
+                        (l - r.first_loglik) / r.scored.max(1) as f64
+                    ),
+                    None => format!("{} (no curves)", c.depth),
+                })
+                .collect();
+            let outcome = if r.chosen == r.first_depth {
+                format!(
+                    "none explains them better by {} nats per point: d = {} kept",
+                    crate::stages::resolution::MIN_GAIN_PER_POINT,
+                    r.first_depth
+                )
+            } else {
+                format!("d = {} kept", r.chosen)
+            };
+            line(format!(
+                "  finer grids (Stage 11b): the curves at the scan's d = {} leave {:.1} % of {} \
+                 scored points unexplained where no outliers are expected; tried d = {}; {outcome}",
+                r.first_depth,
+                100.0 * r.first_background,
+                r.scored,
+                tried.join(", ")
+            ));
+        }
         let base_tau = p.all.tau_for(p.depth);
         let tau_why = if p.all.segment.min_cells.is_some() {
             "as given".to_string()

@@ -355,6 +355,10 @@ pub struct Params {
     /// Stage 10d: small self-crossings of the output curves undone (not in the paper).
     #[serde(default)]
     pub untangle: crate::stages::untangle::UntangleParams,
+    /// Stage 11b: finer grids tried where the curves leave points unexplained (not in the
+    /// paper; see [`crate::stages::resolution`]).
+    #[serde(default)]
+    pub resolution: crate::stages::resolution::ResolutionParams,
     /// Stage 12: closed curves whose points form two bands split into two curves (not in the
     /// paper; see [`crate::stages::doubled`]).
     #[serde(default)]
@@ -388,6 +392,7 @@ impl Default for Params {
             interpolate_clean: true,
             polish: Default::default(),
             untangle: Default::default(),
+            resolution: Default::default(),
             doubled: Default::default(),
             ring: Default::default(),
         }

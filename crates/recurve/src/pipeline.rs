@@ -23,6 +23,7 @@ use crate::stages::polish::{self, PolishReport};
 use crate::stages::polygon;
 use crate::stages::projection::{self, CurveSet, InitialCurves};
 use crate::stages::prune::{self, PrunedSkeleton};
+use crate::stages::resolution::{self, ResolutionCheck};
 use crate::stages::ridge::{self, RidgeSplit};
 use crate::stages::ring::{self, RingFit};
 use crate::stages::smooth::{self, SmoothedBoundaries};
@@ -113,6 +114,10 @@ pub struct StageTimes {
     /// The first pass, when Stage 2c ran a second one (the other fields are the second's).
     #[serde(default)]
     pub first_pass: f64,
+    /// Stage 11b: the first pass's score and every finer pass with its score (where a finer
+    /// pass was kept, the stage fields above are its own).
+    #[serde(default)]
+    pub resolution: f64,
     /// Stage 12: the doubled-band test and any split's reruns.
     #[serde(default)]
     pub doubled: f64,
@@ -207,6 +212,10 @@ pub struct Stats {
     /// splits.
     #[serde(default)]
     pub doubled: DoubledBands,
+    /// Stage 11b: the finer grids tried and their scores, when the stage scored the first
+    /// pass.
+    #[serde(default)]
+    pub resolution: Option<ResolutionCheck>,
     /// Stage 13: the ring fitted and both candidates' scores, when the stage ran.
     #[serde(default)]
     pub ring: Option<RingFit>,
@@ -438,17 +447,17 @@ fn split_band(
     Ok(([a, b], out_a + out_b))
 }
 
-/// What the first pass hands to the second pass of the ridge split.
+/// What an earlier pass hands to the next: to the second pass of the ridge split (Stage 2c,
+/// with its grid and ridge job), or to a finer pass of Stage 11b (a new `d`, neither).
 struct FirstPass {
     normalized: Normalized,
     estimates: estimate::Estimates,
     depth: usize,
     depth_choice: Option<DepthChoice>,
     /// The first pass's grid (the same `d` and points), before the split.
-    grid: OccupancyGrid,
-    noise_cells: f64,
-    radius: usize,
-    seconds: f64,
+    grid: Option<OccupancyGrid>,
+    /// The ridge split's radius, noise width in cells, and the first pass's time.
+    ridge: Option<(usize, f64, f64)>,
 }
 
 /// The reconstruction pipeline with fixed parameters.
@@ -477,6 +486,13 @@ impl Pipeline {
     /// [`normalize::normalize`] for unusable points. Never panics on any input.
     pub fn run(&self, points: &[Point]) -> Result<Reconstruction> {
         let mut rec = self.run_pass(points, None)?;
+        if self.params.resolution.enabled && self.params.grid.depth.is_none() {
+            let t0 = Instant::now();
+            self.check_resolution(&mut rec, points);
+            let seconds = t0.elapsed().as_secs_f64();
+            rec.stats.seconds.resolution = seconds;
+            rec.stats.seconds.total += seconds;
+        }
         if self.params.doubled.enabled {
             let t0 = Instant::now();
             self.split_doubled(&mut rec, points);
@@ -490,6 +506,72 @@ impl Pipeline {
             rec.stats.seconds.total += rec.stats.seconds.ring;
         }
         Ok(rec)
+    }
+
+    /// Stage 11b ([`resolution`]): where Stage 1 expects no background and the first pass's
+    /// curves leave points unexplained, runs the pipeline again at finer scales and keeps the
+    /// result that explains the points best, if it beats the first by the margin.
+    fn check_resolution(&self, rec: &mut Reconstruction, points: &[Point]) {
+        let Some(noise) = rec.params.estimates.noise_width else {
+            return;
+        };
+        let sigma = rec.normalized.transform.inverse_len(noise);
+        if rec.params.estimates.background_density > 0.0
+            || rec.interpolation.applied
+            || rec.interpolation.crust
+            || !(sigma > 0.0 && sigma.is_finite())
+        {
+            return;
+        }
+        let Some((scored, area)) = resolution::scored_points(points) else {
+            return;
+        };
+        let Some(first) = resolution::score(&scored, &rec.curves, sigma, area) else {
+            return;
+        };
+        let mut check = ResolutionCheck {
+            scored: scored.len(),
+            first_depth: rec.params.depth,
+            first_loglik: first.loglik,
+            first_background: first.background,
+            candidates: Vec::new(),
+            chosen: rec.params.depth,
+        };
+        if !check.fired() {
+            rec.stats.resolution = Some(check);
+            return;
+        }
+        let mut passes = Vec::new();
+        for depth in resolution::finer_depths(rec.params.depth) {
+            let pass = FirstPass {
+                normalized: rec.normalized.clone(),
+                estimates: rec.params.estimates.clone(),
+                depth,
+                depth_choice: rec.depth_choice.clone(),
+                grid: None,
+                ridge: None,
+            };
+            let run = self.run_pass(points, Some(pass)).ok();
+            let s = run
+                .as_ref()
+                .and_then(|r| resolution::score(&scored, &r.curves, sigma, area));
+            check.candidates.push(resolution::Candidate {
+                depth,
+                loglik: s.map(|s| s.loglik),
+                background: s.map(|s| s.background),
+            });
+            passes.push(run);
+        }
+        if let Some(best) = check.best().and_then(|i| passes[i].take()) {
+            // The total counts the first pass; Stage 11b's time (added by `run`) every finer
+            // one, the kept one included, whose stage times replace the first pass's.
+            let first_total = rec.stats.seconds.total;
+            *rec = best;
+            rec.params.depth_rule = Some(DepthRule::FinerByLikelihood);
+            rec.stats.seconds.total = first_total;
+        }
+        check.chosen = rec.params.depth;
+        rec.stats.resolution = Some(check);
     }
 
     /// Stage 12 ([`doubled`]): tests every closed output curve of `rec` for a doubled band and
@@ -762,8 +844,8 @@ impl Pipeline {
                 f.estimates,
                 f.depth,
                 f.depth_choice,
-                Some(f.grid),
-                Some((f.radius, f.noise_cells, f.seconds)),
+                f.grid,
+                f.ridge,
             ),
             None => {
                 let normalized = normalize::normalize(points)?;
@@ -892,10 +974,12 @@ impl Pipeline {
                 estimates,
                 depth,
                 depth_choice,
-                grid,
-                noise_cells,
-                radius: (2.0 * noise_cells).ceil() as usize,
-                seconds: t0.elapsed().as_secs_f64(),
+                grid: Some(grid),
+                ridge: Some((
+                    (2.0 * noise_cells).ceil() as usize,
+                    noise_cells,
+                    t0.elapsed().as_secs_f64(),
+                )),
             };
             return self.run_pass(points, Some(pass));
         }
@@ -1062,6 +1146,7 @@ impl Pipeline {
             polish: polish_report,
             doubled_split: 0,
             doubled: DoubledBands::default(),
+            resolution: None,
             ring: None,
             ridge: ridge_split,
             interpolation: interpolation.clone(),

@@ -51,6 +51,37 @@ fn rectangle_corners_are_recalled() {
     assert_eq!(report.corner_recall, Some(1.0));
 }
 
+/// Stage 11b: a serif S whose sampling density varies 10× along its outline. The density scan
+/// takes d = 40 from its sparse parts, where the terminals and serifs, under two cells wide,
+/// fill in and one fifth of the points lie off the curves; a finer pass explains them.
+#[test]
+fn a_finer_grid_is_tried_where_the_curves_leave_points_unexplained() {
+    let case = common::load(&common::bundled_dir().join("glyph-dejavuserif-S_n1_o0_nu"));
+    let hausdorff = |p: Params| {
+        let rec = Pipeline::new(p).run(&case.points).unwrap();
+        rec.validate().unwrap();
+        let report =
+            metrics::evaluate(&rec.curves, case.truth.as_ref(), &case.points, &case.info).unwrap();
+        (report.hausdorff.unwrap(), rec)
+    };
+    let (h, rec) = hausdorff(Params::default());
+    let check = rec.stats.resolution.as_ref().expect("scored");
+    assert!(check.fired(), "{check:?}");
+    assert!(check.chosen > check.first_depth, "{check:?}");
+    assert_eq!(rec.params.depth, check.chosen);
+    let mut off = Params::default();
+    off.resolution.enabled = false;
+    let (h_off, rec_off) = hausdorff(off);
+    assert_eq!(rec_off.params.depth, check.first_depth);
+    // Measured: 0.0328 against 0.0590.
+    assert!(h < 0.7 * h_off, "with Stage 11b {h:.4}, without {h_off:.4}");
+    // A given d is never changed.
+    let given = Params::default().with_depth(40);
+    let rec = Pipeline::new(given).run(&case.points).unwrap();
+    assert_eq!(rec.params.depth, 40);
+    assert!(rec.stats.resolution.is_none());
+}
+
 #[test]
 fn every_shared_case_runs_and_validates() {
     let Some(dir) = common::shared_dir() else {

@@ -198,6 +198,7 @@ def reconstruct(
     end_extension: bool = True,
     ring: bool = True,
     polish: bool = True,
+    finer: bool = True,
 ) -> Curves:
     """Reconstructs curves from scattered points (the CLI's ``recurve reconstruct``).
 
@@ -214,7 +215,9 @@ def reconstruct(
     * ``ring=False`` (``--no-ring``): skip the ring model (Stage 13), keep the grid pipeline's
       curves;
     * ``polish=False`` (``--no-polish``): skip the polish (Stage 10f), keep the vertices where
-      the refit and the feature filter put them.
+      the refit and the feature filter put them;
+    * ``finer=False`` (``--no-finer``): skip the finer-grid check (Stage 11b), keep the
+      density scan's d.
 
     The GIL is released while the pipeline runs. Raises :class:`RecurveError` (a
     ``ValueError``) with the library's message for unusable input or parameters (too few
@@ -234,6 +237,7 @@ def reconstruct(
         bool(end_extension),
         bool(ring),
         bool(polish),
+        bool(finer),
     )
     return Curves(
         (_curve(p, c) for p, c in raw), json.loads(params), json.loads(stats), explanation

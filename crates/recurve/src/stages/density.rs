@@ -94,6 +94,9 @@ pub enum DepthRule {
     MostSignal,
     /// Nothing measurable (no scale had a segment): `d0` itself.
     Initial,
+    /// Stage 11b ([`super::resolution`]) replaced the scan's choice by a finer scale whose
+    /// curves explain the points better.
+    FinerByLikelihood,
 }
 
 impl DepthRule {
@@ -114,6 +117,11 @@ impl DepthRule {
                  signal points"
             }
             DepthRule::Initial => "no scale had a segment; the initial estimate d0",
+            DepthRule::FinerByLikelihood => {
+                "a finer scale than the scan's: the scan's curves left points unexplained where \
+                 no outliers are expected, and this scale's curves explain the points best \
+                 (Stage 11b)"
+            }
         }
     }
 }

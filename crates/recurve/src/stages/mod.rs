@@ -24,6 +24,7 @@ pub mod polish;
 pub mod polygon;
 pub mod projection;
 pub mod prune;
+pub mod resolution;
 pub mod ridge;
 pub mod ring;
 pub mod smooth;

@@ -1,0 +1,213 @@
+//! Stage 11b — finer grids tried where the curves leave points unexplained (not in the paper;
+//! on by default; it runs after the first pass, before Stage 12).
+//!
+//! The density scan ([`super::density`]) takes the finest scale whose band is solid. Where
+//! the spacing varies along the curves, the sparse parts set that scale, and the dense parts
+//! get cells far wider than their detail: a serif S whose density varies 10× came out at
+//! d = 40 (its 6-NN estimate says 123), and its terminals and serifs, narrower than two
+//! cells, were filled in and traced as blobs; on fresh draws of it the whole outline merged
+//! into the strokes' centre lines. A glyph `&` with 2 % noise, a script `hello` with 0.5 %
+//! noise and a non-uniform `B` lose strokes the same way. The scan cannot see it: at the
+//! finer scales the sparse parts show pin-holes (1.9–3.9 % of the band's cells between d = 50
+//! and 98 on the S, against the 1 % bound), and that is what the scan reads as "too fine".
+//! Stages 2b and 10g repair exactly those sparse parts, but only once the pass has run.
+//!
+//! So the pass's result is checked against the points. Both tests use Stage 13's likelihood
+//! ([`super::ring::mixture_loglik`]: points uniform along the curves with Gaussian noise of
+//! a fitted width, plus a uniform background of a fitted share):
+//!
+//! 1. **Trigger.** Where Stage 1 finds no background ([`super::components::background_density`]
+//!    is 0) and the samples are not clean (Stage 10c did not run), every point should lie in
+//!    the curves' band. A fitted background share above [`MIN_UNEXPLAINED`] says the curves
+//!    miss some of the points: merged strokes, filled serifs, lost pieces.
+//! 2. **Candidates.** The pipeline runs again at `d·1.25^k`, `k = 1..=`[`FINER_STEPS`] (the
+//!    scan's own step), each pass complete (Stages 2b–11, and the ridge split where it
+//!    applies), with the first pass's normalization and estimates.
+//! 3. **Choice.** The candidate with the highest log-likelihood replaces the first pass's
+//!    result where it beats it by more than [`MIN_GAIN_PER_POINT`] nats per scored point.
+//!    All are scored on the same points from the same starting width (the first pass's noise
+//!    width), as Stage 13 does.
+//!
+//! **Why only without background.** With outliers the likelihood rewards curves run through
+//! clumps of them: on fresh draws of a glyph `g` among 6.4× outliers the best-scoring finer
+//! scale came out 0.035 → 0.57 off, of an `R` with 130 % outliers 0.081 → 0.141, of a sine
+//! with 50 % outliers 0.003 → 0.35 (measured with the likelihood over all scales d·1.25^k,
+//! k = −2..4, on the 171 shared cases and fresh draws). Nor coarser scales: on a 15 %-noise
+//! ellipse the likelihood preferred a coarser grid that merged its band into a blob (0.021 →
+//! 0.265), and on clean image boundaries, where the width is a fraction of a cell, the
+//! likelihood follows the interpolation error, not the shape (0.0071 → 0.0096).
+//!
+//! **Measured** (same 171 runs, offline, before the stage was built): with the trigger and
+//! the margin, 18 runs tried finer scales and 12 took one: 11 better by over 10 % (serif S
+//! 0.059 → 0.033, `&` 0.060 → 0.048 and its draws 0.080 → 0.046, 0.061 → 0.038,
+//! 0.055 → 0.038, `hello` 0.026 → 0.013, non-uniform `B` draws 0.029 → 0.010, 0.030 → 0.009),
+//! one worse (a draw of the S, 0.098 → 0.110, wrong either way); no topology changed for the
+//! worse. The margin matters little: 0.02 and 0.05 nats per point choose the same runs but
+//! one. The results of the built stage are in BENCHMARKS.md.
+//!
+//! **Cost.** The trigger's score (one EM over at most [`SCORE_POINTS`] points) on every run
+//! without background; up to [`FINER_STEPS`] more passes where it fires.
+
+use crate::geom::{BBox, Point, Polyline};
+use crate::stages::ring;
+
+/// Parameters of Stage 11b.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[non_exhaustive]
+pub struct ResolutionParams {
+    /// Try finer grids where the first pass's curves leave points unexplained. Default `true`.
+    /// Only applies where `d` is automatic.
+    pub enabled: bool,
+}
+
+impl Default for ResolutionParams {
+    fn default() -> Self {
+        ResolutionParams { enabled: true }
+    }
+}
+
+/// The first pass's fitted background share above which finer grids are tried (where Stage 1
+/// expects none). Of the 91 runs without background in the measurement of the module doc, 56
+/// sat at the fit's floor (0.01 %) and 75 under 0.4 %; the 15 %-noise ellipses left 0.8–0.9 %
+/// (their finer scales scored no better); the runs that improved left 1.0–25 %.
+pub const MIN_UNEXPLAINED: f64 = 0.005;
+
+/// Finer scales tried, each 1.25 times the one before (the density scan's step).
+pub const FINER_STEPS: i32 = 4;
+
+/// A finer scale's result replaces the first pass's only where its log-likelihood is higher
+/// by more than this many nats per scored point: a margin for ties (both explain the points
+/// about equally, and the likelihood's EM stops at a tolerance).
+pub const MIN_GAIN_PER_POINT: f64 = 0.02;
+
+/// Points scored at most (every `k`-th point).
+pub const SCORE_POINTS: usize = 20_000;
+
+/// One candidate of Stage 11b.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Candidate {
+    /// Cells per unit-box side.
+    pub depth: usize,
+    /// Log-likelihood of the scored points (nats), `None` where the pass failed or had no
+    /// curve to score.
+    pub loglik: Option<f64>,
+    /// Fitted background share.
+    pub background: Option<f64>,
+}
+
+/// What Stage 11b measured and chose.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ResolutionCheck {
+    /// Points scored.
+    pub scored: usize,
+    /// The first pass's `d`.
+    pub first_depth: usize,
+    /// The first pass's log-likelihood (nats).
+    pub first_loglik: f64,
+    /// The first pass's fitted background share.
+    pub first_background: f64,
+    /// The finer scales tried (empty where the trigger did not fire).
+    pub candidates: Vec<Candidate>,
+    /// The `d` whose result was kept.
+    pub chosen: usize,
+}
+
+impl ResolutionCheck {
+    /// Whether the trigger fired (the first pass left points unexplained).
+    pub fn fired(&self) -> bool {
+        self.first_background > MIN_UNEXPLAINED
+    }
+
+    /// The index into `candidates` of the one that beats the first pass, if any.
+    pub fn best(&self) -> Option<usize> {
+        let margin = MIN_GAIN_PER_POINT * self.scored as f64;
+        self.candidates
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| c.loglik.map(|l| (i, l)))
+            .filter(|&(_, l)| l > self.first_loglik + margin)
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
+    }
+}
+
+/// The points scored (every `k`-th of `points`, at most [`SCORE_POINTS`]) and their
+/// bounding box's area, the background's support.
+pub fn scored_points(points: &[Point]) -> Option<(Vec<Point>, f64)> {
+    let bbox = BBox::of(points)?;
+    let area = bbox.width() * bbox.height();
+    if !(area > 0.0 && area.is_finite()) {
+        return None;
+    }
+    let stride = points.len().div_ceil(SCORE_POINTS).max(1);
+    Some((points.iter().step_by(stride).copied().collect(), area))
+}
+
+/// The score of `curves` on the scored points, from the starting width `sigma0`.
+pub fn score(scored: &[Point], curves: &[Polyline], sigma0: f64, area: f64) -> Option<ring::Score> {
+    if curves.iter().all(|c| c.length() <= 0.0) {
+        return None;
+    }
+    ring::mixture_loglik(scored, curves, sigma0, area)
+}
+
+/// The finer scales tried after a first pass at `depth`, distinct and finer.
+pub fn finer_depths(depth: usize) -> Vec<usize> {
+    let mut out: Vec<usize> = Vec::new();
+    for k in 1..=FINER_STEPS {
+        let d = (depth as f64 * 1.25f64.powi(k)).round() as usize;
+        if d > depth && out.last().is_none_or(|&l| d > l) {
+            out.push(d);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finer_depths_grow_by_the_scan_step() {
+        assert_eq!(finer_depths(40), vec![50, 63, 78, 98]);
+        // Small d: rounding must not repeat a scale.
+        let d = finer_depths(4);
+        assert!(d.windows(2).all(|w| w[1] > w[0]) && d[0] > 4, "{d:?}");
+    }
+
+    #[test]
+    fn the_best_candidate_must_beat_the_margin() {
+        let mut c = ResolutionCheck {
+            scored: 1000,
+            first_depth: 40,
+            first_loglik: 100.0,
+            first_background: 0.1,
+            candidates: vec![
+                Candidate {
+                    depth: 50,
+                    loglik: Some(115.0),
+                    background: Some(0.0),
+                },
+                Candidate {
+                    depth: 63,
+                    loglik: None,
+                    background: None,
+                },
+            ],
+            chosen: 40,
+        };
+        assert!(c.fired());
+        // 15 nats on 1000 points is under the 20-nat margin.
+        assert_eq!(c.best(), None);
+        c.candidates[0].loglik = Some(125.0);
+        assert_eq!(c.best(), Some(0));
+        c.candidates.push(Candidate {
+            depth: 78,
+            loglik: Some(140.0),
+            background: Some(0.0),
+        });
+        assert_eq!(c.best(), Some(2));
+        c.first_background = 0.001;
+        assert!(!c.fired());
+    }
+}
