@@ -517,7 +517,7 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>, repeat: usize, threads: &[usiz
     let dir = std::env::temp_dir().join(format!("recurve-speed-{}", std::process::id()));
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     // `first_pass`: the whole first pass when Stage 2c ran a second one (the other stage
-    // columns are then the second pass's); `resolution`: Stage 11b's score and finer passes
+    // columns are then the second pass's); `resolution`: Stage 14's score and finer passes
     // (where one was kept, the stage columns are its own).
     let stage_names = [
         "first_pass",

@@ -132,7 +132,7 @@ pub(crate) struct PipelineArgs {
     /// where one closed curve fitted to the points explains them better.
     #[arg(long)]
     pub no_ring: bool,
-    /// Skip the finer-grid check (Stage 11b; not in the paper): keep the density scan's `d`
+    /// Skip the finer-grid check (Stage 14; not in the paper): keep the density scan's `d`
     /// even where its curves leave points unexplained and a finer grid's explain them better.
     #[arg(long)]
     pub no_finer: bool,

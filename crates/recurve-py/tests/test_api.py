@@ -88,6 +88,22 @@ def test_the_polish_switch_reaches_the_library():
     assert recurve.evaluate(on, blob.truth)["hausdorff"] < recurve.evaluate(off, blob.truth)["hausdorff"]
 
 
+def test_the_finer_grid_switch_reaches_the_library():
+    # A serif S whose density varies 10x: the density scan's d fills its serifs in, and Stage
+    # 14 keeps a finer grid's result.
+    case = BUNDLED_CASES / "glyph-dejavuserif-S_n1_o0_nu"
+    pts = recurve.read_points(case / "points.xy")
+    on = recurve.reconstruct(pts)
+    off = recurve.reconstruct(pts, finer=False)
+    assert on.params["all"]["resolution"]["enabled"] is True
+    assert off.params["all"]["resolution"]["enabled"] is False
+    assert on.params["depth"] > off.params["depth"]
+    assert on.stats["resolution"]["chosen"] == on.params["depth"]
+    assert "finer grids (Stage 14)" in on.explanation
+    truth = case / "truth.json"
+    assert recurve.evaluate(on, truth)["hausdorff"] < recurve.evaluate(off, truth)["hausdorff"]
+
+
 def test_every_float_dtype_and_order_gives_the_same_curves(star):
     ref = recurve.reconstruct(star.points)
     for v in [np.asfortranarray(star.points), star.points.astype(">f8"), star.points.tolist()]:

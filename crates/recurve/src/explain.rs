@@ -105,7 +105,7 @@ impl Reconstruction {
                 format!("d = {} kept", r.chosen)
             };
             line(format!(
-                "  finer grids (Stage 11b): the curves at the scan's d = {} leave {:.1} % of {} \
+                "  finer grids (Stage 14): the curves at the scan's d = {} leave {:.1} % of {} \
                  scored points unexplained where no outliers are expected; tried d = {}; {outcome}",
                 r.first_depth,
                 100.0 * r.first_background,
@@ -269,6 +269,21 @@ impl Reconstruction {
                 } else {
                     format!("left whole ({})", t.note)
                 }
+            ));
+        }
+        let stray = &self.stats.stray;
+        if stray.dropped > 0 {
+            let points: usize = stray
+                .tests
+                .iter()
+                .filter(|t| t.dropped)
+                .map(|t| t.points)
+                .sum();
+            line(format!(
+                "  stray curves: {} dropped ({points} points in their bands, no more than the \
+                 background the curves leave unexplained puts there: {} points, {:.3} per unit \
+                 area)",
+                stray.dropped, stray.unexplained, stray.density
             ));
         }
         let closed = self.curves.iter().filter(|c| c.closed).count();

@@ -355,7 +355,11 @@ pub struct Params {
     /// Stage 10d: small self-crossings of the output curves undone (not in the paper).
     #[serde(default)]
     pub untangle: crate::stages::untangle::UntangleParams,
-    /// Stage 11b: finer grids tried where the curves leave points unexplained (not in the
+    /// Stage 13b: output curves whose points the background explains dropped (not in the
+    /// paper; see [`crate::stages::stray`]).
+    #[serde(default)]
+    pub stray: crate::stages::stray::StrayParams,
+    /// Stage 14: finer grids tried where the curves leave points unexplained (not in the
     /// paper; see [`crate::stages::resolution`]).
     #[serde(default)]
     pub resolution: crate::stages::resolution::ResolutionParams,
@@ -392,6 +396,7 @@ impl Default for Params {
             interpolate_clean: true,
             polish: Default::default(),
             untangle: Default::default(),
+            stray: Default::default(),
             resolution: Default::default(),
             doubled: Default::default(),
             ring: Default::default(),

@@ -27,6 +27,7 @@ use crate::stages::resolution::{self, ResolutionCheck};
 use crate::stages::ridge::{self, RidgeSplit};
 use crate::stages::ring::{self, RingFit};
 use crate::stages::smooth::{self, SmoothedBoundaries};
+use crate::stages::stray::{self, StrayReport};
 use crate::stages::untangle;
 use crate::stages::{corners, normals};
 use std::time::Instant;
@@ -114,7 +115,10 @@ pub struct StageTimes {
     /// The first pass, when Stage 2c ran a second one (the other fields are the second's).
     #[serde(default)]
     pub first_pass: f64,
-    /// Stage 11b: the first pass's score and every finer pass with its score (where a finer
+    /// Stage 13b: the stray-curve test.
+    #[serde(default)]
+    pub stray: f64,
+    /// Stage 14: the first pass's score and every finer pass with its score (where a finer
     /// pass was kept, the stage fields above are its own).
     #[serde(default)]
     pub resolution: f64,
@@ -212,7 +216,11 @@ pub struct Stats {
     /// splits.
     #[serde(default)]
     pub doubled: DoubledBands,
-    /// Stage 11b: the finer grids tried and their scores, when the stage scored the first
+    /// Stage 13b: the output curves tested against the background the curves leave
+    /// unexplained, and those dropped.
+    #[serde(default)]
+    pub stray: StrayReport,
+    /// Stage 14: the finer grids tried and their scores, when the stage scored the first
     /// pass.
     #[serde(default)]
     pub resolution: Option<ResolutionCheck>,
@@ -448,7 +456,7 @@ fn split_band(
 }
 
 /// What an earlier pass hands to the next: to the second pass of the ridge split (Stage 2c,
-/// with its grid and ridge job), or to a finer pass of Stage 11b (a new `d`, neither).
+/// with its grid and ridge job), or to a finer pass of Stage 14 (a new `d`, neither).
 struct FirstPass {
     normalized: Normalized,
     estimates: estimate::Estimates,
@@ -485,7 +493,7 @@ impl Pipeline {
     /// (both before anything of that size is allocated), and the errors of
     /// [`normalize::normalize`] for unusable points. Never panics on any input.
     pub fn run(&self, points: &[Point]) -> Result<Reconstruction> {
-        let mut rec = self.run_pass(points, None)?;
+        let mut rec = self.run_from(points, None)?;
         if self.params.resolution.enabled && self.params.grid.depth.is_none() {
             let t0 = Instant::now();
             self.check_resolution(&mut rec, points);
@@ -493,6 +501,12 @@ impl Pipeline {
             rec.stats.seconds.resolution = seconds;
             rec.stats.seconds.total += seconds;
         }
+        Ok(rec)
+    }
+
+    /// One pass (with its ridge split) and Stages 12 and 13 on its curves.
+    fn run_from(&self, points: &[Point], first: Option<FirstPass>) -> Result<Reconstruction> {
+        let mut rec = self.run_pass(points, first)?;
         if self.params.doubled.enabled {
             let t0 = Instant::now();
             self.split_doubled(&mut rec, points);
@@ -505,12 +519,60 @@ impl Pipeline {
             rec.stats.seconds.ring = t0.elapsed().as_secs_f64();
             rec.stats.seconds.total += rec.stats.seconds.ring;
         }
+        if self.params.stray.enabled {
+            let t0 = Instant::now();
+            self.drop_stray(&mut rec, points);
+            rec.stats.seconds.stray = t0.elapsed().as_secs_f64();
+            rec.stats.seconds.total += rec.stats.seconds.stray;
+        }
         Ok(rec)
     }
 
-    /// Stage 11b ([`resolution`]): where Stage 1 expects no background and the first pass's
-    /// curves leave points unexplained, runs the pipeline again at finer scales and keeps the
-    /// result that explains the points best, if it beats the first by the margin.
+    /// Stage 13b ([`stray`]): where Stage 1 found no background, drops the output curves
+    /// whose bands hold no more points than the background the curves leave unexplained puts
+    /// there.
+    fn drop_stray(&self, rec: &mut Reconstruction, points: &[Point]) {
+        let Some(noise) = rec.params.estimates.noise_width else {
+            return;
+        };
+        let sigma = rec.normalized.transform.inverse_len(noise);
+        if rec.curves.len() < 2
+            || rec.params.estimates.background_density > 0.0
+            || rec.interpolation.applied
+            || rec.interpolation.crust
+            || !(sigma > 0.0 && sigma.is_finite())
+        {
+            return;
+        }
+        let Some(bbox) = BBox::of(points) else {
+            return;
+        };
+        let length: f64 = rec.curves.iter().map(Polyline::length).sum();
+        let step = (0.5 * sigma).max(length / doubled::MAX_SAMPLES);
+        let set = Nearest::new(&rec.curves, step);
+        let nearest: Vec<(usize, f64)> = set
+            .query(points)
+            .iter()
+            .map(|h| (set.arc_position(h.seg, h.t).0, h.dist))
+            .collect();
+        let report = stray::test(&rec.curves, &nearest, sigma, bbox.width() * bbox.height());
+        if report.dropped > 0 {
+            let keep: Vec<bool> = report.tests.iter().map(|t| !t.dropped).collect();
+            let curves = std::mem::take(&mut rec.curves);
+            rec.curves = curves
+                .into_iter()
+                .zip(keep)
+                .filter_map(|(c, k)| k.then_some(c))
+                .collect();
+            rec.stats.curves = rec.curves.len();
+        }
+        rec.stats.stray = report;
+    }
+
+    /// Stage 14 ([`resolution`]): where Stage 1 expects no background and the result's
+    /// curves (after Stages 12 and 13) leave points unexplained, runs the pipeline again at
+    /// finer scales, each through Stage 13, and keeps the result that explains the points
+    /// best, if it beats the first by the margin.
     fn check_resolution(&self, rec: &mut Reconstruction, points: &[Point]) {
         let Some(noise) = rec.params.estimates.noise_width else {
             return;
@@ -551,7 +613,7 @@ impl Pipeline {
                 grid: None,
                 ridge: None,
             };
-            let run = self.run_pass(points, Some(pass)).ok();
+            let run = self.run_from(points, Some(pass)).ok();
             let s = run
                 .as_ref()
                 .and_then(|r| resolution::score(&scored, &r.curves, sigma, area));
@@ -563,7 +625,7 @@ impl Pipeline {
             passes.push(run);
         }
         if let Some(best) = check.best().and_then(|i| passes[i].take()) {
-            // The total counts the first pass; Stage 11b's time (added by `run`) every finer
+            // The total counts the first pass; Stage 14's time (added by `run`) every finer
             // one, the kept one included, whose stage times replace the first pass's.
             let first_total = rec.stats.seconds.total;
             *rec = best;
@@ -629,6 +691,7 @@ impl Pipeline {
         };
         let mut sub = self.params.clone();
         sub.doubled.enabled = false;
+        sub.resolution.enabled = false;
         let rerun = Pipeline::new(sub);
         let mut replaced = vec![false; rec.curves.len()];
         let mut added = Vec::new();
@@ -1146,6 +1209,7 @@ impl Pipeline {
             polish: polish_report,
             doubled_split: 0,
             doubled: DoubledBands::default(),
+            stray: StrayReport::default(),
             resolution: None,
             ring: None,
             ridge: ridge_split,

@@ -51,7 +51,7 @@ fn rectangle_corners_are_recalled() {
     assert_eq!(report.corner_recall, Some(1.0));
 }
 
-/// Stage 11b: a serif S whose sampling density varies 10× along its outline. The density scan
+/// Stage 14: a serif S whose sampling density varies 10× along its outline. The density scan
 /// takes d = 40 from its sparse parts, where the terminals and serifs, under two cells wide,
 /// fill in and one fifth of the points lie off the curves; a finer pass explains them.
 #[test]
@@ -74,7 +74,7 @@ fn a_finer_grid_is_tried_where_the_curves_leave_points_unexplained() {
     let (h_off, rec_off) = hausdorff(off);
     assert_eq!(rec_off.params.depth, check.first_depth);
     // Measured: 0.0328 against 0.0590.
-    assert!(h < 0.7 * h_off, "with Stage 11b {h:.4}, without {h_off:.4}");
+    assert!(h < 0.7 * h_off, "with Stage 14 {h:.4}, without {h_off:.4}");
     // A given d is never changed.
     let given = Params::default().with_depth(40);
     let rec = Pipeline::new(given).run(&case.points).unwrap();

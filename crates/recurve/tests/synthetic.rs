@@ -499,3 +499,37 @@ fn the_refining_pass_brings_restored_corners_closer() {
         "Hausdorff {h_on:.4} with the refining pass, {h_off:.4} without"
     );
 }
+
+/// Stage 13b: a gear with 10 % sparse outliers (Stage 1's block estimate finds no background:
+/// most blocks are empty). At the grid that follows its teeth two clumps of outliers inside it
+/// survive τ as short curves; their bands hold about as many points as the background the
+/// curves leave unexplained puts there, and they are dropped. Measured when written: 1 curve,
+/// Hausdorff 0.032 (0.238 with the two stray curves).
+#[test]
+fn curves_the_background_explains_are_dropped() {
+    let c = synth::generate(&SynthParams {
+        shape: Shape::Gear,
+        n: 2602,
+        noise: 0.0165,
+        outliers: Outliers::Fraction(0.1),
+        sampling: Sampling::Uniform,
+        seed: 424,
+    })
+    .unwrap();
+    let (report, rec) = score_run(&c);
+    assert_eq!(rec.params.estimates.background_density, 0.0);
+    assert!(rec.stats.stray.dropped >= 1, "{:?}", rec.stats.stray);
+    assert_eq!(rec.curves.len(), 1);
+    assert_eq!(report.topology_ok, Some(true));
+    assert!(report.hausdorff.unwrap() < 0.05, "{:?}", report.hausdorff);
+    for t in rec.stats.stray.tests.iter().filter(|t| t.dropped) {
+        assert!((t.points as f64) < 1.5 * t.expected, "{t:?}");
+    }
+    let mut off = Params::default();
+    off.stray.enabled = false;
+    let rec = Pipeline::new(off).run(&c.points).unwrap();
+    assert!(
+        rec.curves.len() > 1,
+        "the clumps' curves are there without the stage"
+    );
+}

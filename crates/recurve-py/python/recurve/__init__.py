@@ -216,7 +216,7 @@ def reconstruct(
       curves;
     * ``polish=False`` (``--no-polish``): skip the polish (Stage 10f), keep the vertices where
       the refit and the feature filter put them;
-    * ``finer=False`` (``--no-finer``): skip the finer-grid check (Stage 11b), keep the
+    * ``finer=False`` (``--no-finer``): skip the finer-grid check (Stage 14), keep the
       density scan's d.
 
     The GIL is released while the pipeline runs. Raises :class:`RecurveError` (a

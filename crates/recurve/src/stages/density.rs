@@ -94,7 +94,7 @@ pub enum DepthRule {
     MostSignal,
     /// Nothing measurable (no scale had a segment): `d0` itself.
     Initial,
-    /// Stage 11b ([`super::resolution`]) replaced the scan's choice by a finer scale whose
+    /// Stage 14 ([`super::resolution`]) replaced the scan's choice by a finer scale whose
     /// curves explain the points better.
     FinerByLikelihood,
 }
@@ -120,7 +120,7 @@ impl DepthRule {
             DepthRule::FinerByLikelihood => {
                 "a finer scale than the scan's: the scan's curves left points unexplained where \
                  no outliers are expected, and this scale's curves explain the points best \
-                 (Stage 11b)"
+                 (Stage 14)"
             }
         }
     }

@@ -28,4 +28,5 @@ pub mod resolution;
 pub mod ridge;
 pub mod ring;
 pub mod smooth;
+pub mod stray;
 pub mod untangle;

@@ -1,5 +1,5 @@
-//! Stage 11b — finer grids tried where the curves leave points unexplained (not in the paper;
-//! on by default; it runs after the first pass, before Stage 12).
+//! Stage 14 — finer grids tried where the curves leave points unexplained (not in the paper;
+//! on by default; it runs last, on the result of Stages 1–13).
 //!
 //! The density scan ([`super::density`]) takes the finest scale whose band is solid. Where
 //! the spacing varies along the curves, the sparse parts set that scale, and the dense parts
@@ -12,7 +12,10 @@
 //! and 98 on the S, against the 1 % bound), and that is what the scan reads as "too fine".
 //! Stages 2b and 10g repair exactly those sparse parts, but only once the pass has run.
 //!
-//! So the pass's result is checked against the points. Both tests use Stage 13's likelihood
+//! So the result is checked against the points, after Stages 12 and 13: where Stage 13's
+//! ring replaced the curves (a 10 %-noise S, a 5 %-noise star), the ring is what is scored. A
+//! first version scored the grid's curves before Stage 13, and took finer grids there that
+//! the ring would have beaten: the star 0.138 → 0.254, the S 0.080 → 0.233. Both tests use Stage 13's likelihood
 //! ([`super::ring::mixture_loglik`]: points uniform along the curves with Gaussian noise of
 //! a fitted width, plus a uniform background of a fitted share):
 //!
@@ -21,8 +24,8 @@
 //!    the curves' band. A fitted background share above [`MIN_UNEXPLAINED`] says the curves
 //!    miss some of the points: merged strokes, filled serifs, lost pieces.
 //! 2. **Candidates.** The pipeline runs again at `d·1.25^k`, `k = 1..=`[`FINER_STEPS`] (the
-//!    scan's own step), each pass complete (Stages 2b–11, and the ridge split where it
-//!    applies), with the first pass's normalization and estimates.
+//!    scan's own step), each run complete (Stages 2–13, with the ridge split where it
+//!    applies), with the first run's normalization and estimates.
 //! 3. **Choice.** The candidate with the highest log-likelihood replaces the first pass's
 //!    result where it beats it by more than [`MIN_GAIN_PER_POINT`] nats per scored point.
 //!    All are scored on the same points from the same starting width (the first pass's noise
@@ -37,13 +40,16 @@
 //! 0.265), and on clean image boundaries, where the width is a fraction of a cell, the
 //! likelihood follows the interpolation error, not the shape (0.0071 → 0.0096).
 //!
-//! **Measured** (same 171 runs, offline, before the stage was built): with the trigger and
-//! the margin, 18 runs tried finer scales and 12 took one: 11 better by over 10 % (serif S
-//! 0.059 → 0.033, `&` 0.060 → 0.048 and its draws 0.080 → 0.046, 0.061 → 0.038,
-//! 0.055 → 0.038, `hello` 0.026 → 0.013, non-uniform `B` draws 0.029 → 0.010, 0.030 → 0.009),
-//! one worse (a draw of the S, 0.098 → 0.110, wrong either way); no topology changed for the
-//! worse. The margin matters little: 0.02 and 0.05 nats per point choose the same runs but
-//! one. The results of the built stage are in BENCHMARKS.md.
+//! **Measured** on the session harness (every shared case with a truth and 141 fresh draws
+//! of them, 67 more draws, 88 draws with 50–130 % outliers, 80 random `recurve synth` draws;
+//! BENCHMARKS.md, fourteenth session): 12 of 192, 8 of 67, none of 88 and 8 of 80 runs
+//! changed, all better by over 10 % but one (a draw of the non-uniform S, 0.098 → 0.110,
+//! wrong either way): the serif S 0.059 → 0.033, `hello` 0.026 → 0.013, non-uniform `B`
+//! draws 0.029 → 0.010, `&` 0.060 → 0.048, 2 %-noise `R` draws 0.047–0.076 → 0.032–0.042 with
+//! their topology right. The margin matters little: offline, 0.02 and 0.05 nats per point
+//! chose the same runs but one. With sparse outliers that Stage 1 does not see (a gear with
+//! 10 %), the finer grid that follows the teeth also kept clumps of outliers as short curves;
+//! Stage 13b ([`super::stray`]), which runs inside every candidate, drops them.
 //!
 //! **Cost.** The trigger's score (one EM over at most [`SCORE_POINTS`] points) on every run
 //! without background; up to [`FINER_STEPS`] more passes where it fires.
@@ -51,7 +57,7 @@
 use crate::geom::{BBox, Point, Polyline};
 use crate::stages::ring;
 
-/// Parameters of Stage 11b.
+/// Parameters of Stage 14.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[non_exhaustive]
 pub struct ResolutionParams {
@@ -83,7 +89,7 @@ pub const MIN_GAIN_PER_POINT: f64 = 0.02;
 /// Points scored at most (every `k`-th point).
 pub const SCORE_POINTS: usize = 20_000;
 
-/// One candidate of Stage 11b.
+/// One candidate of Stage 14.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Candidate {
     /// Cells per unit-box side.
@@ -95,7 +101,7 @@ pub struct Candidate {
     pub background: Option<f64>,
 }
 
-/// What Stage 11b measured and chose.
+/// What Stage 14 measured and chose.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ResolutionCheck {
     /// Points scored.

@@ -1,0 +1,166 @@
+//! Stage 13b — curves that the background explains dropped (not in the paper; on by default;
+//! it runs on the output curves, after Stage 13, where Stage 1 found no background).
+//!
+//! Stage 3 drops segments smaller than τ and, where Stage 1 measures a background density,
+//! raises τ and the cell threshold until the background alone is unlikely to fill a segment
+//! anywhere ([`super::components`]). Where outliers are sparse — a few hundred in a box whose
+//! blocks are mostly empty — Stage 1's block estimate is 0 by design (isolated points, which τ
+//! removes at the usual scales), and a clump of three or four outliers that falls into a few
+//! neighbouring cells of a fine grid survives τ and becomes a short curve in the field: a gear
+//! with 10 % outliers came out with two such curves inside it (0.036 → 0.238 where Stage 14
+//! took the finer grid that follows its teeth), a rectangle with 30 % outliers with 17, a
+//! star with 10 % with 12.
+//!
+//! Once the curves exist the background can be measured where Stage 1 could not: the points
+//! farther than [`BAND_SIGMAS`] noise widths from every curve are the ones no curve explains,
+//! and over the box less the curves' bands they give a density `ρ`. Each curve's band (the
+//! points within the same distance whose nearest curve it is) is then tested against the
+//! count that density puts in its area `a = 2·b·L + π·b²` (`b` the band's half-width, `L` the
+//! curve's length): the curve stays where its count `n` is at least [`MIN_EXCESS`] times
+//! `μ = ρ·a` and `P(Poisson(μ) ≥ n)` (Chernoff bound, [`super::components::poisson_log_tail`])
+//! is under [`LEVEL`] · `a / A`, the level shared among the `A / a` places of the box (area
+//! `A`) where a clump could have made a curve of that size. A curve that follows the points
+//! has hundreds of points in its band against a few expected; the gear's clumps had about ten
+//! against three.
+//!
+//! Not tested: clean samples (Stage 10c ran the curves through them; no noise width), a
+//! single curve, and inputs with a background Stage 1 measured (Stage 3 handled it). The
+//! most supported curve is never dropped.
+
+use crate::geom::Polyline;
+use crate::stages::components::poisson_log_tail;
+
+/// Parameters of Stage 13b.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[non_exhaustive]
+pub struct StrayParams {
+    /// Drop output curves whose points the background explains. Default `true`.
+    pub enabled: bool,
+}
+
+impl Default for StrayParams {
+    fn default() -> Self {
+        StrayParams { enabled: true }
+    }
+}
+
+/// A curve's band: the points within this many noise widths of it (and nearest to it).
+pub const BAND_SIGMAS: f64 = 3.0;
+/// Significance level of the test, shared among the places in the box a curve's band could
+/// fall (module doc).
+pub const LEVEL: f64 = 1e-3;
+/// A curve's band must also hold at least this many times the background's count.
+pub const MIN_EXCESS: f64 = 1.5;
+/// Fewer unexplained points than this: no background to speak of, nothing tested.
+pub const MIN_UNEXPLAINED: usize = 10;
+
+/// One output curve tested by Stage 13b.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StrayTest {
+    /// Index of the curve in the output before the stage.
+    pub curve: usize,
+    /// Its length.
+    pub length: f64,
+    /// Points in its band.
+    pub points: usize,
+    /// Points the background puts in the band's area.
+    pub expected: f64,
+    /// Natural log of the Chernoff bound on `P(Poisson(expected) ≥ points)`.
+    pub log_p: f64,
+    /// Whether it was dropped.
+    pub dropped: bool,
+}
+
+/// What Stage 13b measured and dropped.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StrayReport {
+    /// Points farther than the band from every curve.
+    pub unexplained: usize,
+    /// The background density they give, points per unit area (input units).
+    pub density: f64,
+    /// Every curve's test, in curve order (empty where nothing was tested).
+    pub tests: Vec<StrayTest>,
+    /// Curves dropped.
+    pub dropped: usize,
+}
+
+/// The test of module doc on `curves`, from each point's nearest curve and its distance
+/// (`nearest`, one entry per point), the noise width `sigma` and the points' box `area`.
+pub fn test(curves: &[Polyline], nearest: &[(usize, f64)], sigma: f64, area: f64) -> StrayReport {
+    let band = BAND_SIGMAS * sigma;
+    let mut report = StrayReport::default();
+    if curves.len() < 2 || !(band > 0.0 && band.is_finite() && area > 0.0) {
+        return report;
+    }
+    let mut inside = vec![0usize; curves.len()];
+    for &(ci, d) in nearest {
+        if d < band {
+            inside[ci] += 1;
+        } else {
+            report.unexplained += 1;
+        }
+    }
+    let areas: Vec<f64> = curves
+        .iter()
+        .map(|c| 2.0 * band * c.length() + std::f64::consts::PI * band * band)
+        .collect();
+    let free = area - areas.iter().sum::<f64>();
+    if report.unexplained < MIN_UNEXPLAINED || free < 0.1 * area {
+        return report;
+    }
+    report.density = report.unexplained as f64 / free;
+    let best = (0..curves.len()).max_by_key(|&i| inside[i]).unwrap_or(0);
+    for (i, c) in curves.iter().enumerate() {
+        let mu = report.density * areas[i];
+        let n = inside[i];
+        let log_p = poisson_log_tail(n, mu);
+        let significant = n as f64 >= MIN_EXCESS * mu && log_p <= (LEVEL * areas[i] / area).ln();
+        let dropped = !significant && i != best;
+        report.dropped += usize::from(dropped);
+        report.tests.push(StrayTest {
+            curve: i,
+            length: c.length(),
+            points: n,
+            expected: mu,
+            log_p,
+            dropped,
+        });
+    }
+    report
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::Point;
+
+    #[test]
+    fn a_clump_at_the_background_density_is_dropped_a_curve_is_not() {
+        // A unit-length curve with 400 points in its band, a short one with 6, 200 points
+        // unexplained in a box of area 16.
+        let curves = vec![
+            Polyline::new(vec![Point::new(0.0, 0.0), Point::new(1.0, 0.0)], false),
+            Polyline::new(vec![Point::new(2.0, 2.0), Point::new(2.1, 2.0)], false),
+        ];
+        let sigma = 0.02;
+        let mut nearest: Vec<(usize, f64)> = vec![(0, 0.01); 400];
+        nearest.extend(vec![(1, 0.01); 6]);
+        nearest.extend(vec![(0, 1.0); 200]);
+        let r = test(&curves, &nearest, sigma, 16.0);
+        assert_eq!(r.unexplained, 200);
+        assert!(!r.tests[0].dropped);
+        assert!(r.tests[1].dropped, "{r:?}");
+        assert_eq!(r.dropped, 1);
+        // The same short curve with 60 points is a real excess.
+        let mut nearest: Vec<(usize, f64)> = vec![(0, 0.01); 400];
+        nearest.extend(vec![(1, 0.01); 60]);
+        nearest.extend(vec![(0, 1.0); 200]);
+        assert_eq!(test(&curves, &nearest, sigma, 16.0).dropped, 0);
+        // No background: nothing tested.
+        let nearest: Vec<(usize, f64)> = vec![(0, 0.01); 400]
+            .into_iter()
+            .chain(vec![(1, 0.01); 2])
+            .collect();
+        assert!(test(&curves, &nearest, sigma, 16.0).tests.is_empty());
+    }
+}
