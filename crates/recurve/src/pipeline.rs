@@ -578,7 +578,16 @@ impl Pipeline {
             return;
         };
         let sigma = rec.normalized.transform.inverse_len(noise);
-        if rec.params.estimates.background_density > 0.0
+        // Where Stage 13's model replaced the curves, it beat the grid's curves on the same
+        // likelihood; finer grids make noisier curves, and each candidate would fit the model
+        // again (seconds each).
+        let modelled = rec
+            .stats
+            .ring
+            .as_ref()
+            .is_some_and(|r| r.choice != ring::ModelChoice::Curves);
+        if modelled
+            || rec.params.estimates.background_density > 0.0
             || rec.interpolation.applied
             || rec.interpolation.crust
             || !(sigma > 0.0 && sigma.is_finite())

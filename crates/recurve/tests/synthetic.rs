@@ -501,10 +501,10 @@ fn the_refining_pass_brings_restored_corners_closer() {
 }
 
 /// Stage 13b: a gear with 10 % sparse outliers (Stage 1's block estimate finds no background:
-/// most blocks are empty). At the grid that follows its teeth two clumps of outliers inside it
-/// survive τ as short curves; their bands hold about as many points as the background the
-/// curves leave unexplained puts there, and they are dropped. Measured when written: 1 curve,
-/// Hausdorff 0.032 (0.238 with the two stray curves).
+/// most blocks are empty). At d = 29, the grid that follows its teeth, two clumps of outliers
+/// inside it survive τ as short curves; their bands hold about as many points as the
+/// background the curves leave unexplained puts there, and they are dropped. Measured when
+/// written: 1 curve, Hausdorff 0.032 (0.238 with the two stray curves).
 #[test]
 fn curves_the_background_explains_are_dropped() {
     let c = synth::generate(&SynthParams {
@@ -516,7 +516,18 @@ fn curves_the_background_explains_are_dropped() {
         seed: 424,
     })
     .unwrap();
-    let (report, rec) = score_run(&c);
+    let run = |p: Params| {
+        let rec = Pipeline::new(p).run(&c.points).unwrap();
+        rec.validate().unwrap();
+        let truth = Truth {
+            curves: c.truth.clone(),
+            corners: c.corners.clone(),
+        };
+        let r =
+            metrics::evaluate(&rec.curves, Some(&truth), &c.points, &CaseInfo::default()).unwrap();
+        (r, rec)
+    };
+    let (report, rec) = run(Params::default().with_depth(29));
     assert_eq!(rec.params.estimates.background_density, 0.0);
     assert!(rec.stats.stray.dropped >= 1, "{:?}", rec.stats.stray);
     assert_eq!(rec.curves.len(), 1);
@@ -525,9 +536,9 @@ fn curves_the_background_explains_are_dropped() {
     for t in rec.stats.stray.tests.iter().filter(|t| t.dropped) {
         assert!((t.points as f64) < 1.5 * t.expected, "{t:?}");
     }
-    let mut off = Params::default();
+    let mut off = Params::default().with_depth(29);
     off.stray.enabled = false;
-    let rec = Pipeline::new(off).run(&c.points).unwrap();
+    let (_, rec) = run(off);
     assert!(
         rec.curves.len() > 1,
         "the clumps' curves are there without the stage"

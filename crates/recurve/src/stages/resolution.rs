@@ -20,8 +20,10 @@
 //! a fitted width, plus a uniform background of a fitted share):
 //!
 //! 1. **Trigger.** Where Stage 1 finds no background ([`super::components::background_density`]
-//!    is 0) and the samples are not clean (Stage 10c did not run), every point should lie in
-//!    the curves' band. A fitted background share above [`MIN_UNEXPLAINED`] says the curves
+//!    is 0), the samples are not clean (Stage 10c did not run) and Stage 13's model did not
+//!    replace the curves (it beat them on the same likelihood, and finer grids give noisier
+//!    curves: a 10 %-noise S and a 5 %-noise star took 5 s more for four candidates that
+//!    changed nothing), every point should lie in the curves' band. A fitted background share above [`MIN_UNEXPLAINED`] says the curves
 //!    miss some of the points: merged strokes, filled serifs, lost pieces.
 //! 2. **Candidates.** The pipeline runs again at `d·1.25^k`, `k = 1..=`[`FINER_STEPS`] (the
 //!    scan's own step), each run complete (Stages 2–13, with the ridge split where it
@@ -41,15 +43,20 @@
 //! likelihood follows the interpolation error, not the shape (0.0071 → 0.0096).
 //!
 //! **Measured** on the session harness (every shared case with a truth and 141 fresh draws
-//! of them, 67 more draws, 88 draws with 50–130 % outliers, 80 random `recurve synth` draws;
-//! BENCHMARKS.md, fourteenth session): 12 of 192, 8 of 67, none of 88 and 8 of 80 runs
-//! changed, all better by over 10 % but one (a draw of the non-uniform S, 0.098 → 0.110,
-//! wrong either way): the serif S 0.059 → 0.033, `hello` 0.026 → 0.013, non-uniform `B`
-//! draws 0.029 → 0.010, `&` 0.060 → 0.048, 2 %-noise `R` draws 0.047–0.076 → 0.032–0.042 with
-//! their topology right. The margin matters little: offline, 0.02 and 0.05 nats per point
-//! chose the same runs but one. With sparse outliers that Stage 1 does not see (a gear with
-//! 10 %), the finer grid that follows the teeth also kept clumps of outliers as short curves;
-//! Stage 13b ([`super::stray`]), which runs inside every candidate, drops them.
+//! of them, 67 more draws, 88 draws with 50–130 % outliers, 80 random `recurve synth` draws,
+//! 40 of them made after the design; BENCHMARKS.md, fourteenth session), with Stage 13b:
+//! 12 of 192, 8 of 67, none of 88 and 7 of 80 runs changed, all better by over 10 % but one
+//! (a draw of the non-uniform S, 0.098 → 0.110, wrong either way): the serif S 0.059 →
+//! 0.033, `hello` 0.026 → 0.013, non-uniform `B` draws 0.029 → 0.010, `&` 0.060 → 0.048,
+//! 2 %-noise `R` draws 0.047–0.076 → 0.032–0.042 with their topology right, a rectangle with
+//! 30 % sparse outliers 0.257 → 0.013. The margin matters little: offline, 0.02 and 0.05
+//! nats per point chose the same runs but one. With sparse outliers that Stage 1 does not
+//! see, the finer grids also keep clumps of outliers as short curves; Stage 13b
+//! ([`super::stray`]), which runs inside every candidate, drops them.
+//!
+//! At 200 000 points of the non-uniform S (the stage fires: 12 % unexplained at d = 77) the
+//! run takes 2.6 s instead of 0.33 s (four more passes, up to d = 188) and comes out
+//! 0.066 → 0.011 with its topology right.
 //!
 //! **Cost.** The trigger's score (one EM over at most [`SCORE_POINTS`] points) on every run
 //! without background; up to [`FINER_STEPS`] more passes where it fires.

@@ -7,9 +7,10 @@
 //! blocks are mostly empty — Stage 1's block estimate is 0 by design (isolated points, which τ
 //! removes at the usual scales), and a clump of three or four outliers that falls into a few
 //! neighbouring cells of a fine grid survives τ and becomes a short curve in the field: a gear
-//! with 10 % outliers came out with two such curves inside it (0.036 → 0.238 where Stage 14
-//! took the finer grid that follows its teeth), a rectangle with 30 % outliers with 17, a
-//! star with 10 % with 12.
+//! with 10 % outliers came out with two such curves inside it at d = 29, the grid that
+//! follows its teeth (0.238; 0.032 without them), a rectangle with 30 % outliers with 17, a
+//! star with 10 % with 12 (where Stage 14 took finer grids: 0.257 → 0.013 and 0.243 → 0.009
+//! with this stage).
 //!
 //! Once the curves exist the background can be measured where Stage 1 could not: the points
 //! farther than [`BAND_SIGMAS`] noise widths from every curve are the ones no curve explains,
