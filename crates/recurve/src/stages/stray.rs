@@ -18,7 +18,7 @@
 //! points within the same distance whose nearest curve it is) is then tested against the
 //! count that density puts in its area `a = 2·b·L + π·b²` (`b` the band's half-width, `L` the
 //! curve's length): the curve stays where its count `n` is at least [`MIN_EXCESS`] times
-//! `μ = ρ·a` and `P(Poisson(μ) ≥ n)` (Chernoff bound, [`super::components::poisson_log_tail`])
+//! `μ = ρ·a` and `P(Poisson(μ) ≥ n)` (Chernoff bound, `components::poisson_log_tail`)
 //! is under [`LEVEL`] · `a / A`, the level shared among the `A / a` places of the box (area
 //! `A`) where a clump could have made a curve of that size. A curve that follows the points
 //! has hundreds of points in its band against a few expected; the gear's clumps had about ten
