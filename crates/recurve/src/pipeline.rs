@@ -597,7 +597,8 @@ impl Pipeline {
         let Some((scored, area)) = resolution::scored_points(points) else {
             return;
         };
-        let Some(first) = resolution::score(&scored, &rec.curves, sigma, area) else {
+        let Some((first, first_points)) = resolution::score(&scored, &rec.curves, sigma, area)
+        else {
             return;
         };
         let mut check = ResolutionCheck {
@@ -628,8 +629,10 @@ impl Pipeline {
                 .and_then(|r| resolution::score(&scored, &r.curves, sigma, area));
             check.candidates.push(resolution::Candidate {
                 depth,
-                loglik: s.map(|s| s.loglik),
-                background: s.map(|s| s.background),
+                loglik: s.as_ref().map(|s| s.0.loglik),
+                background: s.as_ref().map(|s| s.0.background),
+                z: s.as_ref()
+                    .and_then(|s| resolution::vuong(&s.1, &first_points)),
             });
             passes.push(run);
         }

@@ -29,7 +29,9 @@
 //!    scan's own step), each run complete (Stages 2–13, with the ridge split where it
 //!    applies), with the first run's normalization and estimates.
 //! 3. **Choice.** The candidate with the highest log-likelihood replaces the first pass's
-//!    result where it beats it by more than [`MIN_GAIN_PER_POINT`] nats per scored point.
+//!    result where it beats it by more than [`MIN_GAIN_PER_POINT`] nats per scored point (and
+//!    [`MIN_GAIN`] in all) and significantly in a paired test of the points' log-likelihoods
+//!    (Vuong's, [`MIN_Z`]).
 //!    All are scored on the same points from the same starting width (the first pass's noise
 //!    width), as Stage 13 does.
 //!
@@ -45,12 +47,13 @@
 //! **Measured** on the session harness (every shared case with a truth and 141 fresh draws
 //! of them, 67 more draws, 88 draws with 50–130 % outliers, 80 random `recurve synth` draws,
 //! 40 of them made after the design; BENCHMARKS.md, fourteenth session), with Stage 13b:
-//! 12 of 192, 8 of 67, none of 88 and 7 of 80 runs changed, all better by over 10 % but one
+//! 12 of 192, 8 of 67, none of 88 and 6 of 80 runs changed, all better by over 10 % but one
 //! (a draw of the non-uniform S, 0.098 → 0.110, wrong either way): the serif S 0.059 →
 //! 0.033, `hello` 0.026 → 0.013, non-uniform `B` draws 0.029 → 0.010, `&` 0.060 → 0.048,
 //! 2 %-noise `R` draws 0.047–0.076 → 0.032–0.042 with their topology right, a rectangle with
-//! 30 % sparse outliers 0.257 → 0.013. The margin matters little: offline, 0.02 and 0.05
-//! nats per point chose the same runs but one. With sparse outliers that Stage 1 does not
+//! 30 % sparse outliers 0.257 → 0.013. The margin per point matters little: offline, 0.02
+//! and 0.05 nats per point chose the same runs but one. The total margin and the paired test
+//! came after a property test's 400-point ellipses ([`MIN_GAIN`]). With sparse outliers that Stage 1 does not
 //! see, the finer grids also keep clumps of outliers as short curves; Stage 13b
 //! ([`super::stray`]), which runs inside every candidate, drops them.
 //!
@@ -93,6 +96,22 @@ pub const FINER_STEPS: i32 = 4;
 /// about equally, and the likelihood's EM stops at a tolerance).
 pub const MIN_GAIN_PER_POINT: f64 = 0.02;
 
+/// A finer scale's result must also beat the first run's in a paired test: Vuong's statistic
+/// for non-nested models, `z = Σδ / (√n · sd(δ))` over the scored points' log-likelihood
+/// differences `δ`, at least this (one-sided p ≈ 0.0013). On a few hundred points the finer
+/// curves' closer fit to the noise alone gains tens of nats: a 400-point ellipse with 3 %
+/// noise and 4 outliers gained 14–47 nats at the finer scales and came out worse on 7 of 8
+/// seeds (0.008–0.013 → 0.011–0.017).
+pub const MIN_Z: f64 = 3.0;
+
+/// And by at least this many nats in all: an allowance, AIC-style, for the finer curves'
+/// extra freedom, which follows the noise closer whatever the number of points. The paired
+/// test does not correct for it: on the 400-point ellipses of [`MIN_Z`] the finer curves'
+/// gains of 14–47 nats were significant (z ≥ 3) on 4 of 8 seeds; the smallest gain of a
+/// run that came out better was 104 nats (a rectangle with 30 % sparse outliers, 1369
+/// points; the others 160–1800).
+pub const MIN_GAIN: f64 = 100.0;
+
 /// Points scored at most (every `k`-th point).
 pub const SCORE_POINTS: usize = 20_000;
 
@@ -106,6 +125,9 @@ pub struct Candidate {
     pub loglik: Option<f64>,
     /// Fitted background share.
     pub background: Option<f64>,
+    /// Vuong's statistic against the first run ([`MIN_Z`]).
+    #[serde(default)]
+    pub z: Option<f64>,
 }
 
 /// What Stage 14 measured and chose.
@@ -133,10 +155,11 @@ impl ResolutionCheck {
 
     /// The index into `candidates` of the one that beats the first pass, if any.
     pub fn best(&self) -> Option<usize> {
-        let margin = MIN_GAIN_PER_POINT * self.scored as f64;
+        let margin = (MIN_GAIN_PER_POINT * self.scored as f64).max(MIN_GAIN);
         self.candidates
             .iter()
             .enumerate()
+            .filter(|(_, c)| c.z.is_some_and(|z| z >= MIN_Z))
             .filter_map(|(i, c)| c.loglik.map(|l| (i, l)))
             .filter(|&(_, l)| l > self.first_loglik + margin)
             .max_by(|a, b| a.1.total_cmp(&b.1))
@@ -156,12 +179,35 @@ pub fn scored_points(points: &[Point]) -> Option<(Vec<Point>, f64)> {
     Some((points.iter().step_by(stride).copied().collect(), area))
 }
 
-/// The score of `curves` on the scored points, from the starting width `sigma0`.
-pub fn score(scored: &[Point], curves: &[Polyline], sigma0: f64, area: f64) -> Option<ring::Score> {
+/// The score of `curves` on the scored points, from the starting width `sigma0`, and each
+/// point's log-likelihood.
+pub fn score(
+    scored: &[Point],
+    curves: &[Polyline],
+    sigma0: f64,
+    area: f64,
+) -> Option<(ring::Score, Vec<f64>)> {
     if curves.iter().all(|c| c.length() <= 0.0) {
         return None;
     }
-    ring::mixture_loglik(scored, curves, sigma0, area)
+    ring::mixture_loglik_pointwise(scored, curves, sigma0, area)
+}
+
+/// Vuong's statistic of `candidate` against `first` (per-point log-likelihoods of the same
+/// points): the mean difference over its standard error; `None` where they do not pair up.
+pub fn vuong(candidate: &[f64], first: &[f64]) -> Option<f64> {
+    let n = candidate.len();
+    if n < 2 || n != first.len() {
+        return None;
+    }
+    let d: Vec<f64> = candidate.iter().zip(first).map(|(a, b)| a - b).collect();
+    let mean = d.iter().sum::<f64>() / n as f64;
+    let var = d.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64;
+    if var > 0.0 {
+        Some(mean / (var / n as f64).sqrt())
+    } else {
+        (mean > 0.0).then_some(f64::INFINITY)
+    }
 }
 
 /// The finer scales tried after a first pass at `depth`, distinct and finer.
@@ -179,6 +225,19 @@ pub fn finer_depths(depth: usize) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn vuong_is_the_mean_difference_over_its_standard_error() {
+        let first = [0.0; 4];
+        // Differences 1, 2, 3, 2: mean 2, sd √(2/3), se √(2/3)/2.
+        let z = vuong(&[1.0, 2.0, 3.0, 2.0], &first).unwrap();
+        assert!(
+            (z - 2.0 / ((2.0f64 / 3.0).sqrt() / 2.0)).abs() < 1e-12,
+            "{z}"
+        );
+        assert_eq!(vuong(&[1.0; 4], &first), Some(f64::INFINITY));
+        assert_eq!(vuong(&[1.0; 3], &first), None);
+    }
 
     #[test]
     fn finer_depths_grow_by_the_scan_step() {
@@ -200,25 +259,33 @@ mod tests {
                     depth: 50,
                     loglik: Some(115.0),
                     background: Some(0.0),
+                    z: Some(5.0),
                 },
                 Candidate {
                     depth: 63,
                     loglik: None,
                     background: None,
+                    z: None,
                 },
             ],
             chosen: 40,
         };
         assert!(c.fired());
-        // 15 nats on 1000 points is under the 20-nat margin.
+        // 15 nats on 10 000 points is under the 200-nat margin.
+        c.scored = 10_000;
+        c.candidates[0].loglik = Some(115.0);
         assert_eq!(c.best(), None);
-        c.candidates[0].loglik = Some(125.0);
+        c.candidates[0].loglik = Some(350.0);
         assert_eq!(c.best(), Some(0));
         c.candidates.push(Candidate {
             depth: 78,
-            loglik: Some(140.0),
+            loglik: Some(400.0),
             background: Some(0.0),
+            z: Some(2.0),
         });
+        // The higher likelihood, but not significant in the paired test.
+        assert_eq!(c.best(), Some(0));
+        c.candidates[2].z = Some(3.5);
         assert_eq!(c.best(), Some(2));
         c.first_background = 0.001;
         assert!(!c.fired());

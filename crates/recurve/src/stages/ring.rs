@@ -792,6 +792,33 @@ pub fn mixture_loglik(
     sigma0: f64,
     area: f64,
 ) -> Option<Score> {
+    mixture_fit(points, curves, sigma0, area).map(|(score, _)| score)
+}
+
+/// [`mixture_loglik`] and each point's log-likelihood under the fitted model (in `points`'
+/// order; they sum to the score's `loglik`), for paired comparisons of two candidates on the
+/// same points (Stage 14).
+pub fn mixture_loglik_pointwise(
+    points: &[Point],
+    curves: &[Polyline],
+    sigma0: f64,
+    area: f64,
+) -> Option<(Score, Vec<f64>)> {
+    let (score, near) = mixture_fit(points, curves, sigma0, area)?;
+    let values = pointwise(&near, score.sigma * score.sigma, score.background, area);
+    Some((score, values))
+}
+
+/// One point's samples within reach: (squared distance, share).
+type Neighbours = Vec<(f64, f64)>;
+
+/// The fit of [`mixture_loglik`] and the neighbour lists it was made on.
+fn mixture_fit(
+    points: &[Point],
+    curves: &[Polyline],
+    sigma0: f64,
+    area: f64,
+) -> Option<(Score, Vec<Neighbours>)> {
     if !(sigma0 > 0.0 && sigma0.is_finite() && area > 0.0) {
         return None;
     }
@@ -811,7 +838,7 @@ pub fn mixture_loglik(
         let near = neighbours(points, &smp, reach);
         let score = fit_width(&near, sigma0, area);
         let wide = score.sigma > sigma0;
-        last = Some(score);
+        last = Some((score, near));
         if !wide {
             break;
         }
@@ -866,6 +893,34 @@ fn neighbours(points: &[Point], smp: &[(Point, f64)], reach: f64) -> Vec<Vec<(f6
 }
 
 /// EM of the width and background weight over fixed neighbour lists.
+/// Each point's log-likelihood from its neighbour lists, at width² `sigma2` and background
+/// weight `w`.
+fn pointwise(near: &[Vec<(f64, f64)>], sigma2: f64, w: f64, area: f64) -> Vec<f64> {
+    let norm = 1.0 / (std::f64::consts::TAU * sigma2);
+    near.iter()
+        .map(|list| {
+            let f = kernel_sums(list, 0.5 / sigma2).0;
+            ((1.0 - w) * f * norm + w / area).ln()
+        })
+        .collect()
+}
+
+/// The Gaussian kernel sums over one point's neighbour list: `Σ share·e^(−d²/2σ²)` and the
+/// same weighted by `d²` (`inv2s = 1/2σ²`).
+fn kernel_sums(list: &[(f64, f64)], inv2s: f64) -> (f64, f64) {
+    let (mut f, mut fd) = (0.0, 0.0);
+    for &(d2, share) in list {
+        let a = -d2 * inv2s;
+        if a < NEGLIGIBLE {
+            continue;
+        }
+        let x = share * a.exp();
+        f += x;
+        fd += x * d2;
+    }
+    (f, fd)
+}
+
 fn fit_width(near: &[Vec<(f64, f64)>], sigma0: f64, area: f64) -> Score {
     let tau = std::f64::consts::TAU;
     let bg = 1.0 / area;
@@ -876,16 +931,7 @@ fn fit_width(near: &[Vec<(f64, f64)>], sigma0: f64, area: f64) -> Score {
         let norm = 1.0 / (tau * sigma2);
         let (mut ll, mut num, mut rsum) = (0.0, 0.0, 0.0);
         for list in near {
-            let (mut f, mut fd) = (0.0, 0.0);
-            for &(d2, share) in list {
-                let a = -d2 * inv2s;
-                if a < NEGLIGIBLE {
-                    continue;
-                }
-                let x = share * a.exp();
-                f += x;
-                fd += x * d2;
-            }
+            let (f, fd) = kernel_sums(list, inv2s);
             let pc = (1.0 - w) * f * norm;
             let tot = pc + w * bg;
             ll += tot.ln();
