@@ -294,6 +294,22 @@ pub struct Reconstruction {
 }
 
 impl Reconstruction {
+    /// Stage 9b's noise width in input units, where the samples are noisy: `None` where it is
+    /// unknown, not positive or not finite, or where Stage 10c ran the curves through clean
+    /// samples (their offsets from the curves are all about zero). Stages 12, 13b and 14
+    /// measure against it.
+    fn noise_sigma(&self) -> Option<f64> {
+        let sigma = self
+            .normalized
+            .transform
+            .inverse_len(self.params.estimates.noise_width?);
+        (sigma > 0.0
+            && sigma.is_finite()
+            && !self.interpolation.applied
+            && !self.interpolation.crust)
+            .then_some(sigma)
+    }
+
     /// Runs every stage output's `validate`; used by the tests after every run.
     pub fn validate(&self) -> Result<(), crate::InvariantError> {
         self.grid.validate()?;
@@ -405,6 +421,16 @@ impl Reconstruction {
 /// Above this many points, Stage 2c's decision reads the noise width from a thinned sample
 /// of about this many points (see `run_pass`).
 const NOISE_PROBE_POINTS: usize = 250_000;
+
+/// The output curves indexed for nearest-curve queries, sampled every half noise width
+/// `sigma`: the query tests the segments of the nearest samples and their neighbours, so the
+/// samples must be about as fine as the segments. At most `doubled::MAX_SAMPLES` of them in
+/// all (the width can be tiny). Also returns the step.
+fn nearest_set(curves: &[Polyline], sigma: f64) -> (Nearest, f64) {
+    let length: f64 = curves.iter().map(Polyline::length).sum();
+    let step = (0.5 * sigma).max(length / doubled::MAX_SAMPLES);
+    (Nearest::new(curves, step), step)
+}
 
 /// The longest curve of a run on `points`, when it is closed (`only`: and the only one), and
 /// the points the run discarded as outliers.
@@ -532,24 +558,16 @@ impl Pipeline {
     /// whose bands hold no more points than the background the curves leave unexplained puts
     /// there.
     fn drop_stray(&self, rec: &mut Reconstruction, points: &[Point]) {
-        let Some(noise) = rec.params.estimates.noise_width else {
+        let Some(sigma) = rec.noise_sigma() else {
             return;
         };
-        let sigma = rec.normalized.transform.inverse_len(noise);
-        if rec.curves.len() < 2
-            || rec.params.estimates.background_density > 0.0
-            || rec.interpolation.applied
-            || rec.interpolation.crust
-            || !(sigma > 0.0 && sigma.is_finite())
-        {
+        if rec.curves.len() < 2 || rec.params.estimates.background_density > 0.0 {
             return;
         }
         let Some(bbox) = BBox::of(points) else {
             return;
         };
-        let length: f64 = rec.curves.iter().map(Polyline::length).sum();
-        let step = (0.5 * sigma).max(length / doubled::MAX_SAMPLES);
-        let set = Nearest::new(&rec.curves, step);
+        let (set, _) = nearest_set(&rec.curves, sigma);
         let nearest: Vec<(usize, f64)> = set
             .query(points)
             .iter()
@@ -574,10 +592,9 @@ impl Pipeline {
     /// finer scales, each through Stage 13, and keeps the result that explains the points
     /// best, if it beats the first by the margin.
     fn check_resolution(&self, rec: &mut Reconstruction, points: &[Point]) {
-        let Some(noise) = rec.params.estimates.noise_width else {
+        let Some(sigma) = rec.noise_sigma() else {
             return;
         };
-        let sigma = rec.normalized.transform.inverse_len(noise);
         // Where Stage 13's model replaced the curves, it beat the grid's curves on the same
         // likelihood; finer grids make noisier curves, and each candidate would fit the model
         // again (seconds each).
@@ -586,12 +603,7 @@ impl Pipeline {
             .ring
             .as_ref()
             .is_some_and(|r| r.choice != ring::ModelChoice::Curves);
-        if modelled
-            || rec.params.estimates.background_density > 0.0
-            || rec.interpolation.applied
-            || rec.interpolation.crust
-            || !(sigma > 0.0 && sigma.is_finite())
-        {
+        if modelled || rec.params.estimates.background_density > 0.0 {
             return;
         }
         let Some((scored, area)) = resolution::scored_points(points) else {
@@ -652,25 +664,14 @@ impl Pipeline {
     /// replaces each one that is by the curves of two reruns on its points. A rerun that
     /// fails, or returns anything but one closed curve, leaves the curve as it was.
     fn split_doubled(&self, rec: &mut Reconstruction, points: &[Point]) {
-        let Some(noise) = rec.params.estimates.noise_width else {
+        // Clean samples (no noise width) have no band to split.
+        let Some(sigma) = rec.noise_sigma() else {
             return;
         };
-        let sigma = rec.normalized.transform.inverse_len(noise);
-        // Clean samples (Stage 10c ran the curves through them) have no band to split: their
-        // offsets from the curves are all about zero.
-        if rec.curves.is_empty()
-            || !(sigma > 0.0 && sigma.is_finite())
-            || rec.interpolation.applied
-            || rec.interpolation.crust
-        {
+        if rec.curves.is_empty() {
             return;
         }
-        // Samples every half noise width: the query tests the segments of the nearest samples
-        // and their neighbours, so the samples must be about as fine as the segments. At most
-        // `doubled::MAX_SAMPLES` of them in all (the width can be tiny).
-        let length: f64 = rec.curves.iter().map(Polyline::length).sum();
-        let step = (0.5 * sigma).max(length / doubled::MAX_SAMPLES);
-        let set = Nearest::new(&rec.curves, step);
+        let (set, step) = nearest_set(&rec.curves, sigma);
         let stride = points.len().div_ceil(doubled::MAX_TEST_POINTS).max(1);
         let sample: Vec<Point> = points.iter().step_by(stride).copied().collect();
         let near = doubled::offsets(&set, &sample);

@@ -29,7 +29,14 @@ fn score(c: &synth::SynthCase) -> metrics::Report {
 }
 
 fn score_run(c: &synth::SynthCase) -> (metrics::Report, recurve::Reconstruction) {
-    let rec = Pipeline::new(Params::default()).run(&c.points).unwrap();
+    score_run_with(c, Params::default())
+}
+
+fn score_run_with(
+    c: &synth::SynthCase,
+    params: Params,
+) -> (metrics::Report, recurve::Reconstruction) {
+    let rec = Pipeline::new(params).run(&c.points).unwrap();
     rec.validate().unwrap();
     let truth = Truth {
         curves: c.truth.clone(),
@@ -516,18 +523,7 @@ fn curves_the_background_explains_are_dropped() {
         seed: 424,
     })
     .unwrap();
-    let run = |p: Params| {
-        let rec = Pipeline::new(p).run(&c.points).unwrap();
-        rec.validate().unwrap();
-        let truth = Truth {
-            curves: c.truth.clone(),
-            corners: c.corners.clone(),
-        };
-        let r =
-            metrics::evaluate(&rec.curves, Some(&truth), &c.points, &CaseInfo::default()).unwrap();
-        (r, rec)
-    };
-    let (report, rec) = run(Params::default().with_depth(29));
+    let (report, rec) = score_run_with(&c, Params::default().with_depth(29));
     assert_eq!(rec.params.estimates.background_density, 0.0);
     assert!(rec.stats.stray.dropped >= 1, "{:?}", rec.stats.stray);
     assert_eq!(rec.curves.len(), 1);
@@ -538,7 +534,7 @@ fn curves_the_background_explains_are_dropped() {
     }
     let mut off = Params::default().with_depth(29);
     off.stray.enabled = false;
-    let (_, rec) = run(off);
+    let (_, rec) = score_run_with(&c, off);
     assert!(
         rec.curves.len() > 1,
         "the clumps' curves are there without the stage"

@@ -180,16 +180,13 @@ pub fn scored_points(points: &[Point]) -> Option<(Vec<Point>, f64)> {
 }
 
 /// The score of `curves` on the scored points, from the starting width `sigma0`, and each
-/// point's log-likelihood.
+/// point's log-likelihood; `None` where the curves have no length.
 pub fn score(
     scored: &[Point],
     curves: &[Polyline],
     sigma0: f64,
     area: f64,
 ) -> Option<(ring::Score, Vec<f64>)> {
-    if curves.iter().all(|c| c.length() <= 0.0) {
-        return None;
-    }
     ring::mixture_loglik_pointwise(scored, curves, sigma0, area)
 }
 
