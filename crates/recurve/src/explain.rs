@@ -344,17 +344,27 @@ fn ring_line(r: &crate::stages::ring::RingFit) -> String {
         ModelChoice::Curves if ll <= r.curves_loglik => {
             "the curves explain the points better; kept".to_string()
         }
+        // `decide` charges the ring its degrees of freedom (AIC): a ring a few nats ahead of
+        // the curves loses there, and this line used to fall through to the opening's verdict
+        // (a 5 %-noise ellipse: "opens only 8.7 widths (under 2 …)").
+        ModelChoice::Curves if ll - r.ring_dof <= r.curves_loglik => format!(
+            "the ring is ahead by {:.0} nats, no more than its {:.0} degrees of freedom (AIC); \
+             the curves kept",
+            ll - r.curves_loglik,
+            r.ring_dof
+        ),
         ModelChoice::Curves if r.ring_sigma > r.curves_sigma => {
             "the ring fits only by widening its band; the curves kept".to_string()
         }
         ModelChoice::Curves if bg > r.curves_background + MAX_EXTRA_BACKGROUND => {
             "the ring fits only by calling more points background; the curves kept".to_string()
         }
-        ModelChoice::Curves => format!(
+        ModelChoice::Curves if r.opening < MIN_OPENING => format!(
             "the ring opens only {:.1} widths (under {MIN_OPENING}: an open curve traced there \
              and back); the curves kept",
             r.opening
         ),
+        ModelChoice::Curves => "the ring does not beat the curves; kept".to_string(),
     };
     format!(
         "  ring model: one closed curve of {} nodes fitted to {} points ({} EM iterations): \
@@ -414,5 +424,37 @@ mod tests {
             .unwrap();
         assert!(given.explain().contains("d = 30 cells"));
         assert!(given.explain().contains("as given"));
+    }
+
+    /// Stage 13's verdict names the test that kept the curves: the ring's degrees of freedom
+    /// (AIC) where it is ahead by fewer nats than them, its opening only where that failed.
+    #[test]
+    fn the_ring_verdict_names_the_test_that_failed() {
+        use crate::stages::ring::{ModelChoice, RingFit};
+        // A 5 %-noise ellipse's numbers (shared case `ellipse_n5_o0`).
+        let fit = RingFit {
+            points: 3000,
+            scored: 1500,
+            curves_loglik: 709.0,
+            curves_sigma: 0.0599,
+            ring_loglik: Some(718.0),
+            ring_sigma: 0.0593,
+            ring_background: Some(0.0),
+            opening: 8.7,
+            nodes: 32,
+            ring_dof: 24.8,
+            ..RingFit::default()
+        };
+        assert_eq!(fit.decide(), ModelChoice::Curves);
+        let line = super::ring_line(&fit);
+        assert!(line.contains("degrees of freedom"), "{line}");
+        assert!(!line.contains("opens only"), "{line}");
+        let narrow = RingFit {
+            ring_loglik: Some(800.0),
+            opening: 1.5,
+            ..fit
+        };
+        assert_eq!(narrow.decide(), ModelChoice::Curves);
+        assert!(super::ring_line(&narrow).contains("opens only 1.5 widths"));
     }
 }
