@@ -44,6 +44,14 @@
 //! 0.265), and on clean image boundaries, where the width is a fraction of a cell, the
 //! likelihood follows the interpolation error, not the shape (0.0071 → 0.0096).
 //!
+//! Nor does holding points out make it safe among outliers (fifteenth session, BENCHMARKS.md):
+//! run on 80 % of the points and scored on the other 20 %, the best finer scale came out
+//! better on 8 and worse on 6 of 51 runs with background (the g with 6.4× outliers 0.035 →
+//! 0.128, a Hershey 8 with 130 % 0.021 → 0.110: the finer grids lose stretches of the
+//! curves, and amid dense outliers the background explains a lost stretch's points almost
+//! as well as the curve did), and without background it did no better than the in-sample
+//! rule with its guards below (8 better, 2 worse of 78).
+//!
 //! **Measured** on the session harness (every shared case with a truth and 141 fresh draws
 //! of them, 67 more draws, 88 draws with 50–130 % outliers, 80 random `recurve synth` draws,
 //! 40 of them made after the design; BENCHMARKS.md, fourteenth session), with Stage 13b:

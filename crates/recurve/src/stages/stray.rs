@@ -26,7 +26,10 @@
 //!
 //! Not tested: clean samples (Stage 10c ran the curves through them; no noise width), a
 //! single curve, and inputs with a background Stage 1 measured (Stage 3 handled it). The
-//! most supported curve is never dropped.
+//! most supported curve is never dropped. The last gate is measured: with it removed, 4 of
+//! the 192 runs of the session harness came out worse and none better (a glyph R with 130 %
+//! outliers 0.073 → 0.129, a g with 6.4× 0.162 → 0.312): amid dense outliers the sparse
+//! stretches of real curves hold no significant excess over the background.
 
 use crate::geom::Polyline;
 use crate::stages::components::poisson_log_tail;
