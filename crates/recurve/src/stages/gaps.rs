@@ -40,7 +40,9 @@
 //! curve's vertex other than near its own two ends (and the hooks it cuts off); a curve lying
 //! wholly within `2w` of it is a fragment of the stretch it restores, and is replaced by it.
 //! Its evidence is counted in a corridor of half-width `w = max(2σ̂, h/2)` along it, leaving
-//! out `max(h, 2w)` of arc at each end, and only from points nearer to it than to any other
+//! out `max(h, 2w)` of arc at each end (less where the join is too short to count `2w` past
+//! that, down to `w/2`: joins of 4–6 corridor half-widths were never tested, though Stage
+//! 10b's end linking reaches only 4 cells), and only from points nearer to it than to any other
 //! curve (points a curve already explains are not evidence for another beside it);
 //! `μ = λ·2w·L` are expected of the background. The join is made when
 //!
@@ -76,6 +78,15 @@
 //! rectangles 0.198 → 0.013 and 0.155 → 0.015, a star 0.074 → 0.026, a sine 0.085 → 0.047,
 //! all but the last rectangle with the right topology now), none worse by more than 0.1 %;
 //! nothing changed on the 67 draws.
+//!
+//! Short joins (fifteenth session): a non-uniform serif S at its Stage-14 grid (d = 78) kept
+//! two gaps in its sparse middle, whose joins between the ends' anchors were 5 and 8 cells
+//! long (0.064 and 0.102) against the `2·skip + 2w = 0.108` the corridor needed; with the shorter skip both are
+//! joined (0.0328 → 0.0104, one closed curve, topology right). On the rest of the harness
+//! (the 192, 67 and 88 runs above, 80 random draws) three more runs changed by over 10 %: two
+//! random non-uniform draws better (a 2.6 %-noise `hello` 0.130 → 0.107, 1.8 %-noise
+//! concentric circles 0.068 → 0.047) and a draw of the 2 %-noise `&` worse, 0.043 → 0.057
+//! (its Stage-14 grid moved, 66 → 83; its topology wrong either way).
 //!
 //! **Cost**: the free ends are few (at most [`MAX_ENDS`], and at most [`MAX_SEARCHES`] pairs
 //! searched, closest first). A search reads the grid cells within reach of its shapes, scores
@@ -552,10 +563,13 @@ fn evidence(
 ) -> Option<Evidence> {
     let cum = arc_lengths(poly, false);
     let len = *cum.last()?;
-    let counted = len - 2.0 * skip;
-    if counted < 2.0 * w {
+    // A join too short to leave out `skip` at both ends and still count `2w` leaves out less,
+    // down to half the corridor's half-width.
+    let skip = skip.min(0.5 * (len - 2.0 * w));
+    if skip < 0.5 * w {
         return None;
     }
+    let counted = len - 2.0 * skip;
     // The edges that can be nearer than the join to a point within w of it: within 2w.
     let near_poly = |a: Point, b: Point| {
         let d2 = poly
@@ -1020,6 +1034,33 @@ mod tests {
             .map(|p| (p.dist(centre) - r).abs())
             .fold(0.0, f64::max);
         assert!(worst < 3.0 * SIGMA, "{worst}");
+    }
+
+    #[test]
+    fn a_short_gap_along_its_points_is_joined() {
+        // One straight run sampled all along, no outliers, its curve broken a cell short of
+        // where end linking reaches: the join between the ends' anchors is too short to leave
+        // out `skip = max(h, 2w)` at both ends and count `2w`; it leaves out less.
+        let line = [Point::new(0.1, 0.5), Point::new(0.9, 0.5)];
+        let pts = noisy_path(&line, 400, SIGMA, 11);
+        let set = curves(&[
+            (Point::new(0.1, 0.5), Point::new(0.48, 0.5)),
+            (Point::new(0.485, 0.5), Point::new(0.9, 0.5)),
+        ]);
+        let g = grid::build(&pts, Point::new(1.0, 1.0), 50, 1 << 20).unwrap();
+        let (out, report) = join_gaps(&set, &g, &pts, SIGMA, 0.0, 25.0, &GapParams::default());
+        assert_eq!((report.tested, report.joined), (1, 1), "{report:?}");
+        assert_eq!(out.curves.len(), 1);
+        // Without the samples in the gap, nothing joins it.
+        let holed: Vec<Point> = pts
+            .iter()
+            .copied()
+            .filter(|p| !(0.46..0.52).contains(&p.x))
+            .collect();
+        let g = grid::build(&holed, Point::new(1.0, 1.0), 50, 1 << 20).unwrap();
+        let (out, report) = join_gaps(&set, &g, &holed, SIGMA, 0.0, 25.0, &GapParams::default());
+        assert_eq!(report.joined, 0, "{report:?}");
+        assert_eq!(out, set);
     }
 
     #[test]
