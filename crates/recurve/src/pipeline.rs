@@ -626,7 +626,7 @@ impl Pipeline {
             return;
         }
         let mut passes = Vec::new();
-        for depth in resolution::finer_depths(rec.params.depth) {
+        let mut try_depth = |depth: usize, check: &mut ResolutionCheck| {
             let pass = FirstPass {
                 normalized: rec.normalized.clone(),
                 estimates: rec.params.estimates.clone(),
@@ -647,6 +647,27 @@ impl Pipeline {
                     .and_then(|s| resolution::vuong(&s.1, &first_points)),
             });
             passes.push(run);
+        };
+        for depth in resolution::finer_depths(rec.params.depth) {
+            try_depth(depth, &mut check);
+        }
+        // Where the finest candidate is the best, the likelihood was still rising there: the
+        // scales go on finer one step at a time while each new one is the best, no finer than
+        // the density scan went (`resolution::MORE_STEPS`).
+        let finest_scanned = rec
+            .depth_choice
+            .as_ref()
+            .and_then(|c| c.scan.iter().map(|e| e.depth).max())
+            .unwrap_or(rec.params.depth);
+        for _ in 0..resolution::MORE_STEPS {
+            let Some(last) = check.candidates.last().map(|c| c.depth) else {
+                break;
+            };
+            let depth = resolution::next_finer(last);
+            if check.best() != Some(check.candidates.len() - 1) || depth > finest_scanned {
+                break;
+            }
+            try_depth(depth, &mut check);
         }
         if let Some(best) = check.best().and_then(|i| passes[i].take()) {
             // The total counts the first pass; Stage 14's time (added by `run`) every finer

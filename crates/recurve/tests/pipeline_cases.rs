@@ -73,7 +73,7 @@ fn a_finer_grid_is_tried_where_the_curves_leave_points_unexplained() {
     off.resolution.enabled = false;
     let (h_off, rec_off) = hausdorff(off);
     assert_eq!(rec_off.params.depth, check.first_depth);
-    // Measured: 0.0328 against 0.0590.
+    // Measured: 0.0104 against 0.0590 (0.0328 before Stage 10g tested short joins).
     assert!(h < 0.7 * h_off, "with Stage 14 {h:.4}, without {h_off:.4}");
     // A given d is never changed.
     let given = Params::default().with_depth(40);

@@ -540,3 +540,37 @@ fn curves_the_background_explains_are_dropped() {
         "the clumps' curves are there without the stage"
     );
 }
+
+/// Stage 14 goes on past its four steps while the finest is the best: a draw (seed 102) of
+/// the non-uniform serif S of the bundled cases, whose density scan takes d = 16; its fourth
+/// step (d = 39) was the best, 0.061 off, and the finer grids beyond it reach 0.030
+/// (measured when written).
+#[test]
+fn finer_grids_go_on_while_the_likelihood_rises() {
+    use recurve::stages::resolution::FINER_STEPS;
+    let truth = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/cases/glyph-dejavuserif-S_n1_o0_nu/truth.json");
+    let (curves, corners) =
+        synth::truth_from_json(&std::fs::read_to_string(truth).unwrap()).unwrap();
+    let c = synth::generate(&SynthParams {
+        shape: Shape::Curves { curves, corners },
+        n: 4000,
+        noise: 0.01,
+        outliers: Outliers::Count(0),
+        sampling: Sampling::NonUniform,
+        seed: 102,
+    })
+    .unwrap();
+    let (r, rec) = score_run(&c);
+    let check = rec.stats.resolution.as_ref().expect("scored");
+    let steps = FINER_STEPS as usize;
+    assert!(check.candidates.len() > steps, "{check:?}");
+    let fourth = check.candidates[steps - 1].depth;
+    assert!(check.chosen > fourth, "{check:?}");
+    let (r_fourth, _) = score_run_with(&c, Params::default().with_depth(fourth));
+    let (h, h_fourth) = (r.hausdorff.unwrap(), r_fourth.hausdorff.unwrap());
+    assert!(
+        h < 0.7 * h_fourth,
+        "kept {h:.4}, at the fourth step {h_fourth:.4}"
+    );
+}

@@ -27,7 +27,12 @@
 //!    miss some of the points: merged strokes, filled serifs, lost pieces.
 //! 2. **Candidates.** The pipeline runs again at `d·1.25^k`, `k = 1..=`[`FINER_STEPS`] (the
 //!    scan's own step), each run complete (Stages 2–13, with the ridge split where it
-//!    applies), with the first run's normalization and estimates.
+//!    applies), with the first run's normalization and estimates. Where the finest of them is
+//!    the best so far (by the choice's rule below), the likelihood is still rising there, and
+//!    the scales go on finer one step at a time while each new one is the best, at most
+//!    [`MORE_STEPS`] more and no finer than the density scan went (fifteenth session: on
+//!    fresh draws of the non-uniform serif S the scan took d = 13–16, the fourth step was
+//!    the best, and the result stayed 0.06–0.11 off; going on, d = 63–79 was kept, 0.030–0.034).
 //! 3. **Choice.** The candidate with the highest log-likelihood replaces the first pass's
 //!    result where it beats it by more than [`MIN_GAIN_PER_POINT`] nats per scored point (and
 //!    [`MIN_GAIN`] in all) and significantly in a paired test of the points' log-likelihoods
@@ -70,7 +75,8 @@
 //! 0.066 → 0.011 with its topology right.
 //!
 //! **Cost.** The trigger's score (one EM over at most [`SCORE_POINTS`] points) on every run
-//! without background; up to [`FINER_STEPS`] more passes where it fires.
+//! without background; [`FINER_STEPS`] more passes where it fires, and up to [`MORE_STEPS`]
+//! after them while the likelihood keeps rising.
 
 use crate::geom::{BBox, Point, Polyline};
 use crate::stages::ring;
@@ -98,6 +104,12 @@ pub const MIN_UNEXPLAINED: f64 = 0.005;
 
 /// Finer scales tried, each 1.25 times the one before (the density scan's step).
 pub const FINER_STEPS: i32 = 4;
+
+/// More finer scales tried, one at a time, while the finest tried is the best (its
+/// likelihood still rising), no finer than the density scan went. A serif S whose density
+/// varies 10× had its scan's `d` at 16 on a fresh draw, 7.5 times coarser than its 6-NN
+/// estimate; the fourth step (39) was the best, and the best grids lie at 76–95.
+pub const MORE_STEPS: usize = 4;
 
 /// A finer scale's result replaces the first pass's only where its log-likelihood is higher
 /// by more than this many nats per scored point: a margin for ties (both explain the points
@@ -227,6 +239,12 @@ pub fn finer_depths(depth: usize) -> Vec<usize> {
     out
 }
 
+/// The next scale after `depth`: 1.25 times finer (the scan's step), and at least one cell
+/// more.
+pub fn next_finer(depth: usize) -> usize {
+    ((depth as f64 * 1.25).round() as usize).max(depth + 1)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -250,6 +268,10 @@ mod tests {
         // Small d: rounding must not repeat a scale.
         let d = finer_depths(4);
         assert!(d.windows(2).all(|w| w[1] > w[0]) && d[0] > 4, "{d:?}");
+        // The steps after them continue the same sequence.
+        assert_eq!(next_finer(98), 123);
+        assert_eq!(next_finer(40), 50);
+        assert_eq!(next_finer(2), 3);
     }
 
     #[test]
