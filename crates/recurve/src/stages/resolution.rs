@@ -268,7 +268,8 @@ mod tests {
         // Small d: rounding must not repeat a scale.
         let d = finer_depths(4);
         assert!(d.windows(2).all(|w| w[1] > w[0]) && d[0] > 4, "{d:?}");
-        // The steps after them continue the same sequence.
+        // The steps after them: each 1.25 times the last tried, rounded (not `d·1.25^k` from
+        // the first pass: 98 → 123, where 40·1.25^5 is 122).
         assert_eq!(next_finer(98), 123);
         assert_eq!(next_finer(40), 50);
         assert_eq!(next_finer(2), 3);

@@ -850,7 +850,7 @@ fn mixture_fit(
 /// For each point, its samples (not empty) within `reach`: (squared distance, share). A
 /// bucket grid of cells of side `reach` over the samples, by hand: `geom::BucketGrid` and
 /// `geom::KdTree` answer k-nearest queries only, and this needs every sample within a radius.
-fn neighbours(points: &[Point], smp: &[(Point, f64)], reach: f64) -> Vec<Vec<(f64, f64)>> {
+fn neighbours(points: &[Point], smp: &[(Point, f64)], reach: f64) -> Vec<Neighbours> {
     let mut bb = BBox {
         min: smp[0].0,
         max: smp[0].0,
@@ -892,10 +892,9 @@ fn neighbours(points: &[Point], smp: &[(Point, f64)], reach: f64) -> Vec<Vec<(f6
         .collect()
 }
 
-/// EM of the width and background weight over fixed neighbour lists.
 /// Each point's log-likelihood from its neighbour lists, at width² `sigma2` and background
 /// weight `w`.
-fn pointwise(near: &[Vec<(f64, f64)>], sigma2: f64, w: f64, area: f64) -> Vec<f64> {
+fn pointwise(near: &[Neighbours], sigma2: f64, w: f64, area: f64) -> Vec<f64> {
     let norm = 1.0 / (std::f64::consts::TAU * sigma2);
     near.iter()
         .map(|list| {
@@ -921,7 +920,8 @@ fn kernel_sums(list: &[(f64, f64)], inv2s: f64) -> (f64, f64) {
     (f, fd)
 }
 
-fn fit_width(near: &[Vec<(f64, f64)>], sigma0: f64, area: f64) -> Score {
+/// EM of the width and background weight over fixed neighbour lists.
+fn fit_width(near: &[Neighbours], sigma0: f64, area: f64) -> Score {
     let tau = std::f64::consts::TAU;
     let bg = 1.0 / area;
     let n = near.len() as f64;
