@@ -19,7 +19,7 @@ new draw of it (about 15 minutes more on 2 cores).
 
 usage: scripts/heldout.py --recurve BIN --tuned TABLE.md [--seeds 101,102,103]
            [--data ../shared/data] [--scorer ../shared/eval/score.py] [--work DIR] [--jobs 2]
-           [--own-optimum]
+           [--own-optimum] [--uniform-twins]
 
 TABLE.md is the Markdown output of `recurve bench tune` (or BENCHMARKS.md): the rows with a
 "tuned ⟨d, τ, ξ, n⟩" column. Cases with raw sampling (no generator to redraw them) are skipped.
@@ -40,6 +40,8 @@ ap.add_argument("--work", default="heldout-work")
 ap.add_argument("--jobs", type=int, default=2)
 ap.add_argument("--own-optimum", action="store_true",
                 help="also tune each case on the first seed's draw and compare with that optimum")
+ap.add_argument("--uniform-twins", action="store_true",
+                help="also draw each non-uniform case with uniform sampling and compare")
 a = ap.parse_args()
 seeds = [int(s) for s in a.seeds.split(",")]
 
@@ -111,19 +113,25 @@ def score(case_dir, rec):
     return (h if h is not None else math.inf), bool(s.get("topology_ok"))
 
 
-def run(job):
+def run(job, sampling=None, sides=("default", "tuned")):
+    """Draws `job`'s case (with `sampling` in place of the case's own, if given) and scores
+    the runs of `sides`."""
     name, meta, flags, seed = job
-    case = os.path.join(a.work, "cases", f"{name}_s{seed}")
+    sampling = sampling or meta["sampling"]
+    tag = "" if sampling == meta["sampling"] else f"_{sampling}"
+    case = os.path.join(a.work, "cases", f"{name}{tag}_s{seed}")
     if not os.path.exists(os.path.join(case, "points.xy")):
         n = meta["n_points"] - meta.get("n_outliers", 0)
         subprocess.run([a.recurve, "synth", os.path.join(a.data, name), "-o", case, "-n", str(n),
                         "--noise", str(meta["noise_sigma_frac_diag"]),
                         "--outliers", str(meta.get("n_outliers", 0)),
-                        "--sampling", meta["sampling"], "--seed", str(seed), "-q"],
+                        "--sampling", sampling, "--seed", str(seed), "-q"],
                        check=True, capture_output=True)
     out = {}
     for side, extra in (("default", []), ("tuned", flags)):
-        rec = os.path.join(a.work, "out", f"{name}_s{seed}_{side}.json")
+        if side not in sides:
+            continue
+        rec = os.path.join(a.work, "out", f"{name}{tag}_s{seed}_{side}.json")
         subprocess.run([a.recurve, "reconstruct", os.path.join(case, "points.xy"), "-o", rec, "-q"]
                        + extra, capture_output=True)
         out[side] = score(case, rec)
@@ -198,3 +206,26 @@ if a.own_optimum:
     print()
     print(summary("defaults against the draw's own optimum", r_def))
     print(summary("the shared draw's tuned parameters against the draw's own optimum", r_tuned))
+
+if a.uniform_twins:
+    nu_jobs = [j for j in jobs if j[1]["sampling"] == "nonuniform"]
+    with ThreadPoolExecutor(a.jobs) as ex:
+        twins = list(ex.map(lambda j: run(j, "uniform", ("default",)), nu_jobs))
+    twin_by = {}
+    for name, seed, out in twins:
+        twin_by.setdefault(name, []).append(out["default"])
+    print()
+    print(f"Non-uniform draws against their uniform twins (defaults; mean H over seeds {a.seeds})")
+    print()
+    print("| case | non-uniform H | uniform twin H | ratio | topology wrong, non-uniform / uniform |")
+    print("|---|---|---|---|---|")
+    r_twin = []
+    for name, outs in sorted(twin_by.items()):
+        h0 = statistics.mean(o["default"][0] for o in by[name])
+        h1 = statistics.mean(o[0] for o in outs)
+        r_twin.append(ratio(h0, h1))
+        bad0 = sum(not o["default"][1] for o in by[name])
+        bad1 = sum(not o[1] for o in outs)
+        print(f"| {name} | {h0:.4f} | {h1:.4f} | {r_twin[-1]:.3f} | {bad0} / {bad1} |")
+    print()
+    print(f"within 1.3x of the uniform twin on {sum(r <= 1.3 for r in r_twin)} of {len(r_twin)}")
