@@ -177,6 +177,9 @@ pub struct Stats {
     pub ends_extended: usize,
     /// Noisy open ends moved back to where the sample counts put them (Stage 10b).
     pub ends_trimmed: usize,
+    /// Noisy open ends carried on to the last sample ahead (Stage 10b).
+    #[serde(default)]
+    pub ends_reached: usize,
     /// Pairs of open ends joined across small gaps (Stage 10b).
     pub ends_linked: usize,
     /// Crossings joined into through-curves (Stage 10b, [`crate::stages::crossing`]).
@@ -1231,6 +1234,7 @@ impl Pipeline {
             piece_corners: corner_report.piece_corners,
             ends_extended: corner_report.ends_extended,
             ends_trimmed: corner_report.ends_trimmed,
+            ends_reached: corner_report.ends_reached,
             ends_linked: corner_report.ends_linked,
             crossings_joined: corner_report.crossings_joined,
             links_dropped: corner_report.links_dropped,

@@ -152,6 +152,50 @@ fn dense_glyph_does_not_fragment() {
     assert!(r.hausdorff.unwrap() < 0.02, "{:?}", r.hausdorff);
 }
 
+/// Sum over the open curves' ends of the distance to the nearest end of `c`'s truth, as a
+/// fraction of the truth's diagonal, and the number of ends: how far the run with `params`
+/// puts the free ends from where the curves end.
+fn end_errors(c: &synth::SynthCase, params: Params) -> (f64, usize) {
+    let truth_ends: Vec<_> = c
+        .truth
+        .iter()
+        .filter(|t| !t.closed)
+        .flat_map(|t| [t.points[0], t.points[t.points.len() - 1]])
+        .collect();
+    let all = c.truth.iter().flat_map(|t| t.points.iter());
+    let (lo, hi) = all.fold(
+        (
+            recurve::Point::new(f64::MAX, f64::MAX),
+            recurve::Point::new(f64::MIN, f64::MIN),
+        ),
+        |(lo, hi), p| {
+            (
+                recurve::Point::new(lo.x.min(p.x), lo.y.min(p.y)),
+                recurve::Point::new(hi.x.max(p.x), hi.y.max(p.y)),
+            )
+        },
+    );
+    let diag = lo.dist(hi);
+    let rec = Pipeline::new(params).run(&c.points).unwrap();
+    rec.validate().unwrap();
+    let ends: Vec<_> = rec
+        .curves
+        .iter()
+        .filter(|c| !c.closed)
+        .flat_map(|c| [c.points[0], c.points[c.points.len() - 1]])
+        .collect();
+    let sum = ends
+        .iter()
+        .map(|e| {
+            truth_ends
+                .iter()
+                .map(|t| t.dist(*e))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .sum::<f64>();
+    (sum / diag, ends.len())
+}
+
 #[test]
 fn noisy_open_ends_are_trimmed_to_where_the_samples_end() {
     // A 2 %-noise sine: the march of Stage 10b stops in the noise tail beyond each end; the
@@ -168,53 +212,47 @@ fn noisy_open_ends_are_trimmed_to_where_the_samples_end() {
             seed,
         })
         .unwrap();
-        let truth_ends: Vec<_> = c
-            .truth
-            .iter()
-            .flat_map(|t| [t.points[0], t.points[t.points.len() - 1]])
-            .collect();
-        let all = c.truth.iter().flat_map(|t| t.points.iter());
-        let (lo, hi) = all.fold(
-            (
-                recurve::Point::new(f64::MAX, f64::MAX),
-                recurve::Point::new(f64::MIN, f64::MIN),
-            ),
-            |(lo, hi), p| {
-                (
-                    recurve::Point::new(lo.x.min(p.x), lo.y.min(p.y)),
-                    recurve::Point::new(hi.x.max(p.x), hi.y.max(p.y)),
-                )
-            },
-        );
-        let diag = lo.dist(hi);
-        let end_error = |trim: bool| {
-            let mut p = Params::default();
-            p.corners.trim_noisy_ends = trim;
-            let rec = Pipeline::new(p).run(&c.points).unwrap();
-            rec.validate().unwrap();
-            let mut sum = 0.0;
-            for e in rec
-                .curves
-                .iter()
-                .filter(|c| !c.closed)
-                .flat_map(|c| [c.points[0], c.points[c.points.len() - 1]])
-            {
-                sum += truth_ends
-                    .iter()
-                    .map(|t| t.dist(e))
-                    .fold(f64::INFINITY, f64::min)
-                    / diag;
-            }
-            sum
-        };
-        with += end_error(true);
-        without += end_error(false);
+        let mut off = Params::default();
+        off.corners.trim_noisy_ends = false;
+        with += end_errors(&c, Params::default()).0;
+        without += end_errors(&c, off).0;
         ends += 2;
     }
     let (with, without) = (with / ends as f64, without / ends as f64);
     assert!(
         with < 0.75 * without,
         "mean end error {with:.4} with trimming, {without:.4} without"
+    );
+}
+
+#[test]
+fn sparse_open_ends_reach_their_last_samples() {
+    // A 1 %-noise spiral sampled with 10× varying density: the march of Stage 10b stops with
+    // a sample or two left ahead, which on a sparse end is a cell or more short, and the
+    // count balance cuts sparse ends back; the samples' likelihood places the end. Over
+    // several seeds the reconstructed ends must come
+    // closer to the true ends (measured when written: mean 0.0194 → 0.0120 of the diagonal).
+    let (mut with, mut without, mut ends, mut ends_off) = (0.0, 0.0, 0, 0);
+    for seed in 1..=6 {
+        let c = synth::generate(&SynthParams {
+            shape: Shape::Spiral,
+            n: 4000,
+            noise: 0.01,
+            outliers: Outliers::Count(0),
+            sampling: Sampling::NonUniform,
+            seed,
+        })
+        .unwrap();
+        let mut off = Params::default();
+        off.corners.likely_ends = false;
+        let (e, n) = end_errors(&c, Params::default());
+        let (e_off, n_off) = end_errors(&c, off);
+        (with, without, ends, ends_off) = (with + e, without + e_off, ends + n, ends_off + n_off);
+    }
+    let (with, without) = (with / ends as f64, without / ends_off as f64);
+    assert!(
+        with < 0.75 * without,
+        "mean end error {with:.4} reaching the last samples, {without:.4} without"
     );
 }
 

@@ -85,6 +85,22 @@
 //! `e = q0 + N/λ` (`N` samples beyond a reference `q0` inside, `λ` the density measured
 //! inside), moved back only by what the counts establish beyond one standard error
 //! ([`CornerParams::trim_noisy_ends`]; 2 %-noise sine 0.0256 → 0.0140 of the diagonal).
+//! Where no outliers are expected near the end, the samples there are also read by their
+//! likelihood (`likely_end`: a uniform density up to the end, blurred by Gaussian noise, the
+//! end at its maximum-likelihood position; [`CornerParams::likely_ends`]): the counts move
+//! the end back no farther than it, and where they leave the end, it goes on to the last
+//! sample ahead along the line, no farther than it (`last_sample`). The march stops with a
+//! sample or two still ahead of its next step, a cell or more short of a sparse end; and a
+//! sparse end's count falls short of the denser inside's, so the counts alone cut it back.
+//! Measured with the session harness (427 runs: the shared cases, fresh draws, outlier draws
+//! and 80 random draws): 15 better and 3 worse by over 10 %, one topology fixed (a
+//! non-uniform B draw, 0.0282 → 0.0059); the non-uniform 1 %-noise spiral's fresh draws
+//! 0.0345 → 0.0189 and 0.0320 → 0.0209, the non-uniform Hershey A's 0.0294 → 0.0237 and
+//! 0.0227 → 0.0133, clean spiral and T draws 0.0012–0.0019 → 0.0005–0.0009; worse the shared
+//! non-uniform spiral 0.0072 → 0.0081 (a tail point past a dense end moves it a little), the
+//! non-uniform serif S 0.0104 → 0.0147 (Stage 14 picks d = 98 instead of 78 on likelihoods
+//! 0.4 % apart) and a draw of the non-uniform B 0.0088 → 0.0113 (a sparse corner's two ends,
+//! reached past each other, are joined round it and the corner is not restored).
 //!
 //! Cost O(V·w + points near candidates), `w` the window size in vertices.
 
@@ -125,6 +141,15 @@ pub struct CornerParams {
     /// 0.0138, while a sparse 1 %-noise T went from 0.0072 to 0.0084.
     #[serde(default = "yes")]
     pub trim_noisy_ends: bool,
+    /// Where no outliers are expected near a noisy open end, read its samples by their
+    /// likelihood too (see `likely_end`): the counts move the end back no farther than it
+    /// puts the end, and an end they leave goes on to the last sample ahead along the line,
+    /// no farther than that either (see `last_sample`). Default `true`: the march stops with
+    /// one sample left ahead of its next step, which on a sparse end is a cell or more short,
+    /// and the counts cut sparse ends back (a 1 %-noise spiral with 10× varying density: end
+    /// error 0.0194 → 0.0120 of the diagonal over 6 draws; see the module docs).
+    #[serde(default = "yes")]
+    pub likely_ends: bool,
     /// Join curves that cross into two through-curves meeting at their crossing point (see
     /// [`crate::stages::crossing`]). Default `true`.
     #[serde(default = "yes")]
@@ -177,6 +202,7 @@ impl Default for CornerParams {
             link_ends: true,
             refit_arms: true,
             trim_noisy_ends: true,
+            likely_ends: true,
             join_crossings: true,
             drop_links: true,
             drop_spurs: false,
@@ -198,6 +224,9 @@ pub struct CornerReport {
     pub ends_extended: usize,
     /// Noisy open ends moved back (see [`CornerParams::trim_noisy_ends`]).
     pub ends_trimmed: usize,
+    /// Noisy open ends carried on to the last sample ahead (see
+    /// [`CornerParams::likely_ends`]).
+    pub ends_reached: usize,
     /// Pairs of open ends joined.
     pub ends_linked: usize,
     /// Crossings joined into through-curves (see [`crate::stages::crossing`]).
@@ -1430,7 +1459,9 @@ pub fn refine(
         work = drop_unsupported_spurs(&work, index, width, background, &mut report);
     }
     if p.extend_ends {
-        extend_ends(&mut work, radius, index, h, p.trim_noisy_ends, &mut report);
+        let tips = p.likely_ends.then_some(background);
+        let ends = (p.trim_noisy_ends, width, tips);
+        extend_ends(&mut work, radius, index, h, ends, &mut report);
         if p.link_ends {
             work = link_passed_ends(&work, h, &mut report);
         }
@@ -1501,7 +1532,7 @@ fn extend_ends(
     radius: &[f64],
     index: &PointIndex,
     h: f64,
-    trim_noisy: bool,
+    (trim_noisy, width, tips): (bool, f64, Option<f64>),
     report: &mut CornerReport,
 ) {
     let inc = set.incidence();
@@ -1612,15 +1643,32 @@ fn extend_ends(
                 if tip != last {
                     path.push(tip);
                 }
-            } else if trim_noisy {
-                // Noisy end: the march ran into the noise tail beyond the end.
+            } else {
+                // Noisy end: the march ran into the noise tail beyond the end, or stopped
+                // short of a sparse end's last samples.
                 let inward: Vec<Point> = order[cut..]
                     .iter()
                     .map(|&w| set.vertices[w as usize])
                     .collect();
-                if let Some(cut_path) = noisy_end(&inward, &path, t, rho, index) {
-                    path = cut_path;
-                    report.ends_trimmed += 1;
+                // The samples' likelihood is used where no outliers are expected near the end.
+                let likely = tips.filter(|&b| quiet_ahead(b, rho, width)).map(|_| width);
+                let counted = noisy_end(&inward, &path, t, (rho, likely), trim_noisy, index);
+                // How far past the march the samples' likelihood lets the end go.
+                let cap = match counted {
+                    NoisyEnd::Back(cut_path) => {
+                        path = cut_path;
+                        report.ends_trimmed += 1;
+                        None
+                    }
+                    NoisyEnd::Stays(ahead) => Some(ahead),
+                    NoisyEnd::TooFew => Some(f64::INFINITY),
+                };
+                if let (Some(cap), Some(_)) = (cap, likely) {
+                    let tip = last_sample(index, last, t, rho, width, h);
+                    if let Some(tip) = tip.filter(|_| cap > 0.0) {
+                        path.push(last + (tip - last) * (cap / tip.dist(last)).min(1.0));
+                        report.ends_reached += 1;
+                    }
                 }
             }
             let tip = *path.last().unwrap_or(&last);
@@ -1661,22 +1709,30 @@ fn extend_ends(
 /// The end only moves back, by the estimate plus one standard error of the counts: with a
 /// few dozen samples per window the estimate scatters by about half a march radius, and on
 /// sparse samples a fluctuation cut a 1 %-noise T's stroke short (0.0072 → 0.0123 of the
-/// diagonal with the bare estimate, 0.0084 with the standard error). It never extends the
-/// end: an estimate allowed to go past the march ran beyond the sparse end of a
-/// non-uniformly sampled spiral (0.0079 → 0.0219). Returns the marched points up to the
-/// estimated end, then the end itself; `None` when too few samples measure `λ` or the end
-/// stays where the march stopped.
+/// diagonal with the bare estimate, 0.0084 with the standard error). This estimate never
+/// extends the end: allowed to go past the march it ran beyond the sparse end of a
+/// non-uniformly sampled spiral (0.0079 → 0.0219; the straight line past the inner end
+/// reaches the next turn). Returns the marched points up to the estimated end, then the end
+/// itself ([`NoisyEnd::Back`], only with `trim`); where the end stays, the distance past the
+/// march's end at which the samples' likelihood puts it ([`NoisyEnd::Stays`], see
+/// [`likely_end`]: it caps [`last_sample`]); [`NoisyEnd::TooFew`] when too few samples
+/// measure it. `rho` is the march's disc radius, `sigma` the noise width.
 fn noisy_end(
     inward: &[Point],
     path: &[Point],
     t: Point,
-    rho: f64,
+    (rho, sigma): (f64, Option<f64>),
+    trim: bool,
     index: &PointIndex,
-) -> Option<Vec<Point>> {
-    let last = *path.last()?;
+) -> NoisyEnd {
+    let Some(&last) = path.last() else {
+        return NoisyEnd::TooFew;
+    };
     // The polyline, outwards, from 4ρ of arc inside the march's end to 4ρ beyond it.
     let mut line: Vec<Point> = Vec::new();
-    let cut = *inward.first()?;
+    let Some(&cut) = inward.first() else {
+        return NoisyEnd::TooFew;
+    };
     let mut back = cut.dist(path[0]);
     let mut prev = cut;
     for w in path.windows(2) {
@@ -1702,6 +1758,9 @@ fn noisy_end(
     let at_last = arc[line.len() - 2];
     let q0 = -2.0 * rho;
     let (mut interior, mut beyond) = (0usize, 0usize);
+    // The window's positions, for the likelihood's estimate.
+    let q_ref = (q0 - END_WINDOW_RHOS * rho).max(arc[0] - at_last);
+    let mut window: Vec<f64> = Vec::new();
     let reach = arc[line.len() - 1] - arc[0];
     // On dense data every `stride`-th point is enough: both counts shrink alike, and the
     // standard error below is computed from the counts actually made.
@@ -1720,23 +1779,41 @@ fn noisy_end(
             return;
         }
         let q = best.1;
+        // Only as far ahead as `last_sample` looks: beyond, the straight line may reach
+        // another stretch of the curves (a spiral's next turn ahead of its inner end).
+        if q > q_ref && q <= MARCH_SPARSE_GROWTH * rho {
+            window.push(q);
+        }
         if q >= q0 {
             beyond += 1;
         } else if q >= q0 - END_WINDOW_RHOS * rho && q > arc[0] - at_last {
             interior += 1;
         }
     });
-    if interior < END_MIN_INTERIOR {
-        return None;
+    let likely = sigma.and_then(|s| likely_end(&mut window, q_ref, s));
+    let stays = || likely.map_or(NoisyEnd::TooFew, NoisyEnd::Stays);
+    if !trim || interior < END_MIN_INTERIOR {
+        return stays();
     }
     let lambda = interior as f64 / (END_WINDOW_RHOS * rho);
     // The end is moved back only by what the counts establish: the estimate plus one
     // standard error (Poisson counts in both windows), never past the march's end.
     let ahead = beyond as f64 / lambda;
     let stderr = ahead * (1.0 / beyond.max(1) as f64 + 1.0 / interior as f64).sqrt();
-    let e = (q0 + ahead + stderr).clamp(arc[inner.len()] - at_last, 0.0);
+    // Nor, on a sparse end where the likelihood is used, farther than it puts the end: the
+    // count falls short of the denser inside's `λ`, where the last samples' positions say
+    // more (a non-uniform Hershey A's free ends, 2.6–4.3 samples per noise width, were cut
+    // back by half a noise width to two: 0.0294 → 0.0237 and 0.0227 → 0.0133). On dense
+    // ends the two estimates agree to within the count's standard error and the count's
+    // stands (a 2 %-noise sine at 25 per width: the bound moved an end 0.2 widths out, and
+    // Stage 10e then fitted the sine as a polygon).
+    let sparse = sigma.is_some_and(|s| lambda * s < END_SPARSE_PER_WIDTH);
+    let bound = likely.filter(|_| sparse).unwrap_or(f64::NEG_INFINITY);
+    let e = (q0 + ahead + stderr)
+        .max(bound)
+        .clamp(arc[inner.len()] - at_last, 0.0);
     if e >= 0.0 {
-        return None;
+        return stays();
     }
     // The marched points before the end, then the end.
     let mut out: Vec<Point> = Vec::new();
@@ -1746,12 +1823,128 @@ fn noisy_end(
             let (a, la) = (line[k - 1], arc[k - 1] - at_last);
             let f = if qa > la { (e - la) / (qa - la) } else { 0.0 };
             out.push(a + (q - a) * f);
-            return Some(out);
+            return NoisyEnd::Back(out);
         }
         out.push(q);
     }
-    Some(out)
+    NoisyEnd::Back(out)
 }
+
+/// The maximum-likelihood end of a curve from its samples' positions `qs` along it beyond
+/// `q_ref` (a few noise widths inside the end): the samples are a uniform density `λ` along
+/// the curve up to the end `e`, blurred by Gaussian noise of width `sigma`, so along the curve
+/// they are a Poisson process of intensity `λ·Φ((e − q)/σ)`. With `λ` profiled out, the
+/// log-likelihood is `n·ln(n / I(e)) − n + Σ ln Φ((e − qᵢ)/σ)`, `I(e) = ∫_{q_ref}^∞ Φ((e − q)/σ) dq
+/// = σ·(zΦ(z) + φ(z))`, `z = (e − q_ref)/σ`. Where the samples are dense against the noise it
+/// balances their count like [`noisy_end`]'s estimate; where they are sparse it puts the
+/// end near the last of them, and a lone point in the noise tail beyond a dense end moves it
+/// little. Searched on a grid of `σ/8` from the median sample to 3σ past the last; `None`
+/// with fewer than [`END_MIN_SAMPLES`] samples. (Written by hand: a one-parameter search.)
+fn likely_end(qs: &mut [f64], q_ref: f64, sigma: f64) -> Option<f64> {
+    if qs.len() < END_MIN_SAMPLES || !(sigma > 0.0) {
+        return None;
+    }
+    qs.sort_unstable_by(f64::total_cmp);
+    let n = qs.len() as f64;
+    let log_phi = |z: f64| (0.5 * libm::erfc(-z.max(-30.0) / std::f64::consts::SQRT_2)).ln();
+    let loglik = |e: f64| {
+        let z = (e - q_ref) / sigma;
+        let cdf = 0.5 * libm::erfc(-z / std::f64::consts::SQRT_2);
+        let pdf = (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+        let integral = sigma * (z * cdf + pdf);
+        // Samples more than 6σ inside the end add ln Φ(6) ≈ −1e-9 each: left out.
+        let near = qs.partition_point(|&q| q < e - 6.0 * sigma);
+        let tail: f64 = qs[near..].iter().map(|&q| log_phi((e - q) / sigma)).sum();
+        n * (n / integral).ln() - n + tail
+    };
+    let (lo, hi) = (qs[qs.len() / 2], qs[qs.len() - 1] + 3.0 * sigma);
+    let step = sigma / 8.0;
+    let steps = ((hi - lo) / step).ceil().min(4096.0) as usize;
+    (0..=steps)
+        .map(|k| lo + k as f64 * step)
+        .map(|e| (e, loglik(e)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(e, _)| e)
+}
+
+/// Samples per noise width along the curve (`λ·σ`) under which an end counts as sparse and
+/// the likelihood bounds [`noisy_end`]'s trim. Chosen between the sparse ends that the counts
+/// cut back (a non-uniform Hershey A's, 2.6–4.3) and the dense ones they trim well (2 %-noise
+/// sines 18–28, 1 %-noise T strokes 10–12); a precision-weighted combination of the two
+/// estimates would not need it.
+const END_SPARSE_PER_WIDTH: f64 = 5.0;
+
+/// Fewest samples along a noisy end for [`likely_end`].
+const END_MIN_SAMPLES: usize = 5;
+
+/// What the counts of [`noisy_end`] say about a noisy end.
+enum NoisyEnd {
+    /// The end moves back: the marched points up to the estimated end, then the end.
+    Back(Vec<Point>),
+    /// The end stays where the march stopped; the likelihood's estimate ([`likely_end`])
+    /// lies this far past it (negative: before it, where the counts' standard error kept it).
+    Stays(f64),
+    /// Too few samples inside the end to measure their density.
+    TooFew,
+}
+
+/// The last sample ahead of a noisy end that the march stopped short of (and the counts did
+/// not move back), or `None`: the farthest of the points ahead of `last` along `t`, within
+/// [`TIP_BAND_WIDTHS`] noise widths (`width`) of the line and the march's wide disc
+/// (`MARCH_SPARSE_GROWTH · rho`), reached from `last` through gaps of at most a cell `h`.
+///
+/// The march stops where fewer than [`MARCH_MIN_AHEAD`] points lie ahead of its *next* step
+/// (half a cell on), so it ends at least half a cell before the last sample, and on a sparse
+/// end, whose samples are a good part of a cell apart, one or two samples before it: the
+/// sparse ends of a non-uniformly sampled 1 %-noise spiral (4 samples in the last 0.04 of
+/// arc) came out 1.5 cells short, 0.03 of the diagonal. The caller caps the step at the
+/// samples' likelihood ([`likely_end`]): the farthest point beyond a dense end is a noise
+/// tail's (bare, this rule put a spiral's dense end 2 noise widths out, 0.0072 → 0.0229, and
+/// cut 1 %-noise T strokes long, 0.0067 → 0.0131). Nor is an end among outliers reached for:
+/// where the background's expected count in the band ahead exceeds [`TIP_MAX_BACKGROUND`],
+/// the farthest point there may be an outlier.
+fn last_sample(
+    index: &PointIndex,
+    last: Point,
+    t: Point,
+    rho: f64,
+    width: f64,
+    h: f64,
+) -> Option<Point> {
+    let reach = MARCH_SPARSE_GROWTH * rho;
+    let band = TIP_BAND_WIDTHS * width;
+    let mut ahead: Vec<f64> = Vec::new();
+    index.for_each_near(last, reach, |x| {
+        let d = x - last;
+        let s = d.dot(t);
+        if s > 0.0 && d.cross(t).abs() <= band {
+            ahead.push(s);
+        }
+    });
+    ahead.sort_unstable_by(f64::total_cmp);
+    let mut end = 0.0;
+    for s in ahead {
+        if s - end > h {
+            break;
+        }
+        end = s;
+    }
+    (end > 0.0).then(|| last + t * end)
+}
+
+/// Whether the background (points per unit area) is expected to put fewer than
+/// [`TIP_MAX_BACKGROUND`] points into the band [`last_sample`] reads ahead of an end: only
+/// then are the end's samples read by their likelihood ([`likely_end`], which has no
+/// background term) and the farthest of them taken for the curve's.
+fn quiet_ahead(background: f64, rho: f64, width: f64) -> bool {
+    let (reach, band) = (MARCH_SPARSE_GROWTH * rho, TIP_BAND_WIDTHS * width);
+    background.max(0.0) * reach * 2.0 * band <= TIP_MAX_BACKGROUND
+}
+
+/// Half-width of the band ahead of a noisy end that [`last_sample`] reads, in noise widths.
+const TIP_BAND_WIDTHS: f64 = 2.0;
+/// Largest expected count of background points in that band for [`last_sample`] to run.
+const TIP_MAX_BACKGROUND: f64 = 0.1;
 
 /// Length of the window that measures the density inside a noisy end, in march radii.
 const END_WINDOW_RHOS: f64 = 3.0;
@@ -2618,5 +2811,31 @@ mod tests {
             3
         );
         assert_eq!(report.links_dropped, 0);
+    }
+
+    #[test]
+    fn a_sparse_end_is_carried_on_to_its_last_sample_and_no_further() {
+        // Samples along y = 0.5 every 0.01 up to x = 0.44, then 0.46 and 0.47 (gaps under a
+        // cell of 0.025), then a stray point at x = 0.52 (a gap of two cells): a march that
+        // stopped at x = 0.42 goes on to 0.47, not to the stray point. One point beside the
+        // line (0.46, 0.53) is outside the band and does not count.
+        let p = Point::new;
+        let mut pts: Vec<Point> = (10..=44).map(|i| p(0.01 * i as f64, 0.5)).collect();
+        pts.extend([p(0.46, 0.5), p(0.47, 0.502), p(0.52, 0.5), p(0.49, 0.53)]);
+        let (g, c) = indexed(&pts);
+        let index = PointIndex::new(&pts, &g, &c);
+        let (last, t, h, width) = (p(0.42, 0.5), p(1.0, 0.0), 0.025, 0.005);
+        let tip = last_sample(&index, last, t, 1.5 * h, width, h).unwrap();
+        assert!(
+            (tip.x - 0.47).abs() < 1e-12 && (tip.y - 0.5).abs() < 1e-12,
+            "{tip:?}"
+        );
+        // Nothing ahead in the band: no tip.
+        assert!(last_sample(&index, p(0.6, 0.5), t, 1.5 * h, width, h).is_none());
+        // Among outliers (the background's expected count in the band ahead above
+        // TIP_MAX_BACKGROUND) the farthest point may be one: not read.
+        let dense = 2.0 * TIP_MAX_BACKGROUND / (2.0 * 1.5 * h * 2.0 * TIP_BAND_WIDTHS * width);
+        assert!(quiet_ahead(0.5 * dense, 1.5 * h, width));
+        assert!(!quiet_ahead(dense, 1.5 * h, width));
     }
 }
