@@ -99,8 +99,9 @@
 //! 0.0227 → 0.0133, clean spiral and T draws 0.0012–0.0019 → 0.0005–0.0009; worse the shared
 //! non-uniform spiral 0.0072 → 0.0081 (a tail point past a dense end moves it a little), the
 //! non-uniform serif S 0.0104 → 0.0147 (Stage 14 picks d = 98 instead of 78 on likelihoods
-//! 0.4 % apart) and a draw of the non-uniform B 0.0088 → 0.0113 (a sparse corner's two ends,
-//! reached past each other, are joined round it and the corner is not restored).
+//! 0.4 % apart) and a draw of the non-uniform B 0.0088 → 0.0113 (its open curve's ends moved
+//! by 0.005, far from its top-left corner, but the curve's vertices there moved too, 832 → 842
+//! vertices, and the vertex-arm test no longer restores that corner: 7 corners, was 8).
 //!
 //! Cost O(V·w + points near candidates), `w` the window size in vertices.
 
