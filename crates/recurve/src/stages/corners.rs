@@ -1460,8 +1460,8 @@ pub fn refine(
         work = drop_unsupported_spurs(&work, index, width, background, &mut report);
     }
     if p.extend_ends {
-        let tips = p.likely_ends.then_some(background);
-        let ends = (p.trim_noisy_ends, width, tips);
+        let likely_background = p.likely_ends.then_some(background);
+        let ends = (p.trim_noisy_ends, width, likely_background);
         extend_ends(&mut work, radius, index, h, ends, &mut report);
         if p.link_ends {
             work = link_passed_ends(&work, h, &mut report);
@@ -1533,7 +1533,7 @@ fn extend_ends(
     radius: &[f64],
     index: &PointIndex,
     h: f64,
-    (trim_noisy, width, tips): (bool, f64, Option<f64>),
+    (trim_noisy, width, likely_background): (bool, f64, Option<f64>),
     report: &mut CornerReport,
 ) {
     let inc = set.incidence();
@@ -1646,29 +1646,34 @@ fn extend_ends(
                 }
             } else {
                 // Noisy end: the march ran into the noise tail beyond the end, or stopped
-                // short of a sparse end's last samples.
-                let inward: Vec<Point> = order[cut..]
-                    .iter()
-                    .map(|&w| set.vertices[w as usize])
-                    .collect();
-                // The samples' likelihood is used where no outliers are expected near the end.
-                let likely = tips.filter(|&b| quiet_ahead(b, rho, width)).map(|_| width);
-                let counted = noisy_end(&inward, &path, t, (rho, likely), trim_noisy, index);
-                // How far past the march the samples' likelihood lets the end go.
-                let cap = match counted {
-                    NoisyEnd::Back(cut_path) => {
-                        path = cut_path;
-                        report.ends_trimmed += 1;
-                        None
-                    }
-                    NoisyEnd::Stays(ahead) => Some(ahead),
-                    NoisyEnd::TooFew => Some(f64::INFINITY),
-                };
-                if let (Some(cap), Some(_)) = (cap, likely) {
-                    let tip = last_sample(index, last, t, rho, width, h);
-                    if let Some(tip) = tip.filter(|_| cap > 0.0) {
-                        path.push(last + (tip - last) * (cap / tip.dist(last)).min(1.0));
-                        report.ends_reached += 1;
+                // short of a sparse end's last samples. The samples' likelihood is used where
+                // no outliers are expected near the end.
+                let likely = likely_background
+                    .filter(|&b| quiet_ahead(b, rho, width))
+                    .map(|_| width);
+                // With neither rule on (outliers near, trimming off) the march's end stands.
+                if trim_noisy || likely.is_some() {
+                    let inward: Vec<Point> = order[cut..]
+                        .iter()
+                        .map(|&w| set.vertices[w as usize])
+                        .collect();
+                    let counted = noisy_end(&inward, &path, t, (rho, likely), trim_noisy, index);
+                    // How far past the march the samples' likelihood lets the end go.
+                    let cap = match counted {
+                        NoisyEnd::Back(cut_path) => {
+                            path = cut_path;
+                            report.ends_trimmed += 1;
+                            None
+                        }
+                        NoisyEnd::Stays(ahead) => Some(ahead),
+                        NoisyEnd::TooFew => Some(f64::INFINITY),
+                    };
+                    if let Some(cap) = cap.filter(|_| likely.is_some()) {
+                        let tip = last_sample(index, last, t, rho, width, h);
+                        if let Some(tip) = tip.filter(|_| cap > 0.0) {
+                            path.push(last + (tip - last) * (cap / tip.dist(last)).min(1.0));
+                            report.ends_reached += 1;
+                        }
                     }
                 }
             }
