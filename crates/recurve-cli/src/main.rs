@@ -141,6 +141,11 @@ pub(crate) struct PipelineArgs {
     /// points.
     #[arg(long)]
     pub no_polish: bool,
+    /// Skip the ridge split (Stage 2c; not in the paper): where the noise spans a cell or
+    /// more, keep the first pass's band instead of emptying the cells between two bands'
+    /// ridges and running again.
+    #[arg(long)]
+    pub no_ridge_split: bool,
     /// Refuse inputs with more points than this (checked while reading).
     #[arg(long, default_value_t = recurve::GridParams::DEFAULT_MAX_POINTS)]
     pub max_points: usize,
@@ -168,6 +173,7 @@ impl PipelineArgs {
         params.ring.enabled = !self.no_ring;
         params.resolution.enabled = !self.no_finer;
         params.polish.enabled = !self.no_polish;
+        params.ridge.enabled = !self.no_ridge_split;
         params
     }
 }

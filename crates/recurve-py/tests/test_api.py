@@ -104,6 +104,21 @@ def test_the_finer_grid_switch_reaches_the_library():
     assert recurve.evaluate(on, truth)["hausdorff"] < recurve.evaluate(off, truth)["hausdorff"]
 
 
+def test_the_ridge_split_switch_reaches_the_library():
+    # At 5 % noise the noise spans a cell or more: Stage 2c splits the band, and its check
+    # scores the split against a run without it; switched off, neither runs.
+    blob = recurve.synth("ellipse", n=3000, noise=0.05, seed=5)
+    on = recurve.reconstruct(blob.points)
+    off = recurve.reconstruct(blob.points, ridge_split=False)
+    assert on.params["all"]["ridge"]["enabled"] is True
+    assert off.params["all"]["ridge"]["enabled"] is False
+    check = on.stats["ridge_check"]
+    assert check is not None and check["split"]["cells"] > 0
+    assert (on.stats["ridge"] is not None) == check["kept_split"]
+    assert "ridge split" in on.explanation
+    assert off.stats["ridge"] is None and off.stats["ridge_check"] is None
+
+
 def test_every_float_dtype_and_order_gives_the_same_curves(star):
     ref = recurve.reconstruct(star.points)
     for v in [np.asfortranarray(star.points), star.points.astype(">f8"), star.points.tolist()]:

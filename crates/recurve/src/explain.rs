@@ -198,6 +198,26 @@ impl Reconstruction {
                 r.noise_cells, r.cells, r.points, p.all.ridge.threshold, r.radius
             ));
         }
+        if let Some(c) = &self.stats.ridge_check {
+            let unsplit = c
+                .unsplit_loglik
+                .map_or("no curves".to_string(), |l| format!("{l:.0} nats"));
+            let z = c.z.map_or(String::new(), |z| format!(", Vuong z = {z:.1}"));
+            line(if c.kept_split {
+                format!(
+                    "  ridge split checked: at d = {} the split run explains the {} scored points \
+                     better than a run without it ({:.0} against {unsplit}{z}), so it stands",
+                    c.depth, c.scored, c.split_loglik
+                )
+            } else {
+                format!(
+                    "  ridge split dropped: the noise spans {:.1} cells, but at d = {} a run without \
+                     the split explains the {} scored points better ({unsplit} against {:.0}{z}), \
+                     so its curves are kept (the split would have emptied {} cells, {} points)",
+                    c.split.noise_cells, c.depth, c.scored, c.split_loglik, c.split.cells, c.split.points
+                )
+            });
+        }
         if self.stats.corners_restored > 0 {
             line(format!(
                 "  corners: {} restored, {} of them between straight pieces of the points (corners \

@@ -373,7 +373,8 @@ pub struct Params {
     pub ring: crate::stages::ring::RingParams,
 }
 
-fn default_true() -> bool {
+/// `true`, for `#[serde(default = …)]` on switches that default to on.
+pub(crate) fn default_true() -> bool {
     true
 }
 

@@ -24,7 +24,7 @@ use crate::stages::polygon;
 use crate::stages::projection::{self, CurveSet, InitialCurves};
 use crate::stages::prune::{self, PrunedSkeleton};
 use crate::stages::resolution::{self, ResolutionCheck};
-use crate::stages::ridge::{self, RidgeSplit};
+use crate::stages::ridge::{self, RidgeCheck, RidgeSplit};
 use crate::stages::ring::{self, RingFit};
 use crate::stages::smooth::{self, SmoothedBoundaries};
 use crate::stages::stray::{self, StrayReport};
@@ -128,6 +128,9 @@ pub struct StageTimes {
     /// Stage 13: the ring fit and both candidates' scores.
     #[serde(default)]
     pub ring: f64,
+    /// Stage 2c's check: the unsplit run at the result's `d` and both runs' scores.
+    #[serde(default)]
+    pub ridge_check: f64,
     /// All stages (both passes).
     pub total: f64,
 }
@@ -233,6 +236,11 @@ pub struct Stats {
     /// Stage 2c: the ridge split of the second pass, if one ran (its points are in
     /// `outlier_points` too).
     pub ridge: Option<RidgeSplit>,
+    /// Stage 2c's check of the split against the unsplit run at the same `d`, where it ran
+    /// ([`ridge::RidgeParams::check`]); where the unsplit run won, `ridge` is `None` and the
+    /// stages are that run's.
+    #[serde(default)]
+    pub ridge_check: Option<RidgeCheck>,
     /// Stage 10c: whether the samples were clean and the curves run through them.
     pub interpolation: InterpolationReport,
     /// Output curves.
@@ -497,6 +505,21 @@ struct FirstPass {
     ridge: Option<(usize, f64, f64)>,
 }
 
+impl FirstPass {
+    /// What a whole new run at `depth` keeps of `rec` (Stage 14's finer passes, Stage 2c's
+    /// check): its normalization, estimates and density scan, no grid and no ridge job.
+    fn again(rec: &Reconstruction, depth: usize) -> FirstPass {
+        FirstPass {
+            normalized: rec.normalized.clone(),
+            estimates: rec.params.estimates.clone(),
+            depth,
+            depth_choice: rec.depth_choice.clone(),
+            grid: None,
+            ridge: None,
+        }
+    }
+}
+
 /// The reconstruction pipeline with fixed parameters.
 #[derive(Clone, Debug, Default)]
 pub struct Pipeline {
@@ -530,7 +553,79 @@ impl Pipeline {
             rec.stats.seconds.resolution = seconds;
             rec.stats.seconds.total += seconds;
         }
+        if self.params.ridge.check && rec.stats.ridge.is_some() {
+            let t0 = Instant::now();
+            self.check_ridge(&mut rec, points);
+            let seconds = t0.elapsed().as_secs_f64();
+            rec.stats.seconds.ridge_check = seconds;
+            rec.stats.seconds.total += seconds;
+        }
         Ok(rec)
+    }
+
+    /// Stage 2c's check ([`ridge`], "The split checked against the points"): where Stage 1
+    /// expects no background and the result (after Stage 14) took the ridge split, runs the
+    /// pipeline again at the same `d` without it, through Stage 13, and keeps the run whose
+    /// curves explain the points better by Stage 13's likelihood.
+    fn check_ridge(&self, rec: &mut Reconstruction, points: &[Point]) {
+        // Among outliers the likelihood rewards curves run through clumps of them (Stage 14's
+        // module doc); and the speed benchmark's million points (10 % outliers) would pay a
+        // second full run. The split stays as it is there.
+        if rec.params.estimates.background_density > 0.0 {
+            return;
+        }
+        // With the noise over `CHECK_MAX_NOISE_CELLS` cells the counts resolve the band's
+        // profile and the split stood on every run measured.
+        if rec
+            .stats
+            .ridge
+            .as_ref()
+            .is_none_or(|r| r.noise_cells >= ridge::CHECK_MAX_NOISE_CELLS)
+        {
+            return;
+        }
+        let Some(sigma) = rec.noise_sigma() else {
+            return;
+        };
+        let Some((scored, area)) = resolution::scored_points(points) else {
+            return;
+        };
+        let Some((split, split_points)) = resolution::score(&scored, &rec.curves, sigma, area)
+        else {
+            return;
+        };
+        let mut unsplit = self.clone();
+        unsplit.params.ridge.enabled = false;
+        let other = unsplit
+            .run_from(points, Some(FirstPass::again(rec, rec.params.depth)))
+            .ok();
+        let score = other
+            .as_ref()
+            .and_then(|o| resolution::score(&scored, &o.curves, sigma, area));
+        let mut check = RidgeCheck {
+            depth: rec.params.depth,
+            scored: scored.len(),
+            split_loglik: split.loglik,
+            unsplit_loglik: score.as_ref().map(|s| s.0.loglik),
+            z: score
+                .as_ref()
+                .and_then(|s| resolution::vuong(&s.1, &split_points)),
+            kept_split: true,
+            split: rec.stats.ridge.clone().unwrap_or_default(),
+        };
+        if let (true, Some(mut other)) = (check.unsplit_wins(), other) {
+            check.kept_split = false;
+            // The unsplit run's stages replace the split one's; what ran before it (the
+            // parameters as given, the density scan's rule, Stage 14's record and the time
+            // of every pass) is the first run's.
+            other.params.all = rec.params.all.clone();
+            other.params.depth_rule = rec.params.depth_rule;
+            other.stats.resolution = rec.stats.resolution.take();
+            other.stats.seconds.resolution = rec.stats.seconds.resolution;
+            other.stats.seconds.total = rec.stats.seconds.total;
+            *rec = other;
+        }
+        rec.stats.ridge_check = Some(check);
     }
 
     /// One pass (with its ridge split) and Stages 12 and 13 on its curves.
@@ -630,15 +725,9 @@ impl Pipeline {
         }
         let mut passes = Vec::new();
         let mut try_depth = |depth: usize, check: &mut ResolutionCheck| {
-            let pass = FirstPass {
-                normalized: rec.normalized.clone(),
-                estimates: rec.params.estimates.clone(),
-                depth,
-                depth_choice: rec.depth_choice.clone(),
-                grid: None,
-                ridge: None,
-            };
-            let run = self.run_from(points, Some(pass)).ok();
+            let run = self
+                .run_from(points, Some(FirstPass::again(rec, depth)))
+                .ok();
             let s = run
                 .as_ref()
                 .and_then(|r| resolution::score(&scored, &r.curves, sigma, area));
@@ -729,6 +818,9 @@ impl Pipeline {
         let mut sub = self.params.clone();
         sub.doubled.enabled = false;
         sub.resolution.enabled = false;
+        // Nor the ridge split's check: each rerun is one band's points, and the check would
+        // cost one more run per rerun.
+        sub.ridge.check = false;
         let rerun = Pipeline::new(sub);
         let mut replaced = vec![false; rec.curves.len()];
         let mut added = Vec::new();
@@ -1251,6 +1343,7 @@ impl Pipeline {
             resolution: None,
             ring: None,
             ridge: ridge_split,
+            ridge_check: None,
             interpolation: interpolation.clone(),
             curves: curves.len(),
             estimate,

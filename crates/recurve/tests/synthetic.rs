@@ -612,3 +612,43 @@ fn finer_grids_go_on_while_the_likelihood_rises() {
         "kept {h:.4}, at the fourth step {h_fourth:.4}"
     );
 }
+
+/// Stage 2c's check (`stages::ridge`, "The split checked against the points"): two concentric
+/// circles whose noise bands touch, at 1–1.5 % noise (1.1–1.6 cells at the automatic `d`).
+/// The ridge split's valley test reads a few points per cell there and cuts the band into
+/// pieces; the run without it gives Stage 12 one band to split into the two circles, and its
+/// curves explain the points better. Measured when written: with the check 0.0016–0.0044 on
+/// these seeds, topology right; the split alone 0.034–0.054, topology wrong.
+#[test]
+fn a_ridge_split_the_points_do_not_bear_out_is_dropped() {
+    for (noise, seed) in [(0.01, 1), (0.015, 1), (0.015, 2), (0.015, 3)] {
+        let c = synth::generate(&SynthParams {
+            shape: Shape::Concentric,
+            n: 3000,
+            noise,
+            outliers: Outliers::Count(0),
+            sampling: Sampling::Uniform,
+            seed,
+        })
+        .unwrap();
+        let (on, rec) = score_run(&c);
+        let mut unchecked = Params::default();
+        unchecked.ridge.check = false;
+        let (off, rec_off) = score_run_with(&c, unchecked);
+        let check = rec
+            .stats
+            .ridge_check
+            .as_ref()
+            .expect("the split was checked");
+        assert!(
+            !check.kept_split && rec.stats.ridge.is_none() && rec_off.stats.ridge.is_some(),
+            "noise {noise}, seed {seed}: {check:?}"
+        );
+        let (h, h_off) = (on.hausdorff.unwrap(), off.hausdorff.unwrap());
+        assert_eq!(on.topology_ok, Some(true), "noise {noise}, seed {seed}");
+        assert!(
+            h < 0.01 && h_off > 3.0 * h,
+            "noise {noise}, seed {seed}: checked {h:.4}, split alone {h_off:.4}"
+        );
+    }
+}

@@ -199,6 +199,7 @@ def reconstruct(
     ring: bool = True,
     polish: bool = True,
     finer: bool = True,
+    ridge_split: bool = True,
 ) -> Curves:
     """Reconstructs curves from scattered points (the CLI's ``recurve reconstruct``).
 
@@ -217,7 +218,9 @@ def reconstruct(
     * ``polish=False`` (``--no-polish``): skip the polish (Stage 10f), keep the vertices where
       the refit and the feature filter put them;
     * ``finer=False`` (``--no-finer``): skip the finer-grid check (Stage 14), keep the
-      density scan's d.
+      density scan's d;
+    * ``ridge_split=False`` (``--no-ridge-split``): skip the ridge split (Stage 2c), keep the
+      first pass's band where the noise spans a cell or more.
 
     The GIL is released while the pipeline runs. Raises :class:`RecurveError` (a
     ``ValueError``) with the library's message for unusable input or parameters (too few
@@ -238,6 +241,7 @@ def reconstruct(
         bool(ring),
         bool(polish),
         bool(finer),
+        bool(ridge_split),
     )
     return Curves(
         (_curve(p, c) for p, c in raw), json.loads(params), json.loads(stats), explanation

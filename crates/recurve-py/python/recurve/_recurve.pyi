@@ -24,6 +24,8 @@ def reconstruct(
     end_extension: bool,
     ring: bool,
     polish: bool,
+    finer: bool,
+    ridge_split: bool,
 ) -> Tuple[_Pairs, str, str, str]: ...
 def read_points(path: str) -> npt.NDArray[np.float64]: ...
 def evaluate(

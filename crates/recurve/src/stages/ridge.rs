@@ -26,6 +26,40 @@
 //! cell, Poisson noise): applied there, the rule broke clean bands (low-noise median 0.0057 →
 //! 0.020 on the shared cases), hence the condition.
 //!
+//! **The split checked against the points (seventeenth session).** The valley test reads
+//! counts of a few points per cell where the noise spans one or two cells, and their scatter
+//! can cut a single band or a pair of bands into pieces that the later stages cannot mend: on
+//! a fresh draw of the 1 %-noise nut (noise 1.1 cells) the split emptied 237 cells, 590 of
+//! the 5000 points, and the result was 7 open pieces (0.029) where the run without the split
+//! gives Stage 12 one band to split into the nut's two outlines (0.0040, topology right);
+//! pairs of concentric circles at 1–1.5 % noise came out wrong on every seed (0.034–0.054),
+//! and 5 %-noise ellipses and 3 %-noise sines kept a wiggle of the cut band. So where the
+//! result took the split, Stage 1 expects no background and the noise spans fewer than
+//! [`CHECK_MAX_NOISE_CELLS`] cells, the pipeline runs once more at the result's `d` (after
+//! Stage 14) without the split, through Stages 12 and 13, and the run whose curves explain
+//! the points better by Stage 13's likelihood ([`super::ring::mixture_loglik`], the score of
+//! Stage 14) is kept ([`RidgeCheck::unsplit_wins`]). The two runs differ only in the cells
+//! emptied, so no margin is asked. Where the split is right the likelihood says so by
+//! hundreds of nats: a 2 %-noise ampersand's split outlines against its strokes' centre lines
+//! 1708 against 1219 on the shared case, 500–1400 on its fresh draws.
+//!
+//! Measured (session harness: the 51 shared cases with a truth and 141 fresh draws, 67 more
+//! draws, 88 draws among 50–130 % outliers, 80 random draws): 6 runs better by over 10 %, none
+//! worse by as much (the most, 9 %: a 2 %-noise nut draw whose two outlines' bands overlap,
+//! wrong either way, 0.044 → 0.048, the split's four pieces against the band's middle line) —
+//! the nut draw 0.0293 → 0.0040 (topology right), three 5 %-noise ellipse draws
+//! 0.018–0.026 → 0.011–0.013, a non-uniform 2.5 %-noise ellipse with 10 % sparse outliers
+//! 0.333 → 0.030 (topology right), a non-uniform concentric pair 0.039 → 0.034; on `recurve
+//! synth` draws made for it, concentric circles at 1–1.5 % noise 0.034–0.054 → 0.002–0.005 on
+//! 6 of 6 seeds with the topology right, 3 %-noise sines 0.041 → 0.015 and 0.020 → 0.014, a
+//! 3 %-noise rectangle 0.0165 → 0.0066. Among outliers (Stage 1 measures a background) the
+//! check does not run: the likelihood rewards curves through clumps of outliers (Stage 14's
+//! module doc), and the speed benchmark's million points (10 % outliers) would pay a second
+//! run. Measured with it running there too: the harness's 8 such runs tied (Stage 13's ring
+//! in both), a 5 %-noise ellipse with 50 % outliers improved (0.051 → 0.032), and 2 %-noise
+//! glyph R draws whose noise tails Stage 1 takes for a background (12 % of the points) came
+//! out 0.11–0.34 → 0.08 (topology wrong in both) — left for a better background estimate.
+//!
 //! The emptied cells' points leave the grid (the returned grid's `order` no longer lists
 //! them) and are counted in [`RidgeSplit::points`]. Cost O(cells · 1) with a separable
 //! running maximum (written by hand: a van Herk/Gil-Werman filter is a dozen lines and no
@@ -45,6 +79,12 @@ pub struct RidgeParams {
     /// Default 0.3 (between a single band's count at ±1.55σ and the valley between two bands
     /// 4σ apart, see the module docs).
     pub threshold: f64,
+    /// Where Stage 1 expects no background, check the split against the points: run the
+    /// pipeline once more at the result's `d` without the split and keep whichever result
+    /// explains the points better by Stage 13's likelihood (see the module docs, "The split
+    /// checked against the points"). Default `true`.
+    #[serde(default = "crate::params::default_true")]
+    pub check: bool,
 }
 
 impl Default for RidgeParams {
@@ -53,7 +93,48 @@ impl Default for RidgeParams {
             enabled: true,
             min_noise_cells: 1.0,
             threshold: 0.3,
+            check: true,
         }
+    }
+}
+
+/// The check ([`RidgeParams::check`]) runs only where the first pass's noise spans fewer
+/// cells than this. Over the 93 checked runs of the seventeenth session's measurement (module
+/// docs) the unsplit run won by more than 20 nats only at 1.03–1.57 cells, and never beyond
+/// 2.07 (8 nats there, a tie); where the noise spans more cells, the counts across the band
+/// resolve its profile. On a 200 000-point pair of concentric circles (4.4 cells) the check's
+/// run took 3.8 s on top of the 2.9 s of the whole command, for the same result.
+pub const CHECK_MAX_NOISE_CELLS: f64 = 2.0;
+
+/// The check of a ridge split against the unsplit run at the same `d`
+/// ([`RidgeParams::check`]).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RidgeCheck {
+    /// The `d` of both runs (the result's, after Stage 14).
+    pub depth: usize,
+    /// Points scored.
+    pub scored: usize,
+    /// Log-likelihood of the scored points under the split run's curves (nats).
+    pub split_loglik: f64,
+    /// The same under the unsplit run's curves; `None` where that run failed or left no curve
+    /// to score.
+    pub unsplit_loglik: Option<f64>,
+    /// Vuong's statistic of the unsplit run against the split one (positive: the unsplit
+    /// explains the points better).
+    pub z: Option<f64>,
+    /// Whether the split run's result was kept.
+    pub kept_split: bool,
+    /// The split that was checked (also in `stats.ridge` where it was kept).
+    pub split: RidgeSplit,
+}
+
+impl RidgeCheck {
+    /// Whether the unsplit run's result replaces the split one's: its likelihood is higher.
+    /// Both runs work at the same `d` with the same estimates and differ only in the cells
+    /// emptied, so neither has more freedom to follow the noise, and no margin is asked
+    /// (unlike Stage 14's finer grids, [`crate::stages::resolution::MIN_GAIN`]).
+    pub fn unsplit_wins(&self) -> bool {
+        self.unsplit_loglik.is_some_and(|u| u > self.split_loglik)
     }
 }
 
