@@ -652,3 +652,45 @@ fn a_ridge_split_the_points_do_not_bear_out_is_dropped() {
         );
     }
 }
+
+/// Stage 1's background (`stages::components::background_density`): a glyph R that fills
+/// its box, blurred by 2 % noise, puts its noise tails into over 70 % of the 32 × 32 blocks.
+/// Read from every block, they were 12 % of the points as background, cells then needed 8
+/// points and the glyph came out in pieces (0.106–0.338, topology wrong on these 3 seeds).
+/// Asked of the blocks far from the densest ones first: no background, 0.032–0.044 (measured
+/// when written). With 50 % uniform outliers the estimate still finds them (8601 and 7627
+/// for 5000: it counts the noise tails too).
+#[test]
+fn noise_tails_of_a_glyph_filling_its_box_are_not_background() {
+    let truth = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/cases/glyph-dejavusans-R_n1_o0/truth.json");
+    let (curves, corners) =
+        synth::truth_from_json(&std::fs::read_to_string(truth).unwrap()).unwrap();
+    for (outliers, seed) in [(0, 1), (0, 2), (0, 3), (5000, 1), (5000, 2)] {
+        let c = synth::generate(&SynthParams {
+            shape: Shape::Curves {
+                curves: curves.clone(),
+                corners: corners.clone(),
+            },
+            n: 10_000,
+            noise: 0.02,
+            outliers: Outliers::Count(outliers),
+            sampling: Sampling::Uniform,
+            seed,
+        })
+        .unwrap();
+        let (r, rec) = score_run(&c);
+        let expected = rec.params.estimates.expected_outliers;
+        if outliers == 0 {
+            assert_eq!(expected, 0.0, "seed {seed}");
+            let h = r.hausdorff.unwrap();
+            assert!(h < 0.05, "seed {seed}: {h:.4}");
+        } else {
+            let rel = expected / outliers as f64;
+            assert!(
+                (0.75..2.0).contains(&rel),
+                "seed {seed}: {expected:.0} of {outliers}"
+            );
+        }
+    }
+}

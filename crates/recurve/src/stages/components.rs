@@ -342,6 +342,23 @@ pub(crate) fn poisson_log_tail(n: usize, mu: f64) -> f64 {
 ///   the blocks): for Poisson(λ) the 30th percentile is ≈ λ − 0.52·√λ, so
 ///   `λ ≈ q + 0.52·√q`.
 ///
+/// Whether there is a background at all is first asked of the blocks far from the curves,
+/// where there are at least [`FAR_MIN_BLOCKS`] of them (`far_blocks`: more than
+/// [`FAR_BLOCKS`] blocks from every one of the densest [`DENSE_BLOCKS`], and not in the outer
+/// [`MARGIN_BLOCKS`] rings): where at least [`FAR_EMPTY_BLOCKS`] of them are empty, the
+/// estimate is 0. A
+/// glyph that fills its box, blurred by noise, puts its noise tails into over 70 % of the
+/// blocks, and the low quantile of all of them reads the tails as background (seventeenth
+/// session): a 10 000-point glyph R with 2 % noise and no outliers was given 12 % of its
+/// points as background (1238), its cells then needed 8 points, and it came out in pieces
+/// (0.106–0.338, topology wrong on 3 of 3 seeds; with no background 0.032–0.044). Far from
+/// the dense blocks a uniform background keeps its level and the tails do not reach; the
+/// outer rings are left out because noisy curve points reach past the outliers' box, whose
+/// margin has none. The level itself still comes from every block: taken from the far blocks
+/// too it came out nearer the true outlier count (a 2 %-noise R with 5000 outliers: 6822
+/// against 8601 before), but the stages after it were measured with the higher figure: on
+/// the session harness 15 better and 24 worse of 347 runs (BENCHMARKS.md).
+///
 /// This replaced a cell-level estimator that read thick noisy bands on coarse grids as dense
 /// background (issue 2 note).
 pub fn background_density(points: &[Point], extent: Point) -> f64 {
@@ -370,22 +387,71 @@ pub fn background_density(points: &[Point], extent: Point) -> f64 {
             a
         })
         .unwrap_or_else(|| vec![0u32; bx * by]);
-    let mut full: Vec<u32> = (0..full_y)
+    let full: Vec<u32> = (0..full_y)
         .flat_map(|j| (0..full_x).map(move |i| (i, j)))
         .map(|(i, j)| counts[j * bx + i])
         .collect();
     if full.is_empty() {
         return 0.0;
     }
-    let empty = full.iter().filter(|&&c| c == 0).count();
-    if empty as f64 >= SPARSE_EMPTY_BLOCKS * full.len() as f64 {
+    // Whether there is a background at all, from the blocks far from the curves where there
+    // are enough of them; its level from every block (see the doc above).
+    let far = far_blocks(&full, full_x, full_y);
+    let far_empty = far.iter().filter(|&&c| c == 0).count();
+    if far.len() >= FAR_MIN_BLOCKS && far_empty as f64 >= FAR_EMPTY_BLOCKS * far.len() as f64 {
         return 0.0;
     }
-    full.sort_unstable();
-    let q = full[(BACKGROUND_QUANTILE * (full.len() - 1) as f64).round() as usize] as f64;
-    let lambda = q + 0.52 * q.sqrt();
-    let block_area = 1.0 / (nb * nb) as f64;
-    lambda / block_area
+    background_level(full) / (1.0 / (nb * nb) as f64)
+}
+
+/// The background level per block from block counts: 0 where at least
+/// [`SPARSE_EMPTY_BLOCKS`] of them are empty, else `q + 0.52·√q` from their
+/// [`BACKGROUND_QUANTILE`] quantile `q` ([`background_density`]).
+fn background_level(mut blocks: Vec<u32>) -> f64 {
+    let empty = blocks.iter().filter(|&&c| c == 0).count();
+    if blocks.is_empty() || empty as f64 >= SPARSE_EMPTY_BLOCKS * blocks.len() as f64 {
+        return 0.0;
+    }
+    blocks.sort_unstable();
+    let q = blocks[(BACKGROUND_QUANTILE * (blocks.len() - 1) as f64).round() as usize] as f64;
+    q + 0.52 * q.sqrt()
+}
+
+/// The counts of the blocks far from the curves (a `w × h` grid of block counts, row by
+/// row): more than [`FAR_BLOCKS`] blocks (Chebyshev) from every block among the densest
+/// [`DENSE_BLOCKS`] and not in the outer [`MARGIN_BLOCKS`] rings.
+fn far_blocks(blocks: &[u32], w: usize, h: usize) -> Vec<u32> {
+    let mut sorted = blocks.to_vec();
+    sorted.sort_unstable();
+    let dense_at = sorted[((1.0 - DENSE_BLOCKS) * (sorted.len() - 1) as f64).round() as usize];
+    // Distance to the nearest dense block, by a Chebyshev dilation (rows, then columns).
+    let r = FAR_BLOCKS;
+    let mut rows = vec![false; w * h];
+    for j in 0..h {
+        for i in 0..w {
+            if blocks[j * w + i] >= dense_at && dense_at > 0 {
+                for x in i.saturating_sub(r)..(i + r + 1).min(w) {
+                    rows[j * w + x] = true;
+                }
+            }
+        }
+    }
+    let mut near = vec![false; w * h];
+    for j in 0..h {
+        for i in 0..w {
+            if rows[j * w + i] {
+                for y in j.saturating_sub(r)..(j + r + 1).min(h) {
+                    near[y * w + i] = true;
+                }
+            }
+        }
+    }
+    let m = MARGIN_BLOCKS;
+    (m..h.saturating_sub(m))
+        .flat_map(|j| (m..w.saturating_sub(m)).map(move |i| j * w + i))
+        .filter(|&k| !near[k])
+        .map(|k| blocks[k])
+        .collect()
 }
 
 /// Significance level of the sampling-gap test (module doc): an enclosed void is kept as a
@@ -439,6 +505,27 @@ fn fill_sampling_gaps(valid: &mut [bool], counts: &[u32], nx: usize, voids: &[Ve
 pub const BACKGROUND_BLOCKS: usize = 32;
 /// At least this fraction of empty blocks means sparse background.
 const SPARSE_EMPTY_BLOCKS: f64 = 0.3;
+/// The densest blocks, as a fraction of them, from which `far_blocks` keeps its distance.
+pub const DENSE_BLOCKS: f64 = 0.1;
+/// Blocks within this many (Chebyshev) of a dense block are near the curves. A far block is
+/// then at least 2 blocks, 1/16 of the box's longer side, from the curves running through the
+/// dense blocks: 3σ of a noise of 1.5 % of a square box's diagonal. Noisier curves' tails
+/// reach farther, and some of them is read as background still (less than over all blocks).
+pub const FAR_BLOCKS: usize = 2;
+/// Outer rings of blocks left out of `far_blocks`: where the noisy curve points reach past
+/// the outliers' box, the box of all points has a margin without outliers.
+pub const MARGIN_BLOCKS: usize = 2;
+/// The far blocks answer where there are at least this many of them (a 32 × 32 box has
+/// 1024 blocks).
+pub const FAR_MIN_BLOCKS: usize = 32;
+/// At least this fraction of the far blocks empty means no background: a uniform one of
+/// `λ` points per block leaves `e^(−λ)` of them empty, so `λ` ≤ 0.5 — stricter than the
+/// 30 % (`λ` ≤ 1.2) asked of all blocks, as the far blocks are fewer (32–400) and their
+/// empty share scatters more. Measured (seventeenth session): the far blocks of real outlier
+/// cases (the harness's 216 runs with a background and 80 random draws) were at most 41 %
+/// empty (30 % on a 2000-point ellipse with 50 % outliers, which 30 % took for clean);
+/// those of noisy clean glyphs 65–99 % at 1.5–2 % noise, 46–53 % at 3 %.
+pub const FAR_EMPTY_BLOCKS: f64 = 0.6;
 /// The block-count quantile taken as the background level.
 const BACKGROUND_QUANTILE: f64 = 0.3;
 
@@ -596,6 +683,27 @@ mod tests {
         }
         let rho = background_density(&pts, Point::new(1.0, 1.0));
         assert!((rho - 20_000.0).abs() < 0.15 * 20_000.0, "{rho}");
+    }
+
+    #[test]
+    fn far_blocks_keep_away_from_the_densest_and_the_margin() {
+        // 12 × 10 blocks of 1, two dense columns at i = 3, 4 (a sixth of the blocks, over
+        // DENSE_BLOCKS): the far blocks are those more than FAR_BLOCKS from them and not in
+        // the MARGIN_BLOCKS outer rings.
+        let (w, h) = (12, 10);
+        let mut blocks = vec![1u32; w * h];
+        for j in 0..h {
+            blocks[j * w + 3] = 50;
+            blocks[j * w + 4] = 40;
+        }
+        let far = far_blocks(&blocks, w, h);
+        let m = MARGIN_BLOCKS;
+        let cols = (m..w - m)
+            .filter(|&i| i.abs_diff(3) > FAR_BLOCKS && i.abs_diff(4) > FAR_BLOCKS)
+            .count();
+        assert!(cols > 0);
+        assert_eq!(far.len(), cols * (h - 2 * m));
+        assert!(far.iter().all(|&c| c == 1));
     }
 
     #[test]

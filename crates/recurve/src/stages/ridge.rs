@@ -57,8 +57,10 @@
 //! module doc), and the speed benchmark's million points (10 % outliers) would pay a second
 //! run. Measured with it running there too: the harness's 8 such runs tied (Stage 13's ring
 //! in both), a 5 %-noise ellipse with 50 % outliers improved (0.051 → 0.032), and 2 %-noise
-//! glyph R draws whose noise tails Stage 1 takes for a background (12 % of the points) came
-//! out 0.11–0.34 → 0.08 (topology wrong in both) — left for a better background estimate.
+//! glyph R draws whose noise tails Stage 1 took for a background (12 % of the points) came
+//! out 0.11–0.34 → 0.08 (topology wrong in both). Stage 1 now sees no background there
+//! ([`super::components::background_density`]), and at its finer `d` (41 against 21) the
+//! noise spans 2.4 cells, the split stands unchecked, and the R comes out 0.032–0.044.
 //!
 //! The emptied cells' points leave the grid (the returned grid's `order` no longer lists
 //! them) and are counted in [`RidgeSplit::points`]. Cost O(cells · 1) with a separable
