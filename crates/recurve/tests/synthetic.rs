@@ -583,22 +583,43 @@ fn curves_the_background_explains_are_dropped() {
 /// the non-uniform serif S of the bundled cases, whose density scan takes d = 16; its fourth
 /// step (d = 39) was the best, 0.061 off, and the finer grids beyond it reach 0.030
 /// (measured when written).
+/// A fresh draw from the truth of a bundled case (`tests/data/cases/<case>/truth.json`).
+fn bundled_draw(
+    case: &str,
+    n: usize,
+    noise: f64,
+    outliers: usize,
+    sampling: Sampling,
+    seed: u64,
+) -> synth::SynthCase {
+    let truth = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/cases")
+        .join(case)
+        .join("truth.json");
+    let (curves, corners) =
+        synth::truth_from_json(&std::fs::read_to_string(truth).unwrap()).unwrap();
+    synth::generate(&SynthParams {
+        shape: Shape::Curves { curves, corners },
+        n,
+        noise,
+        outliers: Outliers::Count(outliers),
+        sampling,
+        seed,
+    })
+    .unwrap()
+}
+
 #[test]
 fn finer_grids_go_on_while_the_likelihood_rises() {
     use recurve::stages::resolution::FINER_STEPS;
-    let truth = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/cases/glyph-dejavuserif-S_n1_o0_nu/truth.json");
-    let (curves, corners) =
-        synth::truth_from_json(&std::fs::read_to_string(truth).unwrap()).unwrap();
-    let c = synth::generate(&SynthParams {
-        shape: Shape::Curves { curves, corners },
-        n: 4000,
-        noise: 0.01,
-        outliers: Outliers::Count(0),
-        sampling: Sampling::NonUniform,
-        seed: 102,
-    })
-    .unwrap();
+    let c = bundled_draw(
+        "glyph-dejavuserif-S_n1_o0_nu",
+        4000,
+        0.01,
+        0,
+        Sampling::NonUniform,
+        102,
+    );
     let (r, rec) = score_run(&c);
     let check = rec.stats.resolution.as_ref().expect("scored");
     let steps = FINER_STEPS as usize;
@@ -662,23 +683,15 @@ fn a_ridge_split_the_points_do_not_bear_out_is_dropped() {
 /// for 5000: it counts the noise tails too).
 #[test]
 fn noise_tails_of_a_glyph_filling_its_box_are_not_background() {
-    let truth = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/cases/glyph-dejavusans-R_n1_o0/truth.json");
-    let (curves, corners) =
-        synth::truth_from_json(&std::fs::read_to_string(truth).unwrap()).unwrap();
     for (outliers, seed) in [(0, 1), (0, 2), (0, 3), (5000, 1), (5000, 2)] {
-        let c = synth::generate(&SynthParams {
-            shape: Shape::Curves {
-                curves: curves.clone(),
-                corners: corners.clone(),
-            },
-            n: 10_000,
-            noise: 0.02,
-            outliers: Outliers::Count(outliers),
-            sampling: Sampling::Uniform,
+        let c = bundled_draw(
+            "glyph-dejavusans-R_n1_o0",
+            10_000,
+            0.02,
+            outliers,
+            Sampling::Uniform,
             seed,
-        })
-        .unwrap();
+        );
         let (r, rec) = score_run(&c);
         let expected = rec.params.estimates.expected_outliers;
         if outliers == 0 {

@@ -424,32 +424,16 @@ fn far_blocks(blocks: &[u32], w: usize, h: usize) -> Vec<u32> {
     let mut sorted = blocks.to_vec();
     sorted.sort_unstable();
     let dense_at = sorted[((1.0 - DENSE_BLOCKS) * (sorted.len() - 1) as f64).round() as usize];
-    // Distance to the nearest dense block, by a Chebyshev dilation (rows, then columns).
-    let r = FAR_BLOCKS;
-    let mut rows = vec![false; w * h];
-    for j in 0..h {
-        for i in 0..w {
-            if blocks[j * w + i] >= dense_at && dense_at > 0 {
-                for x in i.saturating_sub(r)..(i + r + 1).min(w) {
-                    rows[j * w + x] = true;
-                }
-            }
-        }
-    }
-    let mut near = vec![false; w * h];
-    for j in 0..h {
-        for i in 0..w {
-            if rows[j * w + i] {
-                for y in j.saturating_sub(r)..(j + r + 1).min(h) {
-                    near[y * w + i] = true;
-                }
-            }
-        }
-    }
+    // Within FAR_BLOCKS (Chebyshev) of a dense block: the dense mask's local maximum.
+    let dense: Vec<u32> = blocks
+        .iter()
+        .map(|&c| u32::from(dense_at > 0 && c >= dense_at))
+        .collect();
+    let near = super::ridge::local_max(&dense, w, h, FAR_BLOCKS);
     let m = MARGIN_BLOCKS;
     (m..h.saturating_sub(m))
         .flat_map(|j| (m..w.saturating_sub(m)).map(move |i| j * w + i))
-        .filter(|&k| !near[k])
+        .filter(|&k| near[k] == 0)
         .map(|k| blocks[k])
         .collect()
 }

@@ -187,15 +187,15 @@ fn running_max(v: &[u32], r: usize, out: &mut Vec<u32>) {
     out.extend((0..n).map(|i| suf[i].max(pre[i + 2 * r])));
 }
 
-/// Empties the cells of `grid` holding less than `threshold` of the largest count within a
-/// square of half-side `radius` cells; returns the new grid and what was done.
-pub fn split(grid: &OccupancyGrid, radius: usize, threshold: f64) -> (OccupancyGrid, RidgeSplit) {
-    let (nx, ny) = (grid.nx, grid.ny);
-    // Separable: the maximum along each row, then along each column of that.
+/// The largest value of `v` (an `nx × ny` grid, row by row) within a square of half-side `r`
+/// around every position. Separable: the maximum along each row, then along each column of
+/// that. Also Stage 1's dilation of the densest blocks
+/// ([`super::components::background_density`]).
+pub(crate) fn local_max(v: &[u32], nx: usize, ny: usize, r: usize) -> Vec<u32> {
     let mut rows = vec![0u32; nx * ny];
     let mut buf = Vec::new();
     for j in 0..ny {
-        running_max(&grid.counts[j * nx..(j + 1) * nx], radius, &mut buf);
+        running_max(&v[j * nx..(j + 1) * nx], r, &mut buf);
         rows[j * nx..(j + 1) * nx].copy_from_slice(&buf);
     }
     let mut col = vec![0u32; ny];
@@ -204,11 +204,19 @@ pub fn split(grid: &OccupancyGrid, radius: usize, threshold: f64) -> (OccupancyG
         for j in 0..ny {
             col[j] = rows[j * nx + i];
         }
-        running_max(&col, radius, &mut buf);
+        running_max(&col, r, &mut buf);
         for j in 0..ny {
             local[j * nx + i] = buf[j];
         }
     }
+    local
+}
+
+/// Empties the cells of `grid` holding less than `threshold` of the largest count within a
+/// square of half-side `radius` cells; returns the new grid and what was done.
+pub fn split(grid: &OccupancyGrid, radius: usize, threshold: f64) -> (OccupancyGrid, RidgeSplit) {
+    let (nx, ny) = (grid.nx, grid.ny);
+    let local = local_max(&grid.counts, nx, ny, radius);
     let mut report = RidgeSplit {
         radius,
         ..Default::default()
