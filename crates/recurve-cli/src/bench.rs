@@ -518,7 +518,8 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>, repeat: usize, threads: &[usiz
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     // `first_pass`: the whole first pass when Stage 2c ran a second one (the other stage
     // columns are then the second pass's); `resolution`: Stage 14's score and finer passes
-    // (where one was kept, the stage columns are its own).
+    // (where one was kept, the stage columns are its own); `ridge_check` Stage 2c's unsplit
+    // run; `junction` Stage 14b's finer passes (the same holds where one was kept).
     let stage_names = [
         "first_pass",
         "normalize",
@@ -544,6 +545,9 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>, repeat: usize, threads: &[usiz
         "resolution",
         "doubled",
         "ring",
+        "stray",
+        "ridge_check",
+        "junction",
     ];
     println!(
         "| points | threads | total (s) | parse | {} | write | Mpoints/s | peak MiB | bytes/point | d |",

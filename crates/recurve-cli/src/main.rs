@@ -146,6 +146,11 @@ pub(crate) struct PipelineArgs {
     /// ridges and running again.
     #[arg(long)]
     pub no_ridge_split: bool,
+    /// Skip the junction check (Stage 14b; not in the paper): among outliers, keep the
+    /// density scan's `d` even where ends of open curves lie on other curves and a finer
+    /// grid parts them.
+    #[arg(long)]
+    pub no_junction_check: bool,
     /// Refuse inputs with more points than this (checked while reading).
     #[arg(long, default_value_t = recurve::GridParams::DEFAULT_MAX_POINTS)]
     pub max_points: usize,
@@ -174,6 +179,7 @@ impl PipelineArgs {
         params.resolution.enabled = !self.no_finer;
         params.polish.enabled = !self.no_polish;
         params.ridge.enabled = !self.no_ridge_split;
+        params.junction.enabled = !self.no_junction_check;
         params
     }
 }

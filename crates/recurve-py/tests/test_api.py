@@ -119,6 +119,26 @@ def test_the_ridge_split_switch_reaches_the_library():
     assert off.stats["ridge"] is None and off.stats["ridge_check"] is None
 
 
+def test_the_junction_check_switch_reaches_the_library():
+    # A DejaVu 8 among 50 % outliers: the density scan's grid merges its waist (ends of open
+    # curves lying on other curves), and Stage 14b keeps a finer grid's result, which parts
+    # the outline and the counters.
+    case = BUNDLED_CASES / "glyph-dejavusans-8_n1_o50"
+    pts = recurve.read_points(case / "points.xy")
+    on = recurve.reconstruct(pts)
+    off = recurve.reconstruct(pts, junction_check=False)
+    assert on.params["all"]["junction"]["enabled"] is True
+    assert off.params["all"]["junction"]["enabled"] is False
+    assert on.params["depth"] > off.params["depth"]
+    check = on.stats["junction"]
+    assert check["first"]["attached"] > 0 and check["chosen"] == on.params["depth"]
+    assert off.stats["junction"] is None
+    assert "junctions (Stage 14b)" in on.explanation
+    truth = case / "truth.json"
+    assert recurve.evaluate(on, truth)["topology_ok"] is True
+    assert recurve.evaluate(off, truth)["topology_ok"] is False
+
+
 def test_every_float_dtype_and_order_gives_the_same_curves(star):
     ref = recurve.reconstruct(star.points)
     for v in [np.asfortranarray(star.points), star.points.astype(">f8"), star.points.tolist()]:

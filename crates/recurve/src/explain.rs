@@ -113,6 +113,36 @@ impl Reconstruction {
                 tried.join(", ")
             ));
         }
+        if let Some(j) = &self.stats.junction {
+            let tried: Vec<String> = j
+                .candidates
+                .iter()
+                .map(|c| match (c.ends, c.coverage) {
+                    (Some(e), Some(cov)) => format!(
+                        "{} ({} junctions, {} free ends, {:.0} % of the first curves covered)",
+                        c.depth,
+                        e.attached,
+                        e.free,
+                        100.0 * cov
+                    ),
+                    _ => format!("{} (failed)", c.depth),
+                })
+                .collect();
+            let outcome = if j.chosen == j.first_depth {
+                format!("none parts them: d = {} kept", j.first_depth)
+            } else {
+                format!("d = {} kept", j.chosen)
+            };
+            line(format!(
+                "  junctions (Stage 14b): among outliers, at d = {} {} ends of open curves lie on \
+                 other curves ({} free), the mark of bands merged by a coarse grid or of a real \
+                 T; tried d = {}; {outcome}",
+                j.first_depth,
+                j.first.attached,
+                j.first.free,
+                tried.join(", ")
+            ));
+        }
         let base_tau = p.all.tau_for(p.depth);
         let tau_why = if p.all.segment.min_cells.is_some() {
             "as given".to_string()

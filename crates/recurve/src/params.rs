@@ -363,6 +363,10 @@ pub struct Params {
     /// paper; see [`crate::stages::resolution`]).
     #[serde(default)]
     pub resolution: crate::stages::resolution::ResolutionParams,
+    /// Stage 14b: finer grids tried where, among outliers, curves meet at an end (not in the
+    /// paper; see [`crate::stages::junction`]).
+    #[serde(default)]
+    pub junction: crate::stages::junction::JunctionParams,
     /// Stage 12: closed curves whose points form two bands split into two curves (not in the
     /// paper; see [`crate::stages::doubled`]).
     #[serde(default)]
@@ -399,6 +403,7 @@ impl Default for Params {
             untangle: Default::default(),
             stray: Default::default(),
             resolution: Default::default(),
+            junction: Default::default(),
             doubled: Default::default(),
             ring: Default::default(),
         }

@@ -16,6 +16,7 @@ use crate::stages::estimate::{self, Estimates};
 use crate::stages::gaps::{self, GapReport};
 use crate::stages::grid::{self, OccupancyGrid};
 use crate::stages::interpolate::{self, InterpolationReport};
+use crate::stages::junction::{self, JunctionCheck};
 use crate::stages::medial_axis::{self, Skeleton};
 use crate::stages::normalize::{self, Normalized};
 use crate::stages::partition::{self, Paths};
@@ -131,6 +132,9 @@ pub struct StageTimes {
     /// Stage 2c's check: the unsplit run at the result's `d` and both runs' scores.
     #[serde(default)]
     pub ridge_check: f64,
+    /// Stage 14b: the finer passes tried where curves meet at an end among outliers.
+    #[serde(default)]
+    pub junction: f64,
     /// All stages (both passes).
     pub total: f64,
 }
@@ -241,6 +245,10 @@ pub struct Stats {
     /// stages are that run's.
     #[serde(default)]
     pub ridge_check: Option<RidgeCheck>,
+    /// Stage 14b: the ends of the result's open curves and the finer grids tried, where the
+    /// stage ran ([`junction`]); where a finer grid was kept, the stages are its run's.
+    #[serde(default)]
+    pub junction: Option<JunctionCheck>,
     /// Stage 10c: whether the samples were clean and the curves run through them.
     pub interpolation: InterpolationReport,
     /// Output curves.
@@ -492,6 +500,20 @@ fn split_band(
     Ok(([a, b], out_a + out_b))
 }
 
+/// Runs `stage` on `rec` (it may replace the record by one of its reruns) and records its
+/// wall time in the `slot` of the record it leaves, and in the total.
+fn timed(
+    rec: &mut Reconstruction,
+    slot: fn(&mut StageTimes) -> &mut f64,
+    stage: impl FnOnce(&mut Reconstruction),
+) {
+    let t0 = Instant::now();
+    stage(rec);
+    let seconds = t0.elapsed().as_secs_f64();
+    *slot(&mut rec.stats.seconds) = seconds;
+    rec.stats.seconds.total += seconds;
+}
+
 /// What an earlier pass hands to the next: to the second pass of the ridge split (Stage 2c,
 /// with its grid and ridge job), or to a finer pass of Stage 14 (a new `d`, neither).
 struct FirstPass {
@@ -547,18 +569,25 @@ impl Pipeline {
     pub fn run(&self, points: &[Point]) -> Result<Reconstruction> {
         let mut rec = self.run_from(points, None)?;
         if self.params.resolution.enabled && self.params.grid.depth.is_none() {
-            let t0 = Instant::now();
-            self.check_resolution(&mut rec, points);
-            let seconds = t0.elapsed().as_secs_f64();
-            rec.stats.seconds.resolution = seconds;
-            rec.stats.seconds.total += seconds;
+            timed(
+                &mut rec,
+                |t| &mut t.resolution,
+                |rec| self.check_resolution(rec, points),
+            );
         }
         if self.params.ridge.check && rec.stats.ridge.is_some() {
-            let t0 = Instant::now();
-            self.check_ridge(&mut rec, points);
-            let seconds = t0.elapsed().as_secs_f64();
-            rec.stats.seconds.ridge_check = seconds;
-            rec.stats.seconds.total += seconds;
+            timed(
+                &mut rec,
+                |t| &mut t.ridge_check,
+                |rec| self.check_ridge(rec, points),
+            );
+        }
+        if self.params.junction.enabled && self.params.grid.depth.is_none() {
+            timed(
+                &mut rec,
+                |t| &mut t.junction,
+                |rec| self.check_junctions(rec, points),
+            );
         }
         Ok(rec)
     }
@@ -628,26 +657,91 @@ impl Pipeline {
         rec.stats.ridge_check = Some(check);
     }
 
+    /// Stage 14b ([`junction`]): where Stage 1 measures a background and an end of an open
+    /// output curve lies on another curve, runs the pipeline again at up to
+    /// [`junction::STEPS`] finer scales, each through Stage 13, and keeps the finest whose
+    /// curves have no junction, no more free ends and cover the first result's curves.
+    fn check_junctions(&self, rec: &mut Reconstruction, points: &[Point]) {
+        // Without a background Stage 14's likelihood chose the grid; Stage 13's model has no
+        // ends.
+        let modelled = rec
+            .stats
+            .ring
+            .as_ref()
+            .is_some_and(|r| r.choice != ring::ModelChoice::Curves);
+        if modelled || !(rec.params.estimates.background_density > 0.0) {
+            return;
+        }
+        let first = junction::ends(&rec.curves);
+        if first.attached == 0 {
+            return;
+        }
+        let mut check = JunctionCheck {
+            first_depth: rec.params.depth,
+            first,
+            candidates: Vec::new(),
+            chosen: rec.params.depth,
+        };
+        let tol = junction::COVER_CELLS * rec.params.cell_size;
+        let mut depth = rec.params.depth;
+        let mut kept = None;
+        for _ in 0..junction::STEPS {
+            depth = resolution::next_finer(depth);
+            let run = self
+                .run_from(points, Some(FirstPass::again(rec, depth)))
+                .ok();
+            let ends = run.as_ref().map(|r| junction::ends(&r.curves));
+            let coverage = run
+                .as_ref()
+                .map(|r| junction::coverage(&rec.curves, &r.curves, tol));
+            check.candidates.push(junction::Candidate {
+                depth,
+                ends,
+                coverage,
+            });
+            if let (Some(run), Some(ends), Some(coverage)) = (run, ends, coverage) {
+                // The finest that passes: among outliers the scan's grid is the coarser side
+                // of the best one (module doc).
+                if check.accepts(ends, coverage) {
+                    kept = Some(run);
+                }
+            }
+        }
+        if let Some(mut run) = kept {
+            // What ran before this stage is the first run's: the parameters as given, Stages
+            // 14 and 2c's records and the total time.
+            run.params.all = rec.params.all.clone();
+            run.params.depth_rule = Some(DepthRule::FinerWithoutJunctions);
+            run.stats.resolution = rec.stats.resolution.take();
+            run.stats.ridge_check = rec.stats.ridge_check.take();
+            run.stats.seconds.resolution = rec.stats.seconds.resolution;
+            run.stats.seconds.ridge_check = rec.stats.seconds.ridge_check;
+            run.stats.seconds.total = rec.stats.seconds.total;
+            *rec = run;
+        }
+        check.chosen = rec.params.depth;
+        rec.stats.junction = Some(check);
+    }
+
     /// One pass (with its ridge split) and Stages 12 and 13 on its curves.
     fn run_from(&self, points: &[Point], first: Option<FirstPass>) -> Result<Reconstruction> {
         let mut rec = self.run_pass(points, first)?;
         if self.params.doubled.enabled {
-            let t0 = Instant::now();
-            self.split_doubled(&mut rec, points);
-            rec.stats.seconds.doubled = t0.elapsed().as_secs_f64();
-            rec.stats.seconds.total += rec.stats.seconds.doubled;
+            timed(
+                &mut rec,
+                |t| &mut t.doubled,
+                |rec| self.split_doubled(rec, points),
+            );
         }
         if self.params.ring.enabled {
-            let t0 = Instant::now();
-            self.fit_ring(&mut rec, points);
-            rec.stats.seconds.ring = t0.elapsed().as_secs_f64();
-            rec.stats.seconds.total += rec.stats.seconds.ring;
+            timed(&mut rec, |t| &mut t.ring, |rec| self.fit_ring(rec, points));
         }
         if self.params.stray.enabled {
-            let t0 = Instant::now();
-            self.drop_stray(&mut rec, points);
-            rec.stats.seconds.stray = t0.elapsed().as_secs_f64();
-            rec.stats.seconds.total += rec.stats.seconds.stray;
+            timed(
+                &mut rec,
+                |t| &mut t.stray,
+                |rec| self.drop_stray(rec, points),
+            );
         }
         Ok(rec)
     }
@@ -1344,6 +1438,7 @@ impl Pipeline {
             ring: None,
             ridge: ridge_split,
             ridge_check: None,
+            junction: None,
             interpolation: interpolation.clone(),
             curves: curves.len(),
             estimate,

@@ -20,6 +20,9 @@ const CASES: &[(&str, f64, bool)] = &[
     ("ellipse-sparse-114", 0.0020, true),
     ("star5_n0.5_o0", 0.0220, true),
     ("glyph-notosanscjk-zhong_n0_o0", 0.0013, true),
+    // 50 % outliers: Stage 14b parts the waist (0.0342 before it, the counters' tails running
+    // into the outline cut in two; topology wrong).
+    ("glyph-dejavusans-8_n1_o50", 0.0357, true),
     // 15 % noise: Stage 13's ring (0.304 before it, an open line across the blob).
     ("ellipse_n15_o0", 0.0226, true),
 ];

@@ -579,10 +579,6 @@ fn curves_the_background_explains_are_dropped() {
     );
 }
 
-/// Stage 14 goes on past its four steps while the finest is the best: a draw (seed 102) of
-/// the non-uniform serif S of the bundled cases, whose density scan takes d = 16; its fourth
-/// step (d = 39) was the best, 0.061 off, and the finer grids beyond it reach 0.030
-/// (measured when written).
 /// A fresh draw from the truth of a bundled case (`tests/data/cases/<case>/truth.json`).
 fn bundled_draw(
     case: &str,
@@ -609,6 +605,10 @@ fn bundled_draw(
     .unwrap()
 }
 
+/// Stage 14 goes on past its four steps while the finest is the best: a draw (seed 102) of
+/// the non-uniform serif S of the bundled cases, whose density scan takes d = 16; its fourth
+/// step (d = 39) was the best, 0.061 off, and the finer grids beyond it reach 0.030
+/// (measured when written).
 #[test]
 fn finer_grids_go_on_while_the_likelihood_rises() {
     use recurve::stages::resolution::FINER_STEPS;
@@ -705,5 +705,43 @@ fn noise_tails_of_a_glyph_filling_its_box_are_not_background() {
                 "seed {seed}: {expected:.0} of {outliers}"
             );
         }
+    }
+}
+
+/// Stage 14b (`stages::junction`): fresh draws of the bundled DejaVu 8 among 50 % outliers.
+/// On these seeds the density scan's grid merges the waist, where the outline's notches come
+/// within two cells of the counters: the result has ends of open curves lying on other
+/// curves and the wrong topology. A finer grid parts them. Measured when written: with the
+/// stage 0.0351, 0.0476, 0.0349, 0.0306 (d 32 → 50, 26 → 41, 40 → 63, 33 → 51), topology
+/// right; without it 0.0552, 0.0567, 0.0406, 0.0353, topology wrong.
+#[test]
+fn curves_merged_by_a_coarse_grid_among_outliers_part_at_a_finer_one() {
+    for seed in [1, 3, 6, 7] {
+        let c = bundled_draw(
+            "glyph-dejavusans-8_n1_o50",
+            4000,
+            0.01,
+            2000,
+            Sampling::Uniform,
+            seed,
+        );
+        let (on, rec) = score_run(&c);
+        let mut unchecked = Params::default();
+        unchecked.junction.enabled = false;
+        let (off, rec_off) = score_run_with(&c, unchecked);
+        let check = rec.stats.junction.as_ref().expect("junctions were found");
+        assert!(
+            check.first.attached > 0 && check.chosen > check.first_depth,
+            "seed {seed}: {check:?}"
+        );
+        assert_eq!(recurve::stages::junction::ends(&rec.curves).attached, 0);
+        assert!(recurve::stages::junction::ends(&rec_off.curves).attached > 0);
+        assert_eq!(on.topology_ok, Some(true), "seed {seed}");
+        assert_eq!(off.topology_ok, Some(false), "seed {seed}");
+        let (h, h_off) = (on.hausdorff.unwrap(), off.hausdorff.unwrap());
+        assert!(
+            h < 0.05 && h < h_off,
+            "seed {seed}: parted {h:.4}, merged {h_off:.4}"
+        );
     }
 }

@@ -200,6 +200,7 @@ def reconstruct(
     polish: bool = True,
     finer: bool = True,
     ridge_split: bool = True,
+    junction_check: bool = True,
 ) -> Curves:
     """Reconstructs curves from scattered points (the CLI's ``recurve reconstruct``).
 
@@ -220,7 +221,10 @@ def reconstruct(
     * ``finer=False`` (``--no-finer``): skip the finer-grid check (Stage 14), keep the
       density scan's d;
     * ``ridge_split=False`` (``--no-ridge-split``): skip the ridge split (Stage 2c), keep the
-      first pass's band where the noise spans a cell or more.
+      first pass's band where the noise spans a cell or more;
+    * ``junction_check=False`` (``--no-junction-check``): skip the junction check (Stage
+      14b), keep the density scan's d among outliers where ends of open curves lie on other
+      curves.
 
     The GIL is released while the pipeline runs. Raises :class:`RecurveError` (a
     ``ValueError``) with the library's message for unusable input or parameters (too few
@@ -242,6 +246,7 @@ def reconstruct(
         bool(polish),
         bool(finer),
         bool(ridge_split),
+        bool(junction_check),
     )
     return Curves(
         (_curve(p, c) for p, c in raw), json.loads(params), json.loads(stats), explanation

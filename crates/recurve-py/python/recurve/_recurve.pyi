@@ -26,6 +26,7 @@ def reconstruct(
     polish: bool,
     finer: bool,
     ridge_split: bool,
+    junction_check: bool,
 ) -> Tuple[_Pairs, str, str, str]: ...
 def read_points(path: str) -> npt.NDArray[np.float64]: ...
 def evaluate(

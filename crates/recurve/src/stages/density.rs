@@ -97,6 +97,9 @@ pub enum DepthRule {
     /// Stage 14 ([`super::resolution`]) replaced the scan's choice by a finer scale whose
     /// curves explain the points better.
     FinerByLikelihood,
+    /// Stage 14b ([`super::junction`]) replaced it by a finer scale at which curves that met
+    /// at an end among outliers part.
+    FinerWithoutJunctions,
 }
 
 impl DepthRule {
@@ -121,6 +124,11 @@ impl DepthRule {
                 "a finer scale than the scan's: the scan's curves left points unexplained where \
                  no outliers are expected, and this scale's curves explain the points best \
                  (Stage 14)"
+            }
+            DepthRule::FinerWithoutJunctions => {
+                "a finer scale than the scan's: among outliers the scan's curves met at ends \
+                 of open curves, and at this scale they part, with no more free ends and the \
+                 scan's curves covered (Stage 14b)"
             }
         }
     }

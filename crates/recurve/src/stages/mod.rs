@@ -15,6 +15,7 @@ pub mod estimate;
 pub mod gaps;
 pub mod grid;
 pub mod interpolate;
+pub mod junction;
 pub mod medial_axis;
 pub mod normalize;
 pub mod normals;
