@@ -691,9 +691,15 @@ impl Pipeline {
                 .run_from(points, Some(FirstPass::again(rec, depth)))
                 .ok();
             let ends = run.as_ref().map(|r| junction::ends(&r.curves));
-            let coverage = run
-                .as_ref()
-                .map(|r| junction::coverage(&rec.curves, &r.curves, tol));
+            let coverage = run.as_ref().map(|r| {
+                if r.curves.is_empty() {
+                    return 0.0;
+                }
+                let (set, _) = nearest_set(&r.curves, tol);
+                junction::coverage(&rec.curves, tol, |ps| {
+                    set.query(ps).iter().map(|h| h.dist).collect()
+                })
+            });
             check.candidates.push(junction::Candidate {
                 depth,
                 ends,

@@ -64,7 +64,6 @@
 //! finer passes are then thrown away.
 
 use crate::geom::{Point, Polyline};
-use crate::metrics::curveset::CurveSet;
 use std::collections::HashMap;
 
 /// Parameters of Stage 14b.
@@ -140,39 +139,43 @@ pub fn ends(curves: &[Polyline]) -> Ends {
     out
 }
 
-/// The share of `first`'s arc length lying within `tol` of `other` (1 where `first` has no
-/// length; 0 where `other` has none).
-pub fn coverage(first: &[Polyline], other: &[Polyline], tol: f64) -> f64 {
-    let keep = |cs: &[Polyline]| -> Vec<Polyline> {
-        cs.iter()
-            .filter(|c| !c.points.is_empty())
-            .cloned()
-            .collect()
-    };
-    let (first, other) = (keep(first), keep(other));
-    let length: f64 = first.iter().map(Polyline::length).sum();
-    if first.is_empty() || !(length > 0.0) || !(tol > 0.0) {
+/// The share of `first`'s arc length lying within `tol` of the other curves, whose distance
+/// from each of a set of points `dist` gives (the pipeline's nearest-curve index; stages do
+/// not depend on `metrics`). `first` is sampled every `tol / 4` of arc, each sample weighted
+/// by the arc it stands for. 1 where `first` has no length.
+pub fn coverage(first: &[Polyline], tol: f64, dist: impl FnOnce(&[Point]) -> Vec<f64>) -> f64 {
+    let step = 0.25 * tol;
+    let mut samples = Vec::new();
+    let mut weights = Vec::new();
+    for c in first {
+        let n = c.points.len();
+        let segments = if c.closed { n } else { n.saturating_sub(1) };
+        for i in 0..segments.min(n) {
+            let (a, b) = (c.points[i], c.points[(i + 1) % n]);
+            let len = a.dist(b);
+            if !(len > 0.0 && step > 0.0) {
+                continue;
+            }
+            let k = (len / step).ceil().min(1e6) as usize;
+            for j in 0..k {
+                let t = (j as f64 + 0.5) / k as f64;
+                samples.push(Point::new(a.x + t * (b.x - a.x), a.y + t * (b.y - a.y)));
+                weights.push(len / k as f64);
+            }
+        }
+    }
+    let total: f64 = weights.iter().sum();
+    if samples.is_empty() || !(total > 0.0) {
         return 1.0;
     }
-    if other.is_empty() {
-        return 0.0;
-    }
-    let step = 0.25 * tol;
-    let a = CurveSet::new(&first, step);
-    let b = CurveSet::new(&other, step);
-    let hits = b.query(&a.samples);
-    let total: f64 = a.w.iter().sum();
-    let near: f64 = hits
+    let d = dist(&samples);
+    let near: f64 = d
         .iter()
-        .zip(&a.w)
-        .filter(|(h, _)| h.dist <= tol)
+        .zip(&weights)
+        .filter(|(d, _)| **d <= tol)
         .map(|(_, w)| w)
         .sum();
-    if total > 0.0 {
-        near / total
-    } else {
-        1.0
-    }
+    near / total
 }
 
 /// A finer scale Stage 14b tried.
@@ -268,12 +271,25 @@ mod tests {
     #[test]
     fn coverage_is_the_share_of_arc_length_near_the_other_curves() {
         let first = [line(&[(0.0, 0.0), (1.0, 0.0)])];
-        // The other curve follows the first half only, 0.01 off.
-        let other = [line(&[(0.0, 0.01), (0.5, 0.01)])];
-        let c = coverage(&first, &other, 0.05);
-        assert!((c - 0.55).abs() < 0.03, "{c}");
-        assert_eq!(coverage(&first, &[], 0.05), 0.0);
-        assert!((coverage(&first, &first, 0.05) - 1.0).abs() < 1e-12);
+        // The other curve follows the first half only, 0.01 off: a point is near it where
+        // its x is under 0.5 + √(0.05² − 0.01²).
+        let reach = 0.5 + (0.05f64.powi(2) - 0.01f64.powi(2)).sqrt();
+        let dist = |ps: &[Point]| -> Vec<f64> {
+            ps.iter()
+                .map(|p| {
+                    let x = p.x.clamp(0.0, 0.5);
+                    ((p.x - x).powi(2) + (p.y - 0.01).powi(2)).sqrt()
+                })
+                .collect()
+        };
+        let c = coverage(&first, 0.05, dist);
+        assert!((c - reach).abs() < 0.02, "{c} against {reach}");
+        assert_eq!(
+            coverage(&first, 0.05, |ps| vec![f64::INFINITY; ps.len()]),
+            0.0
+        );
+        assert_eq!(coverage(&first, 0.05, |ps| vec![0.0; ps.len()]), 1.0);
+        assert_eq!(coverage(&[], 0.05, |_| Vec::new()), 1.0);
     }
 
     #[test]
