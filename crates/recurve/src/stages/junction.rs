@@ -49,15 +49,17 @@
 //! Hausdorff, where the first step parted the bands and the second did better; allowing any
 //! fall in the junctions (not to none) changed 15 with 4 worse. The finest of two steps that
 //! passes changed the same 11, 7 better and 1 worse; the finest of three, the same 11 with a
-//! topology fewer right (a spiral draw) for one more pass. Built, with the finest step that passes, on the same 427 runs against the build
-//! before: 11 changed, the topology right after on 8 (wrong before on all of them), none
-//! broken; Hausdorff better on 9 — a crossing draw with 50 % outliers 0.065 → 0.015, the 8's
-//! draw 0.035 → 0.022, a CJK glyph draw with 50 % outliers 0.031 → 0.018, a glyph R with
-//! 130 % outliers 0.092 → 0.039, a random crossing with 130 % 0.127 → 0.019 — and worse on
-//! 2: the shared 8 with 50 % outliers 0.0342 → 0.0357 (its topology right now: the parted
-//! outline cuts across the tips of the waist's notches, where the merged result's spikes
-//! happened to reach into them), a CJK glyph draw at 1 % noise 0.028 → 0.034 (wrong either
-//! way). See BENCHMARKS.md (eighteenth session).
+//! topology fewer right (a spiral draw) for one more pass. Built, with the finest step that
+//! passes, on the same 427 runs against the build before: 10 changed, the topology right
+//! after on 8 (wrong before on all of them), none broken; Hausdorff better by over 10 % on 7
+//! — a crossing draw with 50 % outliers 0.065 → 0.015, the 8's draw 0.035 → 0.022, a CJK
+//! glyph draw with 50 % outliers 0.031 → 0.018, a glyph R with 130 % outliers 0.092 →
+//! 0.039, a random crossing with 130 % 0.127 → 0.019 — and worse by as much on 1, a CJK glyph
+//! draw at 1 % noise without outliers, whose noise tails Stage 1 reads as a background,
+//! 0.028 → 0.034 (wrong either way); the shared 8 with
+//! 50 % outliers 0.0342 → 0.0357 with its topology right now (the parted outline cuts across
+//! the tips of the waist's notches, where the merged result's spikes had reached into them).
+//! See BENCHMARKS.md (eighteenth session).
 //!
 //! **Cost**: counting the ends (a hash of the end vertices) on every run with a background;
 //! up to [`STEPS`] more passes where a junction is found — also where it is a real T, whose
