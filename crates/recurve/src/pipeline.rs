@@ -710,10 +710,6 @@ impl Pipeline {
                 // of the best one (module doc).
                 if check.accepts(ends, coverage) {
                     kept = Some(run);
-                } else if ends == check.first {
-                    // The first finer grid left the junctions as they were: a real T (module
-                    // doc, cost).
-                    break;
                 }
             }
         }

@@ -44,7 +44,7 @@
 //!
 //! **Measured** offline before the design (the session harness's 427 runs, each whose
 //! result had a junction rerun at `d·1.25` and `d·1.25²` with `--depth`): 91 runs had a
-//! junction, 58 of them with a background. Taking the first step that passes changed 11, all
+//! junction, 57 of them with a background. Taking the first step that passes changed 11, all
 //! with the topology right after (9) or wrong either way (2), none broken, but 3 worse by
 //! Hausdorff, where the first step parted the bands and the second did better; allowing any
 //! fall in the junctions (not to none) changed 15 with 4 worse. The finest of two steps that
@@ -62,12 +62,8 @@
 //! See BENCHMARKS.md (eighteenth session).
 //!
 //! **Cost**: counting the ends (a hash of the end vertices) on every run with a background;
-//! up to [`STEPS`] more passes where a junction is found. A real T keeps its ends as they
-//! were at the first finer grid, and there the second is not run: of the 58 runs with a
-//! background and a junction measured offline, 29 had the same ends at the first finer grid,
-//! and on none of them did the second step pass the rule. A 300 000-point Hershey T with
-//! 50 % outliers (its T found at both grids), alternated in one session: 0.34–0.35 s before
-//! the stage, 0.52–0.55 s with one finer pass, 0.71–0.81 s with both.
+//! up to [`STEPS`] more passes where a junction is found — also where it is a real T, whose
+//! finer passes are then thrown away.
 
 use crate::geom::{Point, Polyline};
 use std::collections::HashMap;
