@@ -62,8 +62,12 @@
 //! See BENCHMARKS.md (eighteenth session).
 //!
 //! **Cost**: counting the ends (a hash of the end vertices) on every run with a background;
-//! up to [`STEPS`] more passes where a junction is found — also where it is a real T, whose
-//! finer passes are then thrown away.
+//! [`STEPS`] more passes where a junction is found — also where it is a real T, whose
+//! finer passes are then thrown away (a 300 000-point Hershey T with 50 % outliers,
+//! alternated in one session: 0.34–0.35 s without the stage, 0.71–0.81 s with it). Skipping
+//! the second pass where the first left the ends as they were lost nothing on the 427 harness
+//! runs but broke a fresh draw of the 8 (seed 1 of this stage's test: 6 junctions at both
+//! `d·1.25` and the scan's `d`, none at `d·1.25²`): not done.
 
 use crate::geom::{Point, Polyline};
 use std::collections::HashMap;
