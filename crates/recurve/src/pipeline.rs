@@ -685,7 +685,11 @@ impl Pipeline {
         let tol = junction::COVER_CELLS * rec.params.cell_size;
         let mut depth = rec.params.depth;
         let mut kept = None;
-        for _ in 0..junction::STEPS {
+        for step in 0..junction::STEPS + junction::MORE_STEPS {
+            // Past the first steps, only while the junctions are falling (module doc).
+            if step >= junction::STEPS && (kept.is_some() || !check.falling()) {
+                break;
+            }
             depth = resolution::next_finer(depth);
             let run = self
                 .run_from(points, Some(FirstPass::again(rec, depth)))

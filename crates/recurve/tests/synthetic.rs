@@ -713,10 +713,12 @@ fn noise_tails_of_a_glyph_filling_its_box_are_not_background() {
 /// within two cells of the counters: the result has ends of open curves lying on other
 /// curves and the wrong topology. A finer grid parts them. Measured when written: with the
 /// stage 0.0351, 0.0476, 0.0349, 0.0306 (d 32 → 50, 26 → 41, 40 → 63, 33 → 51), topology
-/// right; without it 0.0552, 0.0567, 0.0406, 0.0353, topology wrong.
+/// right; without it 0.0552, 0.0567, 0.0406, 0.0353, topology wrong. Seed 12 keeps 6
+/// junctions at the first finer grid and 2 at the second, and parts at a third
+/// (`junction::MORE_STEPS`): 0.0542 → 0.0381, topology right.
 #[test]
 fn curves_merged_by_a_coarse_grid_among_outliers_part_at_a_finer_one() {
-    for seed in [1, 3, 6, 7] {
+    for seed in [1, 3, 6, 7, 12] {
         let c = bundled_draw(
             "glyph-dejavusans-8_n1_o50",
             4000,

@@ -33,6 +33,13 @@
 //!   no curve or stretch was lost to the outliers at the finer grid (a lost curve takes its
 //!   ends, and its junctions, with it).
 //!
+//! Where none of the [`STEPS`] passes but the last left fewer junctions than the first
+//! result and every grid before it, with no more free ends, the bands are parting: the
+//! scales go on one at a time, up to [`MORE_STEPS`] more, while that holds ([`JunctionCheck::
+//! falling`]; like Stage 14's going on while its likelihood rises). On the 427 harness runs
+//! none went on; on 24 fresh draws of the DejaVu 8 one did (6, 2, then no junctions: 0.0542
+//! → 0.0381, topology right).
+//!
 //! The finest, not the first: among outliers the scan's grid is the coarser side of the
 //! best one, and where both steps part the bands the second came out better (a DejaVu 8
 //! draw 0.048 at the first step, 0.022 at the second; a crossing among 130 % outliers 0.183
@@ -90,6 +97,12 @@ impl Default for JunctionParams {
 /// Finer scales tried, each 1.25 times the one before; the finest that passes is kept (a
 /// third step was measured no better, module doc).
 pub const STEPS: usize = 2;
+
+/// More finer scales tried, one at a time, where none of the first [`STEPS`] passed but the
+/// last one tried left fewer junctions than every grid before it without adding free ends
+/// (the bands are parting): a DejaVu 8 draw kept 6 junctions at `d·1.25`, 2 at `d·1.25²`
+/// and none at `d·1.25³`.
+pub const MORE_STEPS: usize = 2;
 
 /// Smallest share of the first result's arc length the finer curves must cover.
 pub const MIN_COVERAGE: f64 = 0.9;
@@ -214,6 +227,23 @@ impl JunctionCheck {
     pub fn accepts(&self, ends: Ends, coverage: f64) -> bool {
         ends.attached == 0 && ends.free <= self.first.free && coverage >= MIN_COVERAGE
     }
+
+    /// Whether the last candidate tried left junctions, but fewer than the first result and
+    /// every candidate before it, with no more free ends than the first result: the bands
+    /// are parting, and a finer grid may part them ([`MORE_STEPS`]).
+    pub fn falling(&self) -> bool {
+        let Some((last, before)) = self.candidates.split_last() else {
+            return false;
+        };
+        let Some(ends) = last.ends else {
+            return false;
+        };
+        let fewest = before
+            .iter()
+            .filter_map(|c| c.ends.map(|e| e.attached))
+            .fold(self.first.attached, usize::min);
+        ends.attached > 0 && ends.attached < fewest && ends.free <= self.first.free
+    }
 }
 
 #[cfg(test)]
@@ -332,5 +362,35 @@ mod tests {
             ),
             "still merged"
         );
+    }
+
+    #[test]
+    fn more_steps_only_while_the_junctions_fall_without_breaking_curves() {
+        let ends = |free, attached| Ends { free, attached };
+        let with = |tried: &[Ends]| JunctionCheck {
+            first_depth: 32,
+            first: ends(0, 6),
+            candidates: tried
+                .iter()
+                .enumerate()
+                .map(|(i, &e)| Candidate {
+                    depth: 40 + 10 * i,
+                    ends: Some(e),
+                    coverage: Some(1.0),
+                })
+                .collect(),
+            chosen: 32,
+        };
+        assert!(with(&[ends(0, 6), ends(0, 2)]).falling());
+        assert!(
+            !with(&[ends(0, 2), ends(0, 2)]).falling(),
+            "not below the fewest"
+        );
+        assert!(!with(&[ends(0, 6), ends(2, 2)]).falling(), "a curve broken");
+        assert!(
+            !with(&[ends(0, 6), ends(0, 0)]).falling(),
+            "parted: nothing to go on for"
+        );
+        assert!(!with(&[]).falling());
     }
 }
