@@ -119,7 +119,7 @@ impl Reconstruction {
                 .iter()
                 .map(|c| match (c.ends, c.coverage) {
                     (Some(e), Some(cov)) => format!(
-                        "{} ({} junctions, {} free ends, {:.0} % of the first curves covered)",
+                        "{} (junctions {}, free ends {}, {:.0} % of the first curves covered)",
                         c.depth,
                         e.attached,
                         e.free,
@@ -134,9 +134,9 @@ impl Reconstruction {
                 format!("d = {} kept", j.chosen)
             };
             line(format!(
-                "  junctions (Stage 14b): among outliers, at d = {} {} ends of open curves lie on \
-                 other curves ({} free), the mark of bands merged by a coarse grid or of a real \
-                 T; tried d = {}; {outcome}",
+                "  junctions (Stage 14b): among outliers, at d = {} ends of open curves lie on \
+                 other curves (junctions {}, free ends {}), the mark of bands merged by a coarse \
+                 grid or of a real T; tried d = {}; {outcome}",
                 j.first_depth,
                 j.first.attached,
                 j.first.free,
