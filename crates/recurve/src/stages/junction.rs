@@ -35,8 +35,8 @@
 //!
 //! Where none of the [`STEPS`] passes but the last left fewer junctions than the first
 //! result and every grid before it, with no more free ends, the bands are parting: the
-//! scales go on one at a time, up to [`MORE_STEPS`] more, while that holds ([`JunctionCheck::
-//! falling`]; like Stage 14's going on while its likelihood rises). On the 427 harness runs
+//! scales go on one at a time, up to [`MORE_STEPS`] more, while that holds
+//! ([`JunctionCheck::falling`]; like Stage 14's going on while its likelihood rises). On the 427 harness runs
 //! none went on; on 24 fresh draws of the DejaVu 8 one did (6, 2, then no junctions: 0.0542
 //! → 0.0381, topology right).
 //!
@@ -51,7 +51,7 @@
 //!
 //! **Measured** offline before the design (the session harness's 427 runs, each whose
 //! result had a junction rerun at `d·1.25` and `d·1.25²` with `--depth`): 91 runs had a
-//! junction, 57 of them with a background. Taking the first step that passes changed 11, all
+//! junction, 58 of them with a background. Taking the first step that passes changed 11, all
 //! with the topology right after (9) or wrong either way (2), none broken, but 3 worse by
 //! Hausdorff, where the first step parted the bands and the second did better; allowing any
 //! fall in the junctions (not to none) changed 15 with 4 worse. The finest of two steps that
@@ -63,9 +63,9 @@
 //! glyph draw with 50 % outliers 0.031 → 0.018, a glyph R with 130 % outliers 0.092 →
 //! 0.039, a random crossing with 130 % 0.127 → 0.019 — and worse by as much on 1, a CJK glyph
 //! draw at 1 % noise without outliers, whose noise tails Stage 1 reads as a background,
-//! 0.028 → 0.034 (wrong either way); the shared 8 with
-//! 50 % outliers 0.0342 → 0.0357 with its topology right now (the parted outline cuts across
-//! the tips of the waist's notches, where the merged result's spikes had reached into them).
+//! 0.028 → 0.034 (wrong either way); the shared 8 with 50 % outliers 0.0342 → 0.0357 with
+//! its topology right now (the parted outline cuts across the tips of the waist's notches,
+//! where the merged result's spikes had reached into them).
 //! See BENCHMARKS.md (eighteenth session).
 //!
 //! **Cost**: counting the ends (a hash of the end vertices) on every run with a background;
