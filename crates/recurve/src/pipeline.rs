@@ -514,6 +514,30 @@ fn timed(
     rec.stats.seconds.total += seconds;
 }
 
+/// Replaces `rec` by `rerun`, a run of a check after the first pass (Stage 14's finer pass,
+/// Stage 2c's unsplit run, Stage 14b's finer pass), whose stages and `d` are then the
+/// result's. What ran before that check stays the first run's: the parameters as given, the
+/// records and times of the checks already run, the total time. `depth_rule`: how the kept
+/// `d` was chosen.
+fn adopt(rec: &mut Reconstruction, mut rerun: Reconstruction, depth_rule: Option<DepthRule>) {
+    rerun.params.all = std::mem::take(&mut rec.params.all);
+    rerun.params.depth_rule = depth_rule;
+    rerun.stats.resolution = rec.stats.resolution.take();
+    rerun.stats.ridge_check = rec.stats.ridge_check.take();
+    rerun.stats.seconds.resolution = rec.stats.seconds.resolution;
+    rerun.stats.seconds.ridge_check = rec.stats.seconds.ridge_check;
+    rerun.stats.seconds.total = rec.stats.seconds.total;
+    *rec = rerun;
+}
+
+/// Whether Stage 13's model (a ring or a chain) replaced the grid's curves in `rec`.
+fn modelled(rec: &Reconstruction) -> bool {
+    rec.stats
+        .ring
+        .as_ref()
+        .is_some_and(|r| r.choice != ring::ModelChoice::Curves)
+}
+
 /// What an earlier pass hands to the next: to the second pass of the ridge split (Stage 2c,
 /// with its grid and ridge job), or to a finer pass of Stage 14 (a new `d`, neither).
 struct FirstPass {
@@ -642,17 +666,12 @@ impl Pipeline {
             kept_split: true,
             split: rec.stats.ridge.clone().unwrap_or_default(),
         };
-        if let (true, Some(mut other)) = (check.unsplit_wins(), other) {
+        if let (true, Some(other)) = (check.unsplit_wins(), other) {
             check.kept_split = false;
-            // The unsplit run's stages replace the split one's; what ran before it (the
-            // parameters as given, the density scan's rule, Stage 14's record and the time
-            // of every pass) is the first run's.
-            other.params.all = rec.params.all.clone();
-            other.params.depth_rule = rec.params.depth_rule;
-            other.stats.resolution = rec.stats.resolution.take();
-            other.stats.seconds.resolution = rec.stats.seconds.resolution;
-            other.stats.seconds.total = rec.stats.seconds.total;
-            *rec = other;
+            // The unsplit run's stages replace the split one's, at the same `d`, chosen as
+            // the first run's was.
+            let rule = rec.params.depth_rule;
+            adopt(rec, other, rule);
         }
         rec.stats.ridge_check = Some(check);
     }
@@ -664,12 +683,7 @@ impl Pipeline {
     fn check_junctions(&self, rec: &mut Reconstruction, points: &[Point]) {
         // Without a background Stage 14's likelihood chose the grid; Stage 13's model has no
         // ends.
-        let modelled = rec
-            .stats
-            .ring
-            .as_ref()
-            .is_some_and(|r| r.choice != ring::ModelChoice::Curves);
-        if modelled || !(rec.params.estimates.background_density > 0.0) {
+        if modelled(rec) || !(rec.params.estimates.background_density > 0.0) {
             return;
         }
         let first = junction::ends(&rec.curves);
@@ -717,17 +731,8 @@ impl Pipeline {
                 }
             }
         }
-        if let Some(mut run) = kept {
-            // What ran before this stage is the first run's: the parameters as given, Stages
-            // 14 and 2c's records and the total time.
-            run.params.all = rec.params.all.clone();
-            run.params.depth_rule = Some(DepthRule::FinerWithoutJunctions);
-            run.stats.resolution = rec.stats.resolution.take();
-            run.stats.ridge_check = rec.stats.ridge_check.take();
-            run.stats.seconds.resolution = rec.stats.seconds.resolution;
-            run.stats.seconds.ridge_check = rec.stats.seconds.ridge_check;
-            run.stats.seconds.total = rec.stats.seconds.total;
-            *rec = run;
+        if let Some(run) = kept {
+            adopt(rec, run, Some(DepthRule::FinerWithoutJunctions));
         }
         check.chosen = rec.params.depth;
         rec.stats.junction = Some(check);
@@ -800,12 +805,7 @@ impl Pipeline {
         // Where Stage 13's model replaced the curves, it beat the grid's curves on the same
         // likelihood; finer grids make noisier curves, and each candidate would fit the model
         // again (seconds each).
-        let modelled = rec
-            .stats
-            .ring
-            .as_ref()
-            .is_some_and(|r| r.choice != ring::ModelChoice::Curves);
-        if modelled || rec.params.estimates.background_density > 0.0 {
+        if modelled(rec) || rec.params.estimates.background_density > 0.0 {
             return;
         }
         let Some((scored, area)) = resolution::scored_points(points) else {
@@ -868,10 +868,7 @@ impl Pipeline {
         if let Some(best) = check.best().and_then(|i| passes[i].take()) {
             // The total counts the first pass; Stage 14's time (added by `run`) every finer
             // one, the kept one included, whose stage times replace the first pass's.
-            let first_total = rec.stats.seconds.total;
-            *rec = best;
-            rec.params.depth_rule = Some(DepthRule::FinerByLikelihood);
-            rec.stats.seconds.total = first_total;
+            adopt(rec, best, Some(DepthRule::FinerByLikelihood));
         }
         check.chosen = rec.params.depth;
         rec.stats.resolution = Some(check);

@@ -166,21 +166,15 @@ pub fn coverage(first: &[Polyline], tol: f64, dist: impl FnOnce(&[Point]) -> Vec
     let step = 0.25 * tol;
     let mut samples = Vec::new();
     let mut weights = Vec::new();
-    for c in first {
-        let n = c.points.len();
-        let segments = if c.closed { n } else { n.saturating_sub(1) };
-        for i in 0..segments.min(n) {
-            let (a, b) = (c.points[i], c.points[(i + 1) % n]);
-            let len = a.dist(b);
-            if !(len > 0.0 && step > 0.0) {
-                continue;
-            }
-            let k = (len / step).ceil().min(1e6) as usize;
-            for j in 0..k {
-                let t = (j as f64 + 0.5) / k as f64;
-                samples.push(Point::new(a.x + t * (b.x - a.x), a.y + t * (b.y - a.y)));
-                weights.push(len / k as f64);
-            }
+    for (a, b) in first.iter().flat_map(Polyline::edges) {
+        let len = a.dist(b);
+        if !(len > 0.0 && step > 0.0) {
+            continue;
+        }
+        let k = (len / step).ceil().min(1e6) as usize;
+        for j in 0..k {
+            samples.push(a.lerp(b, (j as f64 + 0.5) / k as f64));
+            weights.push(len / k as f64);
         }
     }
     let total: f64 = weights.iter().sum();
