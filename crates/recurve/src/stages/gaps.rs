@@ -88,6 +88,17 @@
 //! concentric circles 0.068 → 0.047) and a draw of the 2 %-noise `&` worse, 0.043 → 0.057
 //! (its Stage-14 grid moved, 66 → 83; its topology wrong either way).
 //!
+//! Corners behind an end (nineteenth session): where one curve stops at a corner and the
+//! other's sampling gap runs up to it, the ends' lines meet at that end give or take the
+//! lines' noise, and the test "ahead of both ends" threw away every such pair where they met
+//! behind it (the non-uniform Hershey A of the shared cases: its right leg's sparse top, 0.068
+//! long, missing below the apex, where the left leg ends). Now the lines may meet up to the
+//! corner search's reach behind one end; the corner is then that end, and it is not searched
+//! (the search slid it down the other curve, whose points fill both legs there, and the join
+//! ran along that curve). The A 0.0230 → 0.0152, its legs one curve now (the truth has them as
+//! two strokes from the apex, so the scorer's curve count calls its topology wrong); nothing
+//! else changed on the 427 runs of the harness above.
+//!
 //! **Cost**: the free ends are few (at most [`MAX_ENDS`], and at most [`MAX_SEARCHES`] pairs
 //! searched, closest first). A search reads the grid cells within reach of its shapes, scores
 //! 81 Béziers and 162 corner positions (a coarse lattice of steps of `w`, then quarter steps)
@@ -241,6 +252,9 @@ struct Evidence {
 struct Join {
     poly: Vec<Point>,
     corner: Option<usize>,
+    /// The corner is at one end's curve (see [`corner_join`]) and stays there: the search of
+    /// [`place_corner`] would slide it along that curve, whose points fill both legs.
+    pinned: bool,
 }
 
 /// Whether ends `ea`, `eb` (positions `pa`, `pb`) face each other: neither outward tangent
@@ -258,14 +272,29 @@ fn facing(pa: Point, ea: &End, pb: Point, eb: &End) -> bool {
 pub const U_TURN_DEG: f64 = 15.0;
 
 /// The corner join: round the intersection of the ends' lines, where they meet ahead of both
-/// ends at an interior angle of at least `min_angle_deg` (and not nearly straight).
-fn corner_join(pa: Point, ea: &End, pb: Point, eb: &End, min_angle_deg: f64) -> Option<Join> {
+/// ends at an interior angle of at least `min_angle_deg` (and not nearly straight). Where they
+/// meet behind one end by at most `slack` (the corner search's reach), the corner starts at
+/// that end: one curve stops at the corner and the other's sampling gap runs up to it (a
+/// non-uniform Hershey A's sparse right leg below its apex), and the ends' lines, fitted on a
+/// few cells of noisy curve, are off by a degree or two.
+fn corner_join(
+    pa: Point,
+    ea: &End,
+    pb: Point,
+    eb: &End,
+    min_angle_deg: f64,
+    slack: f64,
+) -> Option<Join> {
     let (ta, tb) = (ea.t, eb.t);
     let c = line_intersection(ea.on, ta, eb.on, tb)?;
-    // Ahead of both ends.
-    if (c - ea.on).dot(ta) <= 0.0 || (c - eb.on).dot(tb) <= 0.0 {
-        return None;
-    }
+    let (sa, sb) = ((c - ea.on).dot(ta), (c - eb.on).dot(tb));
+    // Ahead of both ends, or behind one of them within the slack.
+    let (c, pinned) = match (sa > 0.0, sb > 0.0) {
+        (true, true) => (c, false),
+        (false, true) if sa >= -slack => (ea.on, true),
+        (true, false) if sb >= -slack => (eb.on, true),
+        _ => return None,
+    };
     // Interior angle at the corner: between the legs back to the two ends.
     let angle = ta.dot(tb).clamp(-1.0, 1.0).acos().to_degrees();
     if angle < min_angle_deg || angle > MAX_CORNER_DEG {
@@ -274,6 +303,7 @@ fn corner_join(pa: Point, ea: &End, pb: Point, eb: &End, min_angle_deg: f64) -> 
     Some(Join {
         poly: vec![pa, c, pb],
         corner: Some(1),
+        pinned,
     })
 }
 
@@ -321,7 +351,7 @@ fn best_join(
     min_angle_deg: f64,
 ) -> Vec<Join> {
     let smooth = facing(pa, ea, pb, eb);
-    let corner = corner_join(pa, ea, pb, eb, min_angle_deg);
+    let corner = corner_join(pa, ea, pb, eb, min_angle_deg, CORNER_SEARCH * w);
     if !smooth && corner.is_none() {
         return Vec::new();
     }
@@ -356,7 +386,9 @@ fn best_join(
     // Each shape with its score; a corner's is raised by the margin.
     let mut shapes: Vec<(f64, Join)> = Vec::new();
     if let Some(mut j) = corner {
-        place_corner(&near, &mut j.poly, w);
+        if !j.pinned {
+            place_corner(&near, &mut j.poly, w);
+        }
         // Straight arms whose lines meet ahead continue as a corner unless a smooth join
         // beats it by more than the counts' Poisson spread.
         let (n, e) = count(&j.poly);
@@ -371,7 +403,14 @@ fn best_join(
             }
         }
         if let Some((e, poly)) = best {
-            shapes.push((e, Join { poly, corner: None }));
+            shapes.push((
+                e,
+                Join {
+                    poly,
+                    corner: None,
+                    pinned: false,
+                },
+            ));
         }
     }
     shapes.sort_by(|x, y| y.0.total_cmp(&x.0));
@@ -746,7 +785,9 @@ pub fn join_gaps(
         for b in a + 1..ends.len() {
             let (ea, eb) = (&ends[a], &ends[b]);
             let (pa, pb) = (pos(ea), pos(eb));
-            if facing(pa, ea, pb, eb) || corner_join(pa, ea, pb, eb, min_angle_deg).is_some() {
+            if facing(pa, ea, pb, eb)
+                || corner_join(pa, ea, pb, eb, min_angle_deg, CORNER_SEARCH * w).is_some()
+            {
                 candidates.push((pa.dist(pb), a, b));
             }
         }
@@ -988,6 +1029,35 @@ mod tests {
         let ends = [c.verts[0], c.verts[c.verts.len() - 1]].map(|v| out.vertices[v as usize]);
         assert!(
             ends.iter().any(|e| e.dist(l[0]) < 1e-9) && ends.iter().any(|e| e.dist(l[2]) < 1e-9)
+        );
+    }
+
+    #[test]
+    fn a_gap_up_to_another_curves_end_is_joined_at_that_end() {
+        // An inverted V among outliers: the left leg's curve reaches the apex, the right
+        // leg's stops halfway, and its line, fitted a little off the leg as on noisy points,
+        // meets the left leg 0.02 below the apex, behind the left curve's end.
+        let (apex, left, right) = (
+            Point::new(0.5, 0.8),
+            Point::new(0.2, 0.2),
+            Point::new(0.8, 0.2),
+        );
+        let below = apex + (left - apex).normalized().unwrap() * 0.02;
+        let stop = right.lerp(below, 0.5);
+        let mut pts = noisy_path(&[left, apex, right], 134, SIGMA, 11);
+        pts.extend(uniform_points(BACKGROUND, 1.0, 12));
+        let set = curves(&[(left, apex), (right, stop)]);
+        let (out, report) = run(&set, &pts);
+        assert_eq!((report.joined, report.corners), (1, 1), "{report:?}");
+        assert_eq!(out.curves.len(), 1);
+        // The corner stays at the left curve's end: the search would have slid it down the
+        // left leg, whose points fill both of its legs there.
+        let corner = out.vertices[report.apexes[0] as usize];
+        assert!(corner.dist(apex) < 1e-9, "{corner:?}");
+        let c = &out.curves[0];
+        let ends = [c.verts[0], c.verts[c.verts.len() - 1]].map(|v| out.vertices[v as usize]);
+        assert!(
+            ends.iter().any(|e| e.dist(left) < 1e-9) && ends.iter().any(|e| e.dist(right) < 1e-9)
         );
     }
 
