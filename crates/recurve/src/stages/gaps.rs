@@ -50,7 +50,12 @@
 //!   median bin: a dense clump where the join meets another curve's points, a horse's hoof,
 //!   is not evidence for the stretch between) is significant: `P(N ≥ n | μ)` (Chernoff
 //!   bound `e^(−μ)·(eμ/n)^n`, conservative) at most [`GapParams::max_p`] shared among the
-//!   candidate pairs (Bonferroni);
+//!   candidate pairs (Bonferroni). The bound overstates the tail (2 nats at `n = 32, μ = 15`),
+//!   but the level is not corrected for the search over shapes either (81 Béziers and 162
+//!   corner positions per pair, the best taken): the exact tail in its place (nineteenth
+//!   session) closed a non-uniform rectangle's sparsest corner among 50 % outliers (0.087 →
+//!   0.018) and a non-uniform ellipse's among 130 % (0.071 → 0.027), and joined a glyph g's
+//!   outline to its counter across 6.4× outliers (0.035 → 0.067): not kept;
 //! - it is a curve's and not a slight excess: `n ≥` [`GapParams::min_excess`]`·μ`;
 //! - the points lie all along it, not in a clump where it meets something: of bins of
 //!   `max(2w, 2h)` of arc, at least [`GapParams::min_coverage`] hold more than the
@@ -95,9 +100,12 @@
 //! long, missing below the apex, where the left leg ends). Now the lines may meet up to the
 //! corner search's reach behind one end; the corner is then that end, and it is not searched
 //! (the search slid it down the other curve, whose points fill both legs there, and the join
-//! ran along that curve). The A 0.0230 → 0.0152, its legs one curve now (the truth has them as
-//! two strokes from the apex, so the scorer's curve count calls its topology wrong); nothing
-//! else changed on the 427 runs of the harness above.
+//! ran along that curve). The other end must lie at least the arc each end's evidence leaves
+//! out (`max(h, 2w)`) before that corner: two fragments' ends side by side, their lines
+//! crossing between them, got a notch (the non-uniform serif S at d = 85, a tuned setting:
+//! 0.0101 → 0.0203 without that guard). The A 0.0230 → 0.0152, its legs one curve now (the
+//! truth has them as two strokes from the apex, so the scorer's curve count calls its
+//! topology wrong); nothing else changed on the 427 runs of the harness above.
 //!
 //! **Cost**: the free ends are few (at most [`MAX_ENDS`], and at most [`MAX_SEARCHES`] pairs
 //! searched, closest first). A search reads the grid cells within reach of its shapes, scores
@@ -273,26 +281,30 @@ pub const U_TURN_DEG: f64 = 15.0;
 
 /// The corner join: round the intersection of the ends' lines, where they meet ahead of both
 /// ends at an interior angle of at least `min_angle_deg` (and not nearly straight). Where they
-/// meet behind one end by at most `slack` (the corner search's reach), the corner starts at
+/// meet behind one end by at most `slack.0` (the corner search's reach), the corner starts at
 /// that end: one curve stops at the corner and the other's sampling gap runs up to it (a
 /// non-uniform Hershey A's sparse right leg below its apex), and the ends' lines, fitted on a
-/// few cells of noisy curve, are off by a degree or two.
+/// few cells of noisy curve, are off by a degree or two. The other end must then lie at least
+/// `slack.1` (the arc each end's evidence leaves out) before the corner: two ends side by side,
+/// their lines crossing between them, have no gap to bridge (a serif S's fragments at a fine
+/// grid got a notch between them, 0.0101 → 0.0203).
 fn corner_join(
     pa: Point,
     ea: &End,
     pb: Point,
     eb: &End,
     min_angle_deg: f64,
-    slack: f64,
+    slack: (f64, f64),
 ) -> Option<Join> {
     let (ta, tb) = (ea.t, eb.t);
     let c = line_intersection(ea.on, ta, eb.on, tb)?;
     let (sa, sb) = ((c - ea.on).dot(ta), (c - eb.on).dot(tb));
+    let (behind, gap) = slack;
     // Ahead of both ends, or behind one of them within the slack.
     let (c, pinned) = match (sa > 0.0, sb > 0.0) {
         (true, true) => (c, false),
-        (false, true) if sa >= -slack => (ea.on, true),
-        (true, false) if sb >= -slack => (eb.on, true),
+        (false, true) if sa >= -behind && sb >= gap => (ea.on, true),
+        (true, false) if sb >= -behind && sa >= gap => (eb.on, true),
         _ => return None,
     };
     // Interior angle at the corner: between the legs back to the two ends.
@@ -305,6 +317,13 @@ fn corner_join(
         corner: Some(1),
         pinned,
     })
+}
+
+/// How far behind one end two ends' lines may meet for a corner at that end, and how far
+/// before it the other end must then lie (see [`corner_join`]): the corner search's reach, and
+/// the arc `max(h, 2w)` each end's evidence leaves out.
+fn pin_slack(h: f64, w: f64) -> (f64, f64) {
+    (CORNER_SEARCH * w, h.max(2.0 * w))
 }
 
 /// The cubic Bézier from `pa` leaving along `ta` to `pb` arriving along `−tb`, with arms of
@@ -351,7 +370,7 @@ fn best_join(
     min_angle_deg: f64,
 ) -> Vec<Join> {
     let smooth = facing(pa, ea, pb, eb);
-    let corner = corner_join(pa, ea, pb, eb, min_angle_deg, CORNER_SEARCH * w);
+    let corner = corner_join(pa, ea, pb, eb, min_angle_deg, pin_slack(grid.h, w));
     if !smooth && corner.is_none() {
         return Vec::new();
     }
@@ -786,7 +805,7 @@ pub fn join_gaps(
             let (ea, eb) = (&ends[a], &ends[b]);
             let (pa, pb) = (pos(ea), pos(eb));
             if facing(pa, ea, pb, eb)
-                || corner_join(pa, ea, pb, eb, min_angle_deg, CORNER_SEARCH * w).is_some()
+                || corner_join(pa, ea, pb, eb, min_angle_deg, pin_slack(h, w)).is_some()
             {
                 candidates.push((pa.dist(pb), a, b));
             }
@@ -1059,6 +1078,39 @@ mod tests {
         assert!(
             ends.iter().any(|e| e.dist(left) < 1e-9) && ends.iter().any(|e| e.dist(right) < 1e-9)
         );
+    }
+
+    #[test]
+    fn a_corner_at_an_end_needs_a_gap_before_the_other_end() {
+        let end = |on: Point, t: Point| End {
+            curve: 0,
+            v: 0,
+            t: t.normalized().unwrap(),
+            on,
+            anchor: 0,
+            trim: 0,
+        };
+        let slack = (0.04, 0.02);
+        // The lines cross 0.0016 behind the first end: 0.1 before the second, a corner
+        // pinned at the first end; 0.012 before it (two ends side by side), none.
+        let a = end(Point::new(0.5, 0.5), Point::new(1.0, 0.0));
+        let dir = Point::new(-0.548, -0.836);
+        let cross = Point::new(0.4984, 0.5);
+        for (back, pinned) in [(0.1, true), (0.012, false)] {
+            let b = end(cross - dir.normalized().unwrap() * back, dir);
+            let (pa, pb) = (a.on, b.on);
+            let join = corner_join(pa, &a, pb, &b, 25.0, slack);
+            assert_eq!(join.is_some(), pinned, "{back}");
+            if let Some(j) = join {
+                assert!(j.pinned && j.poly[1] == a.on, "{j:?}");
+            }
+            // Without the gap bound both are pinned.
+            assert!(corner_join(pa, &a, pb, &b, 25.0, (0.04, 0.0)).is_some_and(|j| j.pinned));
+        }
+        // Ahead of both ends: the lines' intersection, not pinned.
+        let b = end(Point::new(0.75, 0.8), dir);
+        let j = corner_join(Point::new(0.45, 0.5), &a, b.on, &b, 25.0, slack).unwrap();
+        assert!(!j.pinned && j.poly[1].dist(a.on) > 0.04);
     }
 
     #[test]
