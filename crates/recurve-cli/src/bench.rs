@@ -519,7 +519,8 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>, repeat: usize, threads: &[usiz
     // `first_pass`: the whole first pass when Stage 2c ran a second one (the other stage
     // columns are then the second pass's); `resolution`: Stage 14's score and finer passes
     // (where one was kept, the stage columns are its own); `ridge_check` Stage 2c's unsplit
-    // run; `junction` Stage 14b's finer passes (the same holds where one was kept).
+    // run; `junction` Stage 14b's finer passes (the same holds where one was kept);
+    // `finer_solid` Stage 14a's run at the scan's finer candidate (likewise).
     let stage_names = [
         "first_pass",
         "normalize",
@@ -542,6 +543,7 @@ fn speed(sizes: &[usize], shape: Option<PathBuf>, repeat: usize, threads: &[usiz
         "polish",
         "untangle",
         "output",
+        "finer_solid",
         "resolution",
         "doubled",
         "ring",

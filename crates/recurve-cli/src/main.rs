@@ -136,6 +136,11 @@ pub(crate) struct PipelineArgs {
     /// even where its curves leave points unexplained and a finer grid's explain them better.
     #[arg(long)]
     pub no_finer: bool,
+    /// Skip the finer candidate's run (Stage 14a; not in the paper): keep the density scan's
+    /// `d` even where a finer scale's pin-holes are within sampling error of the 1 % bound
+    /// and its curves have the same structure.
+    #[arg(long)]
+    pub no_finer_solid: bool,
     /// Skip the polish (Stage 10f; not in the paper): keep the vertices where the refit and
     /// the feature filter put them instead of moving them to local quadratic fits of the
     /// points.
@@ -177,6 +182,7 @@ impl PipelineArgs {
         params.corners.extend_ends = !self.no_end_extension;
         params.ring.enabled = !self.no_ring;
         params.resolution.enabled = !self.no_finer;
+        params.resolution.finer_solid = !self.no_finer_solid;
         params.polish.enabled = !self.no_polish;
         params.ridge.enabled = !self.no_ridge_split;
         params.junction.enabled = !self.no_junction_check;

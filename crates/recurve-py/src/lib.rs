@@ -88,7 +88,7 @@ type Reconstructed<'py> = (
 /// Reconstructs curves from an `(N, 2)` float array; the parameters are the CLI's (`None`
 /// = derived from the data). The GIL is released while the pipeline runs.
 #[pyfunction]
-#[pyo3(signature = (points, depth, tau, xi, iterations, corners, end_extension, ring, polish, finer, ridge_split, junction_check))]
+#[pyo3(signature = (points, depth, tau, xi, iterations, corners, end_extension, ring, polish, finer, ridge_split, junction_check, finer_solid))]
 // One argument per CLI flag: the Python wrapper passes them by name.
 #[allow(clippy::too_many_arguments)]
 fn reconstruct<'py>(
@@ -105,6 +105,7 @@ fn reconstruct<'py>(
     finer: bool,
     ridge_split: bool,
     junction_check: bool,
+    finer_solid: bool,
 ) -> PyResult<Reconstructed<'py>> {
     let pts = points_of(points)?;
     let mut params = Params::default().with_xi(xi).with_iterations(iterations);
@@ -121,6 +122,7 @@ fn reconstruct<'py>(
     params.resolution.enabled = finer;
     params.ridge.enabled = ridge_split;
     params.junction.enabled = junction_check;
+    params.resolution.finer_solid = finer_solid;
     let (curves, used, stats, explanation) = py
         .detach(move || -> recurve::Result<_> {
             let rec = Pipeline::new(params).run(&pts)?;

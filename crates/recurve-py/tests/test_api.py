@@ -119,6 +119,22 @@ def test_the_ridge_split_switch_reaches_the_library():
     assert off.stats["ridge"] is None and off.stats["ridge_check"] is None
 
 
+def test_the_finer_solid_switch_reaches_the_library():
+    # A 5 %-noise ellipse: one scale finer than the density scan's choice the band's
+    # pin-holes are within sampling error of the 1 % bound; Stage 14a runs the pipeline
+    # there and keeps the run (the same one closed curve); switched off, it does not run.
+    blob = recurve.synth("ellipse", n=3000, noise=0.05, seed=2)
+    on = recurve.reconstruct(blob.points)
+    off = recurve.reconstruct(blob.points, finer_solid=False)
+    assert on.params["all"]["resolution"]["finer_solid"] is True
+    assert off.params["all"]["resolution"]["finer_solid"] is False
+    check = on.stats["finer_solid"]
+    assert check is not None and check["depth"] > check["first_depth"]
+    assert check["kept"] is True and on.params["depth"] == check["depth"]
+    assert off.stats["finer_solid"] is None and off.params["depth"] == check["first_depth"]
+    assert "finer candidate (Stage 14a)" in on.explanation
+
+
 def test_the_junction_check_switch_reaches_the_library():
     # A DejaVu 8 among 50 % outliers: the density scan's grid merges its waist (ends of open
     # curves lying on other curves), and Stage 14b keeps a finer grid's result, which parts

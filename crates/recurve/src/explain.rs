@@ -82,6 +82,41 @@ impl Reconstruction {
                 f64::NAN
             }
         ));
+        if let Some(f) = &self.stats.finer_solid {
+            let shape = |(n, closed): (usize, usize)| format!("{n} curves ({closed} closed)");
+            let z = f.z.map_or(String::new(), |z| {
+                format!(", Vuong z = {z:.1} against the first pass")
+            });
+            let outcome = match f.curves {
+                None => format!("that run failed: d = {} kept", f.first_depth),
+                Some(c) if f.kept => format!(
+                    "{}, as at d = {}{z}: d = {} kept",
+                    shape(c),
+                    f.first_depth,
+                    f.depth
+                ),
+                Some(c) if c != f.first_curves => format!(
+                    "{} against {} at d = {}: d = {} kept",
+                    shape(c),
+                    shape(f.first_curves),
+                    f.first_depth,
+                    f.first_depth
+                ),
+                Some(_) => format!(
+                    "the same curves, but they explain the points significantly worse{z}: d = {} \
+                     kept",
+                    f.first_depth
+                ),
+            };
+            line(format!(
+                "  finer candidate (Stage 14a): at d = {} the band's filled pin-holes are over \
+                 {:.0} % of its cells but within sampling error (Poisson, {:.0} %); run there: \
+                 {outcome}",
+                f.depth,
+                100.0 * crate::stages::density::MAX_HOLE_FRACTION,
+                100.0 * crate::stages::density::HOLE_TEST_LEVEL
+            ));
+        }
         if let Some(r) = self.stats.resolution.as_ref().filter(|r| r.fired()) {
             let tried: Vec<String> = r
                 .candidates

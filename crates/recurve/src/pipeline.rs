@@ -10,7 +10,7 @@ use crate::params::Params;
 use crate::stages::boundary::{self, Boundaries};
 use crate::stages::bridge::{self, Bridges};
 use crate::stages::components::{self, Components};
-use crate::stages::density::{self, DepthChoice, DepthRule};
+use crate::stages::density::{self, DepthChoice, DepthRule, FinerSolidCheck};
 use crate::stages::doubled::{self, DoubledBands};
 use crate::stages::estimate::{self, Estimates};
 use crate::stages::gaps::{self, GapReport};
@@ -135,6 +135,9 @@ pub struct StageTimes {
     /// Stage 14b: the finer passes tried where curves meet at an end among outliers.
     #[serde(default)]
     pub junction: f64,
+    /// Stage 14a: the run at the density scan's finer candidate.
+    #[serde(default)]
+    pub finer_solid: f64,
     /// All stages (both passes).
     pub total: f64,
 }
@@ -230,6 +233,10 @@ pub struct Stats {
     /// unexplained, and those dropped.
     #[serde(default)]
     pub stray: StrayReport,
+    /// Stage 14a: the run at the density scan's finer candidate, where the scan had one
+    /// ([`density::FinerSolidCheck`]); where it was kept, the stages are its run's.
+    #[serde(default)]
+    pub finer_solid: Option<FinerSolidCheck>,
     /// Stage 14: the finer grids tried and their scores, when the stage scored the first
     /// pass.
     #[serde(default)]
@@ -522,6 +529,8 @@ fn timed(
 fn adopt(rec: &mut Reconstruction, mut rerun: Reconstruction, depth_rule: Option<DepthRule>) {
     rerun.params.all = std::mem::take(&mut rec.params.all);
     rerun.params.depth_rule = depth_rule;
+    rerun.stats.finer_solid = rec.stats.finer_solid.take();
+    rerun.stats.seconds.finer_solid = rec.stats.seconds.finer_solid;
     rerun.stats.resolution = rec.stats.resolution.take();
     rerun.stats.ridge_check = rec.stats.ridge_check.take();
     rerun.stats.seconds.resolution = rec.stats.seconds.resolution;
@@ -592,6 +601,13 @@ impl Pipeline {
     /// [`normalize::normalize`] for unusable points. Never panics on any input.
     pub fn run(&self, points: &[Point]) -> Result<Reconstruction> {
         let mut rec = self.run_from(points, None)?;
+        if self.params.resolution.finer_solid && self.params.grid.depth.is_none() {
+            timed(
+                &mut rec,
+                |t| &mut t.finer_solid,
+                |rec| self.check_finer_solid(rec, points),
+            );
+        }
         if self.params.resolution.enabled && self.params.grid.depth.is_none() {
             timed(
                 &mut rec,
@@ -614,6 +630,54 @@ impl Pipeline {
             );
         }
         Ok(rec)
+    }
+
+    /// Stage 14a ([`density::FinerSolidCheck`]): where the density scan has a finer candidate
+    /// (its pin-holes within sampling error of the bound), runs the pipeline there, through
+    /// Stage 13, and keeps that run where its curves are as many, as many of them closed, as
+    /// the first pass's.
+    fn check_finer_solid(&self, rec: &mut Reconstruction, points: &[Point]) {
+        let Some(depth) = rec.depth_choice.as_ref().and_then(|c| c.finer_solid) else {
+            return;
+        };
+        // Where Stage 13's model replaced the curves, the candidate's run fits it again and
+        // ends with the same model (as for Stage 14).
+        if modelled(rec) {
+            return;
+        }
+        let shape = |r: &Reconstruction| {
+            let closed = r.curves.iter().filter(|c| c.closed).count();
+            (r.curves.len(), closed)
+        };
+        let run = self
+            .run_from(points, Some(FirstPass::again(rec, depth)))
+            .ok();
+        let mut check = FinerSolidCheck {
+            first_depth: rec.params.depth,
+            depth,
+            first_curves: shape(rec),
+            curves: run.as_ref().map(shape),
+            first_loglik: None,
+            loglik: None,
+            z: None,
+            kept: false,
+        };
+        if let (Some(sigma), Some((scored, area)), Some(r)) = (
+            rec.noise_sigma(),
+            resolution::scored_points(points),
+            run.as_ref(),
+        ) {
+            let a = resolution::score(&scored, &rec.curves, sigma, area);
+            let b = resolution::score(&scored, &r.curves, sigma, area);
+            check.first_loglik = a.as_ref().map(|a| a.0.loglik);
+            check.loglik = b.as_ref().map(|b| b.0.loglik);
+            check.z = a.zip(b).and_then(|(a, b)| resolution::vuong(&b.1, &a.1));
+        }
+        if let (true, Some(run)) = (check.accepts(), run) {
+            check.kept = true;
+            adopt(rec, run, Some(DepthRule::FinerSolidWithinError));
+        }
+        rec.stats.finer_solid = Some(check);
     }
 
     /// Stage 2c's check ([`ridge`], "The split checked against the points"): where Stage 1
@@ -919,6 +983,7 @@ impl Pipeline {
         let mut sub = self.params.clone();
         sub.doubled.enabled = false;
         sub.resolution.enabled = false;
+        sub.resolution.finer_solid = false;
         // Nor the ridge split's check: each rerun is one band's points, and the check would
         // cost one more run per rerun.
         sub.ridge.check = false;
@@ -1441,6 +1506,7 @@ impl Pipeline {
             doubled_split: 0,
             doubled: DoubledBands::default(),
             stray: StrayReport::default(),
+            finer_solid: None,
             resolution: None,
             ring: None,
             ridge: ridge_split,

@@ -747,3 +747,86 @@ fn curves_merged_by_a_coarse_grid_among_outliers_part_at_a_finer_one() {
         );
     }
 }
+
+/// Stage 14a (`stages::density`, "Pin-holes within sampling error"): fresh draws of the
+/// bundled Hershey T with 1 % noise. The density scan takes d = 66–68; one step finer the
+/// band's pin-holes are over 1 % of its cells but within the bound's sampling error, and the
+/// run there has the same two open curves. Measured when written: seed 3 0.0099 → 0.0028,
+/// seed 6 0.0071 → 0.0056 (kept); seed 7's candidate has the same curves but explains the
+/// points significantly worse (z = −2.8), and is not kept.
+#[test]
+fn a_finer_grid_solid_within_sampling_error_is_kept_where_its_curves_are_the_same() {
+    let max_loss = recurve::stages::density::MAX_LOSS_Z;
+    for (seed, kept) in [(3, true), (6, true), (7, false)] {
+        let c = bundled_draw(
+            "hershey-futural-T_n1_o0",
+            2000,
+            0.01,
+            0,
+            Sampling::Uniform,
+            seed,
+        );
+        let (on, rec) = score_run(&c);
+        let mut strict = Params::default();
+        strict.resolution.finer_solid = false;
+        let (off, rec_off) = score_run_with(&c, strict);
+        let check = rec.stats.finer_solid.as_ref().expect("a finer candidate");
+        assert!(check.depth > check.first_depth, "seed {seed}: {check:?}");
+        assert_eq!(check.first_depth, rec_off.params.depth, "seed {seed}");
+        assert_eq!(
+            check.curves,
+            Some(check.first_curves),
+            "seed {seed}: {check:?}"
+        );
+        assert_eq!(check.kept, kept, "seed {seed}: {check:?}");
+        let (h, h_off) = (on.hausdorff.unwrap(), off.hausdorff.unwrap());
+        if kept {
+            assert!(
+                check.z.is_none_or(|z| z >= -max_loss),
+                "seed {seed}: {check:?}"
+            );
+            assert_eq!(rec.params.depth, check.depth, "seed {seed}");
+            assert!(
+                h < 0.85 * h_off,
+                "seed {seed}: finer {h:.4}, first {h_off:.4}"
+            );
+        } else {
+            assert!(
+                check.z.is_some_and(|z| z < -max_loss),
+                "seed {seed}: {check:?}"
+            );
+            assert_eq!(rec.params.depth, check.first_depth, "seed {seed}");
+            assert_eq!(h, h_off, "seed {seed}");
+        }
+        assert_eq!(on.topology_ok, Some(true), "seed {seed}");
+    }
+}
+
+/// Stage 14a keeps the first pass where the finer candidate changes the curves: fresh draws
+/// of a hex nut with 1 % noise, whose hexagon and inner circle lie 1.5–3 noise widths
+/// apart. The scan's grid fills one closed band, which Stage 12 splits in two; at the
+/// candidate (pin-holes within sampling error) the band parts in places into 7–8 curves
+/// (measured when written, with z = −20 to −24 as well). The result is the first pass's.
+#[test]
+fn a_finer_grid_that_parts_two_close_curves_is_not_kept() {
+    for seed in [1, 2, 4] {
+        let c = bundled_draw("hexnut_n1_o0", 5000, 0.01, 0, Sampling::Uniform, seed);
+        let (on, rec) = score_run(&c);
+        let check = rec.stats.finer_solid.as_ref().expect("a finer candidate");
+        assert_eq!(check.first_curves, (2, 2), "seed {seed}: {check:?}");
+        assert!(
+            check.curves.is_some_and(|c| c != check.first_curves),
+            "seed {seed}: {check:?}"
+        );
+        assert!(
+            !check.kept && rec.params.depth == check.first_depth,
+            "seed {seed}"
+        );
+        assert_eq!(on.topology_ok, Some(true), "seed {seed}");
+        assert!(
+            on.hausdorff.unwrap() < 0.006,
+            "seed {seed}: {:?}",
+            on.hausdorff
+        );
+    }
+}

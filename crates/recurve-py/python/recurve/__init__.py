@@ -201,6 +201,7 @@ def reconstruct(
     finer: bool = True,
     ridge_split: bool = True,
     junction_check: bool = True,
+    finer_solid: bool = True,
 ) -> Curves:
     """Reconstructs curves from scattered points (the CLI's ``recurve reconstruct``).
 
@@ -224,7 +225,10 @@ def reconstruct(
       first pass's band where the noise spans a cell or more;
     * ``junction_check=False`` (``--no-junction-check``): skip the junction check (Stage
       14b), keep the density scan's d among outliers where ends of open curves lie on other
-      curves.
+      curves;
+    * ``finer_solid=False`` (``--no-finer-solid``): skip the finer candidate's run (Stage
+      14a), keep the density scan's d where a finer scale's pin-holes are within sampling
+      error of the bound.
 
     The GIL is released while the pipeline runs. Raises :class:`RecurveError` (a
     ``ValueError``) with the library's message for unusable input or parameters (too few
@@ -247,6 +251,7 @@ def reconstruct(
         bool(finer),
         bool(ridge_split),
         bool(junction_check),
+        bool(finer_solid),
     )
     return Curves(
         (_curve(p, c) for p, c in raw), json.loads(params), json.loads(stats), explanation

@@ -27,6 +27,7 @@ def reconstruct(
     finer: bool,
     ridge_split: bool,
     junction_check: bool,
+    finer_solid: bool,
 ) -> Tuple[_Pairs, str, str, str]: ...
 def read_points(path: str) -> npt.NDArray[np.float64]: ...
 def evaluate(

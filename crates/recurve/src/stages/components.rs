@@ -303,7 +303,7 @@ pub fn background_cluster_size(lambda: f64, m: u32, cells: usize) -> f64 {
 const ANIMAL_GROWTH: f64 = 7.0;
 
 /// `P(Poisson(λ) ≥ m)`.
-fn poisson_tail(lambda: f64, m: u32) -> f64 {
+pub(crate) fn poisson_tail(lambda: f64, m: u32) -> f64 {
     let mut cdf = 0.0;
     let mut log_pk = -lambda;
     for k in 0..m {

@@ -42,6 +42,29 @@
 //! so they are never chosen, and a few dozen nearly coincident points (d0 = 4096) made the
 //! scan measure thirteen grids of up to 16M cells (found by fuzzing).
 //!
+//! **Pin-holes within sampling error: Stage 14a's candidate** (twentieth session). The 1 %
+//! bound is a count, and at coarse scales a small one: a glyph R with 2 % noise and 130 %
+//! outliers (a fresh draw) has about 117 band cells at d = 16, so 2 pin-holes (1.7 %) fail
+//! the test though 1.2 are expected at exactly 1 %; the scan took d = 12 there. Measured
+//! against the 1 % bound's sampling error instead ([`ScanEntry::solid_within_error`]: not
+//! significantly more holes than 1 %, one-sided Poisson test at [`HOLE_TEST_LEVEL`]) the
+//! finer scales the test admits are often better, but not safely: taken as the scan's
+//! choice (nineteenth session, 427 harness runs) 56 runs came out better and 42 worse by
+//! over 10 %, with 4 topologies fixed and 17 broken. A finer grid lets the band of two close
+//! curves part in places (a hex nut's hexagon and inner circle, 1.5–3 σ apart: at d = 56
+//! six curves, where d = 36 gives one closed band that Stage 12 splits in two), or a curve
+//! break. So the scan keeps the plain test, and the same rules run again with the scales
+//! finer than its choice tested within error give a candidate, [`DepthChoice::finer_solid`].
+//! Stage 14a (the pipeline, after the first pass and before Stage 14) runs the whole
+//! pipeline there and keeps that run only where ([`FinerSolidCheck::accepts`]) its curves
+//! are as many, and as many of them closed, as the first pass's — the same curves at finer
+//! cells follow their detail closer; a change of structure is the parting or breaking — and
+//! explain the points not significantly worse (Vuong's statistic on Stage 13's likelihood
+//! at least `−`[`MAX_LOSS_Z`]; finer curves follow the noise closer, so a significant loss
+//! is lost shape). Scales coarser than the choice are not candidates: admitting them turned
+//! the rules to coarser choices on 12 runs, 8 of them worse. Measured: BENCHMARKS.md,
+//! "Pin-holes within sampling error (twentieth session)".
+//!
 //! Deviation from ALGORITHM.md §2: its plateau rule (the longest run of equal segment counts)
 //! picked merged curves whenever the merged run was longest (e.g. a glyph 'R' with 1 % noise
 //! merged at d ≤ 33 and separated at 41–64); the signal rule does not depend on counts.
@@ -78,7 +101,54 @@ pub struct DepthChoice {
     /// Background (outlier) density used by the scan, points per unit area (see
     /// [`components::background_density`]); the pipeline reuses it.
     pub background_density: f64,
+    /// The `d` the same rules choose where the scales finer than `depth` count as solid
+    /// when their pin-holes are within sampling error of the bound
+    /// ([`ScanEntry::solid_within_error`]), if finer than `depth`: Stage 14a's candidate.
+    #[serde(default)]
+    pub finer_solid: Option<usize>,
 }
+
+/// Stage 14a: the density scan's finer candidate ([`DepthChoice::finer_solid`]) run in full
+/// and compared with the first pass (module doc, "Pin-holes within sampling error").
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FinerSolidCheck {
+    /// The first pass's `d` (the scan's choice).
+    pub first_depth: usize,
+    /// The candidate's `d`.
+    pub depth: usize,
+    /// The first pass's output curves: all of them, and the closed ones.
+    pub first_curves: (usize, usize),
+    /// The same for the candidate's run (after Stages 12 and 13); `None` where it failed.
+    pub curves: Option<(usize, usize)>,
+    /// Log-likelihood of the scored points under the first pass's curves (Stage 13's
+    /// mixture, [`super::resolution::score`]); `None` where not scored.
+    pub first_loglik: Option<f64>,
+    /// The same under the candidate's curves.
+    pub loglik: Option<f64>,
+    /// Vuong's statistic of the candidate against the first pass (positive: the candidate
+    /// explains the points better).
+    pub z: Option<f64>,
+    /// Whether the candidate's result replaced the first pass's.
+    pub kept: bool,
+}
+
+impl FinerSolidCheck {
+    /// Whether the candidate's run replaces the first pass's: it has as many curves, as many
+    /// of them closed, and does not explain the points significantly worse (Vuong's `z` not
+    /// below `−`[`MAX_LOSS_Z`]; module doc).
+    pub fn accepts(&self) -> bool {
+        self.first_curves.0 > 0
+            && self.curves == Some(self.first_curves)
+            && self.z.is_none_or(|z| z >= -MAX_LOSS_Z)
+    }
+}
+
+/// Stage 14a keeps a candidate whose curves explain the points worse than the first pass's
+/// only where the loss is within this many standard errors (Vuong's statistic; one-sided
+/// p ≈ 0.023). A finer grid's curves follow the noise closer and gain likelihood for it, so
+/// a candidate significantly worse has lost shape: a non-uniform ellipse among 50 %
+/// outliers at d = 94 against 48, z = −10.4 (0.0053 → 0.0178).
+pub const MAX_LOSS_Z: f64 = 2.0;
 
 /// The rule of the scan that chose `d` (module doc, step 3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -94,6 +164,9 @@ pub enum DepthRule {
     MostSignal,
     /// Nothing measurable (no scale had a segment): `d0` itself.
     Initial,
+    /// Stage 14a replaced the scan's choice by its finer candidate, whose pin-holes are
+    /// within sampling error of the bound and whose curves have the same structure.
+    FinerSolidWithinError,
     /// Stage 14 ([`super::resolution`]) replaced the scan's choice by a finer scale whose
     /// curves explain the points better.
     FinerByLikelihood,
@@ -120,6 +193,12 @@ impl DepthRule {
                  signal points"
             }
             DepthRule::Initial => "no scale had a segment; the initial estimate d0",
+            DepthRule::FinerSolidWithinError => {
+                "a finer scale than the scan's: its filled pin-holes are over 1 % of its cells \
+                 but not significantly (Poisson, 5 %), and its curves are as many, as many of \
+                 them closed, as the scan's and explain the points not significantly worse \
+                 (Stage 14a)"
+            }
             DepthRule::FinerByLikelihood => {
                 "a finer scale than the scan's: the scan's curves left points unexplained where \
                  no outliers are expected, and this scale's curves explain the points best \
@@ -149,6 +228,33 @@ pub struct ScanEntry {
     pub hole_fraction: f64,
     /// Points in kept segments minus the background expected in their cells.
     pub signal_points: f64,
+    /// Cells of the kept segments (filled holes included): the count `hole_fraction` is a
+    /// share of.
+    #[serde(default)]
+    pub cells: usize,
+}
+
+impl ScanEntry {
+    /// Whether the band is solid by step 3's test: filled pin-holes under
+    /// [`MAX_HOLE_FRACTION`] of the segment cells.
+    pub fn solid(&self) -> bool {
+        self.hole_fraction < MAX_HOLE_FRACTION
+    }
+
+    /// Whether the band is solid *within sampling error*: its filled pin-holes are not
+    /// significantly more than [`MAX_HOLE_FRACTION`] of its cells (one-sided, the tail of a
+    /// Poisson count of mean `MAX_HOLE_FRACTION · cells` at or above the count measured is at
+    /// least [`HOLE_TEST_LEVEL`]). At coarse scales the bound is a cell or two: 2 pin-holes
+    /// of 117 cells (1.7 %) fail the plain test and are well within the bound's sampling
+    /// error. Stage 14a ([`FinerSolidCheck`]) tries the scale this admits.
+    pub fn solid_within_error(&self) -> bool {
+        if self.solid() {
+            return true;
+        }
+        let holes = (self.hole_fraction * self.cells as f64).round() as u32;
+        let expected = MAX_HOLE_FRACTION * self.cells as f64;
+        self.cells > 0 && components::poisson_tail(expected, holes) >= HOLE_TEST_LEVEL
+    }
 }
 
 /// Segments with at least this many times τ cells count in the stability test.
@@ -166,7 +272,9 @@ const AHEAD_LAST: i32 = -3;
 /// Scales counted together after the first batch.
 const BATCH_SCALES: i32 = 2;
 /// Hole criterion of step 3 (ALGORITHM.md §2).
-const MAX_HOLE_FRACTION: f64 = 0.01;
+pub const MAX_HOLE_FRACTION: f64 = 0.01;
+/// Level of the test of [`ScanEntry::solid_within_error`].
+pub const HOLE_TEST_LEVEL: f64 = 0.05;
 /// Scales with more than this many cells per point (and more than [`SCAN_MIN_CELL_CAP`]
 /// cells) are not measured (the coarsest scale always is).
 const SCAN_CELLS_PER_POINT: usize = 1024;
@@ -282,6 +390,7 @@ pub fn choose_depth(
             large_segments: large,
             hole_fraction: holes,
             signal_points: signal,
+            cells,
         })
     };
     // Coarse to fine, until the band has broken up: finer grids only break it more, and each
@@ -313,7 +422,7 @@ pub fn choose_depth(
         let (depth, holes) = (first.depth, first.hole_fraction);
         if depth <= DEPTH_RANGE.0
             || holes >= STOP_HOLE_FRACTION
-            || scan.iter().any(|e| e.hole_fraction < MAX_HOLE_FRACTION)
+            || scan.iter().any(ScanEntry::solid)
         {
             break;
         }
@@ -327,7 +436,8 @@ pub fn choose_depth(
         }
         scan.insert(0, e);
     }
-    let (depth, rule) = choose(&scan, d0);
+    let (depth, rule) = choose(&scan, d0, ScanEntry::solid);
+    let finer_solid = finer_candidate(&scan, d0, depth);
     DepthChoice {
         knn6_median: med,
         d0,
@@ -335,12 +445,23 @@ pub fn choose_depth(
         depth,
         rule,
         background_density: background,
+        finer_solid,
     }
 }
 
+/// Stage 14a's candidate: the `d` step 3's rules choose from the `scan` where the scales
+/// finer than the scan's choice `depth` count as solid within sampling error
+/// ([`ScanEntry::solid_within_error`]), if finer than `depth`.
+fn finer_candidate(scan: &[ScanEntry], d0: usize, depth: usize) -> Option<usize> {
+    let (finer, _) = choose(scan, d0, |e| {
+        e.solid() || (e.depth > depth && e.solid_within_error())
+    });
+    (finer > depth).then_some(finer)
+}
+
 /// Step 3 of the module doc: the `d` chosen from the `scan` (coarse to fine) and the rule
-/// that chose it.
-fn choose(scan: &[ScanEntry], d0: usize) -> (usize, DepthRule) {
+/// that chose it, with `solid` the hole test.
+fn choose(scan: &[ScanEntry], d0: usize, solid: impl Fn(&ScanEntry) -> bool) -> (usize, DepthRule) {
     // The finest scale that keeps the band solid and keeps most of the signal.
     // The reference signal comes from the scales no finer than d0: at much finer scales a
     // background rate estimated too low would count outliers as signal.
@@ -351,9 +472,7 @@ fn choose(scan: &[ScanEntry], d0: usize) -> (usize, DepthRule) {
         .fold(0.0, f64::max);
     // The tests of step 3 but the stability one: a solid band with most of the signal.
     let kept = |e: &ScanEntry| {
-        e.segments > 0
-            && e.hole_fraction < MAX_HOLE_FRACTION
-            && e.signal_points >= MIN_SIGNAL_RETAINED * best_signal
+        e.segments > 0 && solid(e) && e.signal_points >= MIN_SIGNAL_RETAINED * best_signal
     };
     let stable = (0..scan.len()).rev().find(|&k| {
         kept(&scan[k])
@@ -476,6 +595,7 @@ mod tests {
             large_segments: 1,
             hole_fraction: holes,
             signal_points: 100.0,
+            cells: 1000,
         };
         // A spiral's merged turns: many holes, about as many at the next scale.
         assert!(!broken_up(-3, &e(0.118), Some(&e(0.115))));
@@ -512,17 +632,67 @@ mod tests {
                 large_segments: large,
                 hole_fraction: holes,
                 signal_points: signal,
+                cells: 1000,
             })
             .collect();
-        assert_eq!(choose(&scan, 107), (55, DepthRule::FinestSolid));
+        let solid = ScanEntry::solid;
+        assert_eq!(choose(&scan, 107, solid), (55, DepthRule::FinestSolid));
         // With the finer scale agreeing, the stable rule takes it as before.
         scan[6].large_segments = 1;
-        assert_eq!(choose(&scan, 107), (55, DepthRule::FinestStable));
+        assert_eq!(choose(&scan, 107, solid), (55, DepthRule::FinestStable));
         // Without a solid scale, the coarsest scale with the most signal.
         for e in &mut scan {
             e.hole_fraction = 0.03;
         }
-        assert_eq!(choose(&scan, 107), (28, DepthRule::MostSignal));
+        assert_eq!(choose(&scan, 107, solid), (28, DepthRule::MostSignal));
+    }
+
+    /// A scale of one large segment with `holes` filled pin-holes of its `cells`.
+    fn entry(depth: usize, holes: usize, cells: usize) -> ScanEntry {
+        ScanEntry {
+            depth,
+            min_points: 1,
+            segments: 1,
+            large_segments: 1,
+            hole_fraction: holes as f64 / cells as f64,
+            signal_points: 1000.0,
+            cells,
+        }
+    }
+
+    #[test]
+    fn pin_holes_within_sampling_error_of_the_bound_count_as_solid_within_error() {
+        let e = |holes, cells| entry(16, holes, cells);
+        // 2 of 117 cells (1.7 %): over the bound, but P(Poisson(1.17) ≥ 2) = 0.33.
+        assert!(!e(2, 117).solid());
+        assert!(e(2, 117).solid_within_error());
+        // 4 of 117: P(Poisson(1.17) ≥ 4) = 0.03, significantly over.
+        assert!(!e(4, 117).solid_within_error());
+        // The same 1.7 % of 2000 cells: 34 against 20 expected, P = 0.002.
+        assert!(!e(34, 2000).solid_within_error());
+        // Under the bound: solid either way.
+        assert!(e(1, 117).solid() && e(1, 117).solid_within_error());
+        // No cells: not solid.
+        assert!(!e(0, 0).solid_within_error());
+    }
+
+    #[test]
+    fn the_finer_candidate_is_the_rules_choice_with_finer_holes_within_error() {
+        // A scan whose finer scales have 2 pin-holes of about 120 cells and 3 of 180: the
+        // plain test stops at d = 20, within error the rules go on to 31 (stable with 39).
+        let rows = [
+            (16, 0, 100),
+            (20, 0, 117),
+            (25, 2, 120),
+            (31, 3, 180),
+            (39, 60, 400),
+        ];
+        let scan: Vec<ScanEntry> = rows.iter().map(|&(d, h, c)| entry(d, h, c)).collect();
+        assert_eq!(choose(&scan, 40, ScanEntry::solid).0, 20);
+        assert_eq!(finer_candidate(&scan, 40, 20), Some(31));
+        // Scales coarser than the choice are not candidates: with the choice at 31, the
+        // rules within error choose 31 again.
+        assert_eq!(finer_candidate(&scan, 40, 31), None);
     }
 
     #[test]

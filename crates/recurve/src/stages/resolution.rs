@@ -88,11 +88,20 @@ pub struct ResolutionParams {
     /// Try finer grids where the first pass's curves leave points unexplained. Default `true`.
     /// Only applies where `d` is automatic.
     pub enabled: bool,
+    /// Stage 14a: run the pipeline at the density scan's finer candidate, the scale whose
+    /// pin-holes are within sampling error of the bound, and keep it where its curves have
+    /// the first pass's structure ([`crate::stages::density::FinerSolidCheck`]). Default
+    /// `true`. Only applies where `d` is automatic.
+    #[serde(default = "crate::params::default_true")]
+    pub finer_solid: bool,
 }
 
 impl Default for ResolutionParams {
     fn default() -> Self {
-        ResolutionParams { enabled: true }
+        ResolutionParams {
+            enabled: true,
+            finer_solid: true,
+        }
     }
 }
 
