@@ -63,7 +63,7 @@
 //! at least `−`[`MAX_LOSS_Z`]; finer curves follow the noise closer, so a significant loss
 //! is lost shape). Scales coarser than the choice are not candidates: admitting them turned
 //! the rules to coarser choices on 12 runs, 8 of them worse. Measured: BENCHMARKS.md,
-//! "Pin-holes within sampling error (twentieth session)".
+//! "Pin-holes within sampling error: Stage 14a (twentieth session)".
 //!
 //! Deviation from ALGORITHM.md §2: its plateau rule (the longest run of equal segment counts)
 //! picked merged curves whenever the merged run was longest (e.g. a glyph 'R' with 1 % noise
