@@ -89,14 +89,23 @@ impl Reconstruction {
             });
             let outcome = match f.curves {
                 None => format!("that run failed: d = {} kept", f.first_depth),
-                Some(c) if f.kept => format!(
+                Some(c) if f.kept && c == f.first_curves => format!(
                     "{}, as at d = {}{z}: d = {} kept",
                     shape(c),
                     f.first_depth,
                     f.depth
                 ),
+                Some(c) if f.kept => format!(
+                    "{} against {} at d = {}, explaining the points better by Stage 14's \
+                     margins{z}: d = {} kept",
+                    shape(c),
+                    shape(f.first_curves),
+                    f.first_depth,
+                    f.depth
+                ),
                 Some(c) if c != f.first_curves => format!(
-                    "{} against {} at d = {}: d = {} kept",
+                    "{} against {} at d = {}, not explaining the points better by Stage 14's \
+                     margins{z}: d = {} kept",
                     shape(c),
                     shape(f.first_curves),
                     f.first_depth,

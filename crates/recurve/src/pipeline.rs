@@ -635,7 +635,8 @@ impl Pipeline {
     /// Stage 14a ([`density::FinerSolidCheck`]): where the density scan has a finer candidate
     /// (its pin-holes within sampling error of the bound), runs the pipeline there, through
     /// Stage 13, and keeps that run where its curves are as many, as many of them closed, as
-    /// the first pass's.
+    /// the first pass's and explain the points not significantly worse, or where they differ
+    /// and explain the points better by Stage 14's margins ([`FinerSolidCheck::accepts`]).
     fn check_finer_solid(&self, rec: &mut Reconstruction, points: &[Point]) {
         let Some(depth) = rec.depth_choice.as_ref().and_then(|c| c.finer_solid) else {
             return;
@@ -657,6 +658,7 @@ impl Pipeline {
             depth,
             first_curves: shape(rec),
             curves: run.as_ref().map(shape),
+            scored: 0,
             first_loglik: None,
             loglik: None,
             z: None,
@@ -667,6 +669,7 @@ impl Pipeline {
             resolution::scored_points(points),
             run.as_ref(),
         ) {
+            check.scored = scored.len();
             let a = resolution::score(&scored, &rec.curves, sigma, area);
             let b = resolution::score(&scored, &r.curves, sigma, area);
             check.first_loglik = a.as_ref().map(|a| a.0.loglik);

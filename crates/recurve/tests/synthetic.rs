@@ -620,7 +620,11 @@ fn finer_grids_go_on_while_the_likelihood_rises() {
         Sampling::NonUniform,
         102,
     );
-    let (r, rec) = score_run(&c);
+    // Stage 14a off: its candidate (d = 39, its curves explaining the points far better)
+    // would hand Stage 14 the fourth step as its first pass; the result is the same (d = 76).
+    let mut params = Params::default();
+    params.resolution.finer_solid = false;
+    let (r, rec) = score_run_with(&c, params);
     let check = rec.stats.resolution.as_ref().expect("scored");
     let steps = FINER_STEPS as usize;
     assert!(check.candidates.len() > steps, "{check:?}");

@@ -61,8 +61,16 @@
 //! cells follow their detail closer; a change of structure is the parting or breaking — and
 //! explain the points not significantly worse (Vuong's statistic on Stage 13's likelihood
 //! at least `−`[`MAX_LOSS_Z`]; finer curves follow the noise closer, so a significant loss
-//! is lost shape). Scales coarser than the choice are not candidates: admitting them turned
-//! the rules to coarser choices on 12 runs, 8 of them worse. Measured: BENCHMARKS.md,
+//! is lost shape). A candidate whose curves differ is kept only where they explain the
+//! points better by Stage 14's own margins ([`super::resolution::beats`]: 0.02 nats per
+//! point and 100 in all, z ≥ 3): a coarse grid had merged what the candidate resolves (a
+//! fresh R draw with 130 % outliers, d = 12 → 16, 0.463 → 0.164; a Hershey T with 130 %
+//! outliers whose stem and bar the first pass ran as one curve, 0.221 → 0.057), while the
+//! nuts' partings explain the points far worse (z = −16 to −24). On the 427 harness runs
+//! that second rule changed 14 runs, 11 better and 3 worse by over 10 %, topology 2 fixed
+//! and 1 broken (a non-uniform B draw whose finer grid, three steps on, split a stroke:
+//! 0.0097 → 0.0112). Scales coarser than the choice are not candidates: admitting them
+//! turned the rules to coarser choices on 12 runs, 8 of them worse. Measured: BENCHMARKS.md,
 //! "Pin-holes within sampling error: Stage 14a (twentieth session)".
 //!
 //! Deviation from ALGORITHM.md §2: its plateau rule (the longest run of equal segment counts)
@@ -120,6 +128,8 @@ pub struct FinerSolidCheck {
     pub first_curves: (usize, usize),
     /// The same for the candidate's run (after Stages 12 and 13); `None` where it failed.
     pub curves: Option<(usize, usize)>,
+    /// Points scored ([`super::resolution::scored_points`]; 0 where not scored).
+    pub scored: usize,
     /// Log-likelihood of the scored points under the first pass's curves (Stage 13's
     /// mixture, [`super::resolution::score`]); `None` where not scored.
     pub first_loglik: Option<f64>,
@@ -133,13 +143,22 @@ pub struct FinerSolidCheck {
 }
 
 impl FinerSolidCheck {
-    /// Whether the candidate's run replaces the first pass's: it has as many curves, as many
-    /// of them closed, and does not explain the points significantly worse (Vuong's `z` not
-    /// below `−`[`MAX_LOSS_Z`]; module doc).
+    /// Whether the candidate's run replaces the first pass's (module doc): it has as many
+    /// curves, as many of them closed, and does not explain the points significantly worse
+    /// (Vuong's `z` not below `−`[`MAX_LOSS_Z`]); or its curves differ and explain the points
+    /// better by Stage 14's margins ([`super::resolution::beats`]).
     pub fn accepts(&self) -> bool {
-        self.first_curves.0 > 0
-            && self.curves == Some(self.first_curves)
-            && self.z.is_none_or(|z| z >= -MAX_LOSS_Z)
+        let Some(curves) = self.curves else {
+            return false;
+        };
+        if self.first_curves.0 == 0 || curves.0 == 0 {
+            return false;
+        }
+        if curves == self.first_curves {
+            return self.z.is_none_or(|z| z >= -MAX_LOSS_Z);
+        }
+        self.first_loglik
+            .is_some_and(|first| super::resolution::beats(first, self.loglik, self.z, self.scored))
     }
 }
 
@@ -196,8 +215,8 @@ impl DepthRule {
             DepthRule::FinerSolidWithinError => {
                 "a finer scale than the scan's: its filled pin-holes are over 1 % of its cells \
                  but not significantly (Poisson, 5 %), and its curves are as many, as many of \
-                 them closed, as the scan's and explain the points not significantly worse \
-                 (Stage 14a)"
+                 them closed, as the scan's and explain the points not significantly worse, \
+                 or differ and explain them better by Stage 14's margins (Stage 14a)"
             }
             DepthRule::FinerByLikelihood => {
                 "a finer scale than the scan's: the scan's curves left points unexplained where \
@@ -693,6 +712,37 @@ mod tests {
         // Scales coarser than the choice are not candidates: with the choice at 31, the
         // rules within error choose 31 again.
         assert_eq!(finer_candidate(&scan, 40, 31), None);
+    }
+
+    #[test]
+    fn a_candidate_is_kept_with_the_same_curves_or_a_clearly_better_fit() {
+        let check = |curves: (usize, usize), gain: f64, z: f64| FinerSolidCheck {
+            first_depth: 20,
+            depth: 25,
+            first_curves: (1, 1),
+            curves: Some(curves),
+            scored: 4000,
+            first_loglik: Some(-1000.0),
+            loglik: Some(-1000.0 + gain),
+            z: Some(z),
+            kept: false,
+        };
+        // The same curves: kept unless significantly worse.
+        assert!(check((1, 1), -5.0, -1.0).accepts());
+        assert!(!check((1, 1), -60.0, -2.5).accepts());
+        // Other curves: kept only past Stage 14's margins (here 0.02 · 4000 = 80 < 100
+        // nats, and z ≥ 3).
+        assert!(check((1, 0), 150.0, 5.0).accepts());
+        assert!(!check((1, 0), 90.0, 5.0).accepts());
+        assert!(!check((1, 0), 150.0, 2.0).accepts());
+        assert!(!check((6, 1), -900.0, -20.0).accepts());
+        // No curves on either side, or a failed run: never.
+        assert!(!check((0, 0), 150.0, 5.0).accepts());
+        let failed = FinerSolidCheck {
+            curves: None,
+            ..check((1, 1), 0.0, 0.0)
+        };
+        assert!(!failed.accepts());
     }
 
     #[test]

@@ -577,9 +577,12 @@ mod tests {
         }
         assert!((a.0 - 0.8).abs() < 0.02, "circle {a:?}");
         assert!((b.1 - 1.0).abs() < 0.03, "hexagon {b:?}");
-        // Without the stage, one curve between the two.
+        // Without the stage, one curve between the two (and without Stage 14a, whose finer
+        // candidate parts the band into 8 pieces that explain the points better than that
+        // one curve).
         let mut p = Params::default();
         p.doubled.enabled = false;
+        p.resolution.finer_solid = false;
         let merged = Pipeline::new(p).run(&pts).expect("runs");
         assert_eq!(merged.curves.len(), 1);
     }

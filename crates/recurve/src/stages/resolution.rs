@@ -184,16 +184,23 @@ impl ResolutionCheck {
 
     /// The index into `candidates` of the one that beats the first pass, if any.
     pub fn best(&self) -> Option<usize> {
-        let margin = (MIN_GAIN_PER_POINT * self.scored as f64).max(MIN_GAIN);
         self.candidates
             .iter()
             .enumerate()
-            .filter(|(_, c)| c.z.is_some_and(|z| z >= MIN_Z))
+            .filter(|(_, c)| beats(self.first_loglik, c.loglik, c.z, self.scored))
             .filter_map(|(i, c)| c.loglik.map(|l| (i, l)))
-            .filter(|&(_, l)| l > self.first_loglik + margin)
             .max_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(i, _)| i)
     }
+}
+
+/// Whether a candidate's log-likelihood `loglik` (with Vuong's `z` against the first pass)
+/// beats the first pass's `first` on `scored` points by the margins of the module doc's
+/// choice: over [`MIN_GAIN_PER_POINT`] nats per point and [`MIN_GAIN`] in all, and
+/// `z ≥` [`MIN_Z`]. Stage 14a asks the same of a candidate that changes the curves.
+pub fn beats(first: f64, loglik: Option<f64>, z: Option<f64>, scored: usize) -> bool {
+    let margin = (MIN_GAIN_PER_POINT * scored as f64).max(MIN_GAIN);
+    z.is_some_and(|z| z >= MIN_Z) && loglik.is_some_and(|l| l > first + margin)
 }
 
 /// The points scored (every `k`-th of `points`, at most [`SCORE_POINTS`]) and their
