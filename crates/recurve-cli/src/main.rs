@@ -138,7 +138,7 @@ pub(crate) struct PipelineArgs {
     pub no_finer: bool,
     /// Skip the finer candidate's run (Stage 14a; not in the paper): keep the density scan's
     /// `d` even where a finer scale's pin-holes are within sampling error of the 1 % bound
-    /// and its curves have the same structure.
+    /// and its run's curves are the same and fit no worse, or differ and fit clearly better.
     #[arg(long)]
     pub no_finer_solid: bool,
     /// Skip the polish (Stage 10f; not in the paper): keep the vertices where the refit and

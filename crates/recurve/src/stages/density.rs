@@ -709,8 +709,8 @@ mod tests {
         let scan: Vec<ScanEntry> = rows.iter().map(|&(d, h, c)| entry(d, h, c)).collect();
         assert_eq!(choose(&scan, 40, ScanEntry::solid).0, 20);
         assert_eq!(finer_candidate(&scan, 40, 20), Some(31));
-        // Scales coarser than the choice are not candidates: with the choice at 31, the
-        // rules within error choose 31 again.
+        // Scales coarser than the choice are not candidates: with the choice at 31, only 39
+        // is tested within error (and fails), so the rules choose 20 again, no candidate.
         assert_eq!(finer_candidate(&scan, 40, 31), None);
     }
 

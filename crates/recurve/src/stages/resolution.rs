@@ -90,8 +90,9 @@ pub struct ResolutionParams {
     pub enabled: bool,
     /// Stage 14a: run the pipeline at the density scan's finer candidate, the scale whose
     /// pin-holes are within sampling error of the bound, and keep it where its curves have
-    /// the first pass's structure ([`crate::stages::density::FinerSolidCheck`]). Default
-    /// `true`. Only applies where `d` is automatic.
+    /// the first pass's structure and fit no worse, or differ and fit clearly better
+    /// ([`crate::stages::density::FinerSolidCheck::accepts`]). Default `true`. Only applies
+    /// where `d` is automatic.
     #[serde(default = "crate::params::default_true")]
     pub finer_solid: bool,
 }
