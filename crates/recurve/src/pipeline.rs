@@ -886,7 +886,8 @@ impl Pipeline {
             scored: scored.len(),
             first_depth: rec.params.depth,
             first_loglik: first.loglik,
-            first_background: first.background,
+            first_background: ring::scheduled_em_background(&scored, &rec.curves, sigma, area)
+                .unwrap_or(first.background),
             candidates: Vec::new(),
             chosen: rec.params.depth,
         };
@@ -1088,8 +1089,8 @@ impl Pipeline {
             return;
         }
         // All candidates are scored from one width, the first ring's or the estimate,
-        // whichever is wider: the scores' EM stops at a tolerance, and runs started from
-        // different widths stop at slightly different ones.
+        // whichever is wider: the scores' neighbour lists reach a multiple of the starting
+        // width, and lists of different reach give slightly different likelihoods.
         let sigma0 = first.sigma.max(sigma);
         if let Some(again) = ring::mixture_loglik(&scored, &rec.curves, sigma0, area) {
             fit.curves_loglik = again.loglik;

@@ -302,16 +302,25 @@ fn synthetic_run(
     }
 }
 
-/// [`synthetic_run`] with Stage 10b's refitted arms on or off and the ridge split of Stage 2c
-/// on or off: Hausdorff distance, mean corner error and corners restored. The corners between
-/// pieces (`stages::pieces`) and the polygons of Stage 10e (both added later) are off in both
-/// runs: they take the corners the vertex arms leave, and would blur what these tests measure.
-fn refit_run(shape: Shape, noise: f64, seed: u64, refit: bool, ridge: bool) -> (f64, f64, usize) {
+/// [`synthetic_run`] with Stage 10b's refitted arms on or off, the ridge split of Stage 2c on
+/// or off, and Stage 14a on or off: Hausdorff distance, mean corner error and corners
+/// restored. The corners between pieces (`stages::pieces`) and the polygons of Stage 10e
+/// (both added later) are off in both runs: they take the corners the vertex arms leave, and
+/// would blur what these tests measure.
+fn refit_run(
+    shape: Shape,
+    noise: f64,
+    seed: u64,
+    refit: bool,
+    ridge: bool,
+    finer_solid: bool,
+) -> (f64, f64, usize) {
     let r = synthetic_run(shape, noise, seed, |p| {
         p.corners.refit_arms = refit;
         p.corners.piece_corners = false;
         p.polygon.enabled = false;
         p.ridge.enabled = ridge;
+        p.resolution.finer_solid = finer_solid;
     });
     (r.hausdorff, r.corner_err, r.corners)
 }
@@ -425,9 +434,11 @@ fn corners_refitted_to_the_points_come_closer_and_bends_stay_smooth() {
     // corner may appear. Measured when written (sums over the 8 runs): Hausdorff 0.0889 →
     // 0.0858, corner error 0.0285 → 0.0219.
     // Stage 10b alone: the ridge split's second pass (Stage 2c) would change the grid of the
-    // noisier runs.
+    // noisier runs, and so would Stage 14a's finer candidate (on the 2 %-noise sine's seed 4
+    // it sits on its bound, Vuong z −2.001 at the first fit of the likelihood and −1.997 at
+    // its maximum; kept, its d = 70 grid gave the crests 2 corners).
     let run = |shape: Shape, noise: f64, seed: u64, refit: bool| {
-        refit_run(shape, noise, seed, refit, false)
+        refit_run(shape, noise, seed, refit, false, false)
     };
     let (mut h_on, mut h_off, mut e_on, mut e_off) = (0.0, 0.0, 0.0, 0.0);
     for shape in [Shape::Star, Shape::Rectangle] {
@@ -468,7 +479,7 @@ fn sparse_noisy_rectangles_keep_the_refitted_apex() {
     // the run without them. Measured when written: 0.0815 against 0.1068 (0.76); 0.0886
     // (0.83) with the strict bound and unwidened discs of the build before.
     let run = |noise: f64, seed: u64, refit: bool| {
-        refit_run(Shape::Rectangle, noise, seed, refit, true).0
+        refit_run(Shape::Rectangle, noise, seed, refit, true, true).0
     };
     let (mut on, mut off) = (0.0, 0.0);
     for noise in [0.005, 0.02] {

@@ -24,7 +24,12 @@
 //!    replace the curves (it beat them on the same likelihood, and finer grids give noisier
 //!    curves: a 10 %-noise S and a 5 %-noise star took 5 s more for four candidates that
 //!    changed nothing), every point should lie in the curves' band. A fitted background share above [`MIN_UNEXPLAINED`] says the curves
-//!    miss some of the points: merged strokes, filled serifs, lost pieces.
+//!    miss some of the points: merged strokes, filled serifs, lost pieces. The share is EM's
+//!    on its first schedule ([`super::ring::scheduled_em_background`]), not the maximum's:
+//!    at the maximum a band wider than the noise explains a filled serif's points, and the
+//!    share falls to the floor (twenty-first session: with Stage 14a off, three of eleven
+//!    fresh draws of the non-uniform S stopped firing, 0.031–0.036 → 0.095–0.099; five
+//!    others do not fire on either, at 0.07–0.46 %, and stay 0.093–0.105 off).
 //! 2. **Candidates.** The pipeline runs again at `d·1.25^k`, `k = 1..=`[`FINER_STEPS`] (the
 //!    scan's own step), each run complete (Stages 2–13, with the ridge split where it
 //!    applies), with the first run's normalization and estimates. Where the finest of them is
@@ -74,9 +79,9 @@
 //! run takes 2.6 s instead of 0.33 s (four more passes, up to d = 188) and comes out
 //! 0.066 → 0.011 with its topology right.
 //!
-//! **Cost.** The trigger's score (one EM over at most [`SCORE_POINTS`] points) on every run
-//! without background; [`FINER_STEPS`] more passes where it fires, and up to [`MORE_STEPS`]
-//! after them while the likelihood keeps rising.
+//! **Cost.** The trigger's score (one likelihood fit over at most [`SCORE_POINTS`] points) on
+//! every run without background; [`FINER_STEPS`] more passes where it fires, and up to
+//! [`MORE_STEPS`] after them while the likelihood keeps rising.
 
 use crate::geom::{BBox, Point, Polyline};
 use crate::stages::ring;
@@ -123,7 +128,7 @@ pub const MORE_STEPS: usize = 4;
 
 /// A finer scale's result replaces the first pass's only where its log-likelihood is higher
 /// by more than this many nats per scored point: a margin for ties (both explain the points
-/// about equally, and the likelihood's EM stops at a tolerance).
+/// about equally, and the likelihood's fit stops at a tolerance).
 pub const MIN_GAIN_PER_POINT: f64 = 0.02;
 
 /// A finer scale's result must also beat the first run's in a paired test: Vuong's statistic
@@ -169,7 +174,8 @@ pub struct ResolutionCheck {
     pub first_depth: usize,
     /// The first pass's log-likelihood (nats).
     pub first_loglik: f64,
-    /// The first pass's fitted background share.
+    /// The first pass's background share by EM's schedule (the trigger's statistic; see
+    /// [`super::ring::scheduled_em_background`]).
     pub first_background: f64,
     /// The finer scales tried (empty where the trigger did not fire).
     pub candidates: Vec<Candidate>,

@@ -42,8 +42,9 @@
 //! **The score** ([`mixture_loglik`]): every candidate — the pipeline's curves, the ring, the
 //! chain — is scored by one likelihood: points uniform along the curves (all of them
 //! together, by length) plus isotropic Gaussian noise of width `σ`, and a uniform background
-//! of weight `w` over the points' bounding box, `σ` and `w` fitted by EM, over at most
-//! [`SCORE_POINTS`] points.
+//! of weight `w` over the points' bounding box, `σ` and `w` fitted to their maximum likelihood
+//! (Newton's method with EM as its safeguard), over at most [`SCORE_POINTS`]
+//! points.
 //!
 //! **The choice** ([`RingFit::decide`]): the better of ring and chain by AIC replaces the
 //! curves where, against them, it has
@@ -138,8 +139,14 @@ pub const MIN_CHAIN_GAP: f64 = 5.0;
 /// The ring may call at most this much larger a share of the points background than the
 /// curves do. Without it a ring fitted a part of a 2 %-noise CJK glyph tightly, called 55 %
 /// of the points background (the curves 36 %), and won the likelihood by 1 nat (Hausdorff
-/// 0.116 → 0.419).
-pub const MAX_EXTRA_BACKGROUND: f64 = 0.01;
+/// 0.116 → 0.419): a stroke left out is a share of the points. It was 0.01 while the scores
+/// were fitted by EM that stopped short of the maximum, its backgrounds still near its start
+/// (0.05) where the true one is near none; at the maximum the curves of a 15 %-noise ellipse
+/// called 0.05 % of the points background and the ring, a better fit by 244 nats, 1.5 % (its
+/// tighter width leaves the noise's far tail to the background), and 0.01 rejected the ring
+/// (0.021 → 0.276, topology lost). 0.05 lies between the tail (0.015) and the stroke (0.19),
+/// the geometric mean of the two.
+pub const MAX_EXTRA_BACKGROUND: f64 = 0.05;
 
 /// Points read by the fits at most (every `k`-th input point).
 pub const MAX_POINTS: usize = 3_000;
@@ -190,15 +197,19 @@ const MAX_SAMPLES: f64 = 20_000.0;
 /// A point's samples are those within this many widths of it.
 const REACH: f64 = 5.0;
 
-/// EM iterations of a candidate's width and background weight at most.
+/// Newton (or EM) steps of a candidate's width and background weight at most.
 const SCORE_ITERATIONS: usize = 50;
+
+/// The background weight a candidate's fit starts from.
+const INITIAL_BACKGROUND: f64 = 0.05;
 
 /// Mixture terms below `e^NEGLIGIBLE` of a point's largest are left out (under 1e-16 of it).
 const NEGLIGIBLE: f64 = -37.0;
 
-/// The scores' EM stops when the width changes by less than this fraction of itself and the
-/// background weight by less than this.
-const SCORE_TOLERANCE: f64 = 1e-4;
+/// The scores' fit stops when a step changes the width² by less than this fraction of itself
+/// and the background weight by less than this (Newton's steps shrink quadratically, so the
+/// fit is then far closer to the maximum than this).
+const SCORE_TOLERANCE: f64 = 1e-6;
 
 /// Background weight bounds of both fits.
 const MIN_BACKGROUND: f64 = 1e-4;
@@ -785,7 +796,7 @@ fn samples(curves: &[Polyline], step: f64) -> Vec<(Point, f64)> {
 
 /// Log-likelihood of `points` under the model of the module docs: uniform along `curves` plus
 /// Gaussian noise, and a uniform background over `area`; the width (starting from `sigma0`)
-/// and the background weight fitted by EM. `None` when the curves have no length.
+/// and the background weight fitted to their maximum. `None` when the curves have no length.
 pub fn mixture_loglik(
     points: &[Point],
     curves: &[Polyline],
@@ -809,8 +820,65 @@ pub fn mixture_loglik_pointwise(
     Some((score, values))
 }
 
-/// One point's samples within reach: (squared distance, share).
-type Neighbours = Vec<(f64, f64)>;
+/// Every point's samples within reach, (squared distance, share), in one array: point `i`'s
+/// are `pairs[ends[i − 1]..ends[i]]` (a list per point grew by reallocation, a tenth of a
+/// fit's time).
+struct Neighbours {
+    ends: Vec<usize>,
+    pairs: Vec<(f64, f64)>,
+}
+
+impl Neighbours {
+    /// Points.
+    fn len(&self) -> usize {
+        self.ends.len()
+    }
+
+    /// Point `i`'s list.
+    fn list(&self, i: usize) -> &[(f64, f64)] {
+        let start = if i == 0 { 0 } else { self.ends[i - 1] };
+        &self.pairs[start..self.ends[i]]
+    }
+
+    /// The lists in order, in chunks of [`WIDTH_CHUNK`] points.
+    fn chunks(&self) -> impl IndexedParallelIterator<Item = impl Iterator<Item = &[(f64, f64)]>> {
+        let n = self.len();
+        (0..n.div_ceil(WIDTH_CHUNK))
+            .into_par_iter()
+            .map(move |c| (c * WIDTH_CHUNK..((c + 1) * WIDTH_CHUNK).min(n)).map(|i| self.list(i)))
+    }
+}
+
+/// The background share Stage 14's trigger reads: the score's fit as it was first made, by
+/// EM from `sigma0` and a background of 5 %, at most 50 steps, stopping
+/// where a step changes the width and the weight by under 1e-4 (and starting again from
+/// there where the lists are rebuilt wider). Not the maximum: where the likelihood is flat in
+/// the weight — points in the far tails of the curves' band, such as a filled serif's — EM
+/// creeps and stops with a share well above it, and where the curves fit, it falls to the
+/// floor within its steps. The trigger was calibrated on these values (a serif S draw's first
+/// pass: 1.4 % here, 0.01 % at the maximum, where a band 3.5 times the noise's explains
+/// every point; the finer grids it then tries explain the points by 3 000 nats more). A
+/// statistic of the band's tail that does not depend on a schedule is still to be found.
+pub fn scheduled_em_background(
+    points: &[Point],
+    curves: &[Polyline],
+    sigma0: f64,
+    area: f64,
+) -> Option<f64> {
+    mixture_fit_with(points, curves, sigma0, area, WidthFit::ScheduledEm).map(|f| f.0.background)
+}
+
+/// How [`mixture_fit_with`] fits the width and background weight.
+#[derive(Clone, Copy, PartialEq)]
+enum WidthFit {
+    /// To the maximum ([`fit_width`]), each rebuild going on from the fit before.
+    Newton,
+    /// EM's schedule ([`scheduled_em_background`]), each rebuild starting again.
+    ScheduledEm,
+}
+
+/// EM steps of [`WidthFit::ScheduledEm`] at most, and its tolerance.
+const EM_SCHEDULE: (usize, f64) = (50, 1e-4);
 
 /// The fit of [`mixture_loglik`] and the neighbour lists it was made on.
 fn mixture_fit(
@@ -818,14 +886,27 @@ fn mixture_fit(
     curves: &[Polyline],
     sigma0: f64,
     area: f64,
-) -> Option<(Score, Vec<Neighbours>)> {
+) -> Option<(Score, Neighbours)> {
+    mixture_fit_with(points, curves, sigma0, area, WidthFit::Newton)
+}
+
+/// [`mixture_fit`] by `how`.
+fn mixture_fit_with(
+    points: &[Point],
+    curves: &[Polyline],
+    sigma0: f64,
+    area: f64,
+    how: WidthFit,
+) -> Option<(Score, Neighbours)> {
     if !(sigma0 > 0.0 && sigma0.is_finite() && area > 0.0) {
         return None;
     }
     let mut sigma0 = sigma0;
     // The neighbour lists reach `REACH · sigma0`. Lists cut short bias the width low (a 3σ
     // reach fitted 0.25 for a true 0.35), so where the width came out wider than `sigma0`
-    // they are rebuilt around a quarter more than it (three times at most).
+    // they are rebuilt around a quarter more than it (three times at most), the fit going on
+    // from where it stopped.
+    let mut start = (sigma0 * sigma0, INITIAL_BACKGROUND);
     let mut last = None;
     for _ in 0..4 {
         let total: f64 = curves.iter().map(Polyline::length).sum();
@@ -836,8 +917,12 @@ fn mixture_fit(
         }
         let reach = REACH * sigma0;
         let near = neighbours(points, &smp, reach);
-        let score = fit_width(&near, sigma0, area);
+        let score = match how {
+            WidthFit::Newton => fit_width(&near, start.0, start.1, area),
+            WidthFit::ScheduledEm => scheduled_em(&near, sigma0, area),
+        };
         let wide = score.sigma > sigma0;
+        start = (score.sigma * score.sigma, score.background);
         last = Some((score, near));
         if !wide {
             break;
@@ -850,7 +935,7 @@ fn mixture_fit(
 /// For each point, its samples (not empty) within `reach`: (squared distance, share). A
 /// bucket grid of cells of side `reach` over the samples, by hand: `geom::BucketGrid` and
 /// `geom::KdTree` answer k-nearest queries only, and this needs every sample within a radius.
-fn neighbours(points: &[Point], smp: &[(Point, f64)], reach: f64) -> Vec<Neighbours> {
+fn neighbours(points: &[Point], smp: &[(Point, f64)], reach: f64) -> Neighbours {
     let mut bb = BBox {
         min: smp[0].0,
         max: smp[0].0,
@@ -872,99 +957,233 @@ fn neighbours(points: &[Point], smp: &[(Point, f64)], reach: f64) -> Vec<Neighbo
         buckets[cy * nx + cx].push(i);
     }
     let r2 = reach * reach;
-    points
-        .par_iter()
-        .map(|p| {
-            let (cx, cy) = cell(*p);
-            let mut out = Vec::new();
-            for y in cy.saturating_sub(1)..(cy + 2).min(ny) {
-                for x in cx.saturating_sub(1)..(cx + 2).min(nx) {
-                    for &i in &buckets[y * nx + x] {
-                        let d2 = p.dist2(smp[i].0);
-                        if d2 <= r2 {
-                            out.push((d2, smp[i].1));
+    let parts: Vec<Neighbours> = points
+        .par_chunks(WIDTH_CHUNK)
+        .map(|chunk| {
+            let (mut ends, mut pairs) = (Vec::with_capacity(chunk.len()), Vec::new());
+            for p in chunk {
+                let (cx, cy) = cell(*p);
+                for y in cy.saturating_sub(1)..(cy + 2).min(ny) {
+                    for x in cx.saturating_sub(1)..(cx + 2).min(nx) {
+                        for &i in &buckets[y * nx + x] {
+                            let d2 = p.dist2(smp[i].0);
+                            if d2 <= r2 {
+                                pairs.push((d2, smp[i].1));
+                            }
                         }
                     }
                 }
+                ends.push(pairs.len());
             }
-            out
+            Neighbours { ends, pairs }
         })
-        .collect()
+        .collect();
+    let total = parts.iter().map(|p| p.pairs.len()).sum();
+    let mut near = Neighbours {
+        ends: Vec::with_capacity(points.len()),
+        pairs: Vec::with_capacity(total),
+    };
+    for part in parts {
+        let base = near.pairs.len();
+        near.ends.extend(part.ends.iter().map(|e| e + base));
+        near.pairs.extend(part.pairs);
+    }
+    near
 }
 
 /// Each point's log-likelihood from its neighbour lists, at width² `sigma2` and background
 /// weight `w`.
-fn pointwise(near: &[Neighbours], sigma2: f64, w: f64, area: f64) -> Vec<f64> {
+fn pointwise(near: &Neighbours, sigma2: f64, w: f64, area: f64) -> Vec<f64> {
     let norm = 1.0 / (std::f64::consts::TAU * sigma2);
-    near.iter()
+    (0..near.len())
+        .map(|i| near.list(i))
         .map(|list| {
-            let f = kernel_sums(list, 0.5 / sigma2).0;
+            let f = kernel_moments(list, 0.5 / sigma2)[0];
             ((1.0 - w) * f * norm + w / area).ln()
         })
         .collect()
 }
 
-/// The Gaussian kernel sums over one point's neighbour list: `Σ share·e^(−d²/2σ²)` and the
-/// same weighted by `d²` (`inv2s = 1/2σ²`).
-fn kernel_sums(list: &[(f64, f64)], inv2s: f64) -> (f64, f64) {
-    let (mut f, mut fd) = (0.0, 0.0);
+/// The Gaussian kernel moments over one point's neighbour list (`inv2s = 1/2σ²`, `t =
+/// d²/2σ²`): `Σ share·e^(−t)`, the same weighted by `t`, and by `t²`.
+fn kernel_moments(list: &[(f64, f64)], inv2s: f64) -> [f64; 3] {
+    let mut m = [0.0; 3];
     for &(d2, share) in list {
-        let a = -d2 * inv2s;
-        if a < NEGLIGIBLE {
+        let t = d2 * inv2s;
+        if -t < NEGLIGIBLE {
             continue;
         }
-        let x = share * a.exp();
-        f += x;
-        fd += x * d2;
+        let x = share * (-t).exp();
+        m[0] += x;
+        m[1] += x * t;
+        m[2] += x * t * t;
     }
-    (f, fd)
+    m
 }
 
-/// EM of the width and background weight over fixed neighbour lists.
-fn fit_width(near: &[Neighbours], sigma0: f64, area: f64) -> Score {
-    let tau = std::f64::consts::TAU;
-    let bg = 1.0 / area;
-    let n = near.len() as f64;
-    let (mut sigma2, mut w) = (sigma0 * sigma0, 0.05_f64);
-    let eval = |sigma2: f64, w: f64| -> (f64, f64, f64) {
-        let inv2s = 0.5 / sigma2;
-        let norm = 1.0 / (tau * sigma2);
-        let (mut ll, mut num, mut rsum) = (0.0, 0.0, 0.0);
-        for list in near {
-            let (f, fd) = kernel_sums(list, inv2s);
-            let pc = (1.0 - w) * f * norm;
-            let tot = pc + w * bg;
-            ll += tot.ln();
-            if f > 0.0 {
-                let r = pc / tot;
-                rsum += r;
-                num += r * fd / f;
+/// The score's log-likelihood at one (width², background weight), with its gradient and
+/// Hessian in (`s = ln σ²`, `w`) and the EM update from there.
+#[derive(Clone, Copy, Debug)]
+struct WidthEval {
+    sigma2: f64,
+    w: f64,
+    loglik: f64,
+    /// ∂/∂s, ∂/∂w.
+    grad: [f64; 2],
+    /// ∂²/∂s², ∂²/∂s∂w, ∂²/∂w².
+    hess: [f64; 3],
+    /// The EM step's (σ², w).
+    em: (f64, f64),
+}
+
+/// Points per chunk of [`evaluate_width`]'s parallel sums, fixed so that the sums are added in
+/// the same order on every run and machine.
+const WIDTH_CHUNK: usize = 2048;
+
+/// [`WidthEval`] at (`sigma2`, `w`). With `c = 1/2πσ²`, a point's curve density is `g = c·F0`
+/// and its mixture density `p = (1 − w)·g + w/A`; `∂g/∂s = c·(F1 − F0)` and
+/// `∂²g/∂s² = c·(F2 − 3·F1 + F0)` from the kernel moments `F0, F1, F2`
+/// ([`kernel_moments`]), and `∂p/∂w = 1/A − g`.
+fn evaluate_width(near: &Neighbours, sigma2: f64, w: f64, area: f64) -> WidthEval {
+    let b = 1.0 / area;
+    let c = 1.0 / (std::f64::consts::TAU * sigma2);
+    let inv2s = 0.5 / sigma2;
+    // ll, gs, gw, hss, hsw, hww, Σr, Σr·F1/F0.
+    let partial: Vec<[f64; 8]> = near
+        .chunks()
+        .map(|chunk| {
+            let mut a = [0.0; 8];
+            for list in chunk {
+                let [f0, f1, f2] = kernel_moments(list, inv2s);
+                let g = c * f0;
+                let g1 = c * (f1 - f0);
+                let g2 = c * (f2 - 3.0 * f1 + f0);
+                let p = (1.0 - w) * g + w * b;
+                let ps = (1.0 - w) * g1 / p;
+                let pw = (b - g) / p;
+                a[0] += p.ln();
+                a[1] += ps;
+                a[2] += pw;
+                a[3] += (1.0 - w) * g2 / p - ps * ps;
+                a[4] += -g1 / p - ps * pw;
+                a[5] += -pw * pw;
+                if f0 > 0.0 {
+                    let r = (1.0 - w) * g / p;
+                    a[6] += r;
+                    a[7] += r * f1 / f0;
+                }
             }
+            a
+        })
+        .collect();
+    let mut a = [0.0; 8];
+    for q in &partial {
+        for (x, y) in a.iter_mut().zip(q) {
+            *x += y;
         }
-        (ll, num, rsum)
+    }
+    let n = near.len() as f64;
+    let em = if a[6] > 0.0 {
+        (
+            (sigma2 * a[7] / a[6]).max(f64::MIN_POSITIVE),
+            (1.0 - a[6] / n).clamp(MIN_BACKGROUND, MAX_BACKGROUND),
+        )
+    } else {
+        (sigma2, w)
     };
-    let mut ll = f64::NEG_INFINITY;
-    for _ in 0..SCORE_ITERATIONS {
-        let (l, num, rsum) = eval(sigma2, w);
-        ll = l;
-        if rsum <= 0.0 {
-            break;
-        }
-        let new_sigma2 = (num / (2.0 * rsum)).max(f64::MIN_POSITIVE);
-        let new_w = (1.0 - rsum / n).clamp(MIN_BACKGROUND, MAX_BACKGROUND);
-        let done = (new_sigma2 / sigma2 - 1.0).abs() < SCORE_TOLERANCE
-            && (new_w - w).abs() < SCORE_TOLERANCE;
-        sigma2 = new_sigma2;
-        w = new_w;
+    WidthEval {
+        sigma2,
+        w,
+        loglik: a[0],
+        grad: [a[1], a[2]],
+        hess: [a[3], a[4], a[5]],
+        em,
+    }
+}
+
+/// The Newton step of `e` in (`s = ln σ²`, `w`) as a new (σ², w), `w` kept within its bounds
+/// (on a bound, the best `s` for it); `None` where the Hessian is not negative definite.
+fn newton_step(e: &WidthEval) -> Option<(f64, f64)> {
+    let [gs, gw] = e.grad;
+    let [hss, hsw, hww] = e.hess;
+    let det = hss * hww - hsw * hsw;
+    if !(hss < 0.0 && det > 0.0) {
+        return None;
+    }
+    let mut ds = (-gs * hww + gw * hsw) / det;
+    let mut dw = (gs * hsw - gw * hss) / det;
+    let w = e.w + dw;
+    if !(MIN_BACKGROUND..=MAX_BACKGROUND).contains(&w) {
+        dw = w.clamp(MIN_BACKGROUND, MAX_BACKGROUND) - e.w;
+        ds = -(gs + hsw * dw) / hss;
+    }
+    let ds = ds.clamp(-MAX_LOG_STEP, MAX_LOG_STEP);
+    Some((e.sigma2 * ds.exp(), e.w + dw))
+}
+
+/// Largest change of `ln σ²` in one Newton step of the scores' fit.
+const MAX_LOG_STEP: f64 = 1.0;
+
+/// EM of the width and background weight over fixed neighbour lists from (`sigma0`, 5 %), by
+/// [`EM_SCHEDULE`] (see [`scheduled_em_background`]).
+fn scheduled_em(near: &Neighbours, sigma0: f64, area: f64) -> Score {
+    let (steps, tolerance) = EM_SCHEDULE;
+    let (mut sigma2, mut w) = (sigma0 * sigma0, INITIAL_BACKGROUND);
+    let mut e = evaluate_width(near, sigma2, w, area);
+    for _ in 0..steps {
+        let (new_sigma2, new_w) = e.em;
+        let done = (new_sigma2 / sigma2 - 1.0).abs() < tolerance && (new_w - w).abs() < tolerance;
+        (sigma2, w) = (new_sigma2, new_w);
+        e = evaluate_width(near, sigma2, w, area);
         if done {
-            ll = eval(sigma2, w).0;
             break;
         }
     }
     Score {
-        loglik: ll,
+        loglik: e.loglik,
         sigma: sigma2.sqrt(),
         background: w,
+    }
+}
+
+/// The maximum-likelihood width and background weight over fixed neighbour lists, from
+/// (`sigma2`, `w`): Newton's method on (`ln σ²`, `w`), quadratically convergent where EM (the
+/// first version) converged linearly and ran 30–50 passes over the lists, some fits stopping
+/// at its cap unconverged. A Newton step that does not raise the log-likelihood, or that the
+/// curvature does not allow, is replaced by EM's, which always does.
+fn fit_width(near: &Neighbours, sigma2: f64, w: f64, area: f64) -> Score {
+    let w = w.clamp(MIN_BACKGROUND, MAX_BACKGROUND);
+    let mut cur = evaluate_width(near, sigma2, w, area);
+    for _ in 0..SCORE_ITERATIONS {
+        let mut next = None;
+        if let Some((s2, w)) = newton_step(&cur) {
+            let e = evaluate_width(near, s2, w, area);
+            if e.loglik >= cur.loglik {
+                next = Some(e);
+            }
+        }
+        let next = match next {
+            Some(e) => e,
+            None => {
+                let (s2, w) = cur.em;
+                let e = evaluate_width(near, s2, w, area);
+                if !(e.loglik >= cur.loglik) {
+                    break;
+                }
+                e
+            }
+        };
+        let done = (next.sigma2 / cur.sigma2 - 1.0).abs() < SCORE_TOLERANCE
+            && (next.w - cur.w).abs() < SCORE_TOLERANCE;
+        cur = next;
+        if done {
+            break;
+        }
+    }
+    Score {
+        loglik: cur.loglik,
+        sigma: cur.sigma2.sqrt(),
+        background: cur.w,
     }
 }
 
@@ -975,6 +1194,17 @@ mod tests {
 
     /// `n` samples of the ellipse with semi-axes 1 and 0.6, with Gaussian noise of `noise`
     /// per coordinate.
+    /// `k` vertices of the ellipse of [`ellipse_points`] (semi-axes 1 and 0.6), evenly in
+    /// angle.
+    fn ellipse_truth(k: usize) -> Vec<Point> {
+        (0..k)
+            .map(|j| {
+                let t = std::f64::consts::TAU * j as f64 / k as f64;
+                Point::new(t.cos(), 0.6 * t.sin())
+            })
+            .collect()
+    }
+
     fn ellipse_points(n: usize, noise: f64, seed: u64) -> Vec<Point> {
         let mut lcg = Lcg(seed);
         (0..n)
@@ -1024,12 +1254,7 @@ mod tests {
         let pts = ellipse_points(3000, 0.35, 3);
         let ring = fit(&pts, f64::INFINITY, 32).unwrap();
         assert!(ring.complete);
-        let truth: Vec<Point> = (0..400)
-            .map(|j| {
-                let t = std::f64::consts::TAU * j as f64 / 400.0;
-                Point::new(t.cos(), 0.6 * t.sin())
-            })
-            .collect();
+        let truth = ellipse_truth(400);
         let h = hausdorff(&ring.nodes, &truth) / 2.33;
         // Measured when written: 0.014 of the diagonal (64 nodes: 0.084).
         assert!(h < 0.03, "Hausdorff {h:.4} of the diagonal");
@@ -1046,12 +1271,7 @@ mod tests {
     fn likelihood_prefers_the_true_curve() {
         let pts = ellipse_points(2000, 0.05, 5);
         let area = 2.4 * 1.6;
-        let truth: Vec<Point> = (0..200)
-            .map(|j| {
-                let t = std::f64::consts::TAU * j as f64 / 200.0;
-                Point::new(t.cos(), 0.6 * t.sin())
-            })
-            .collect();
+        let truth = ellipse_truth(200);
         let good = mixture_loglik(&pts, &[Polyline::new(truth.clone(), true)], 0.05, area).unwrap();
         let shrunk: Vec<Point> = truth.iter().map(|p| *p * 0.9).collect();
         let bad = mixture_loglik(&pts, &[Polyline::new(shrunk, true)], 0.05, area).unwrap();
@@ -1065,6 +1285,42 @@ mod tests {
             part.background > 0.3 && part.loglik < good.loglik,
             "{part:?}"
         );
+    }
+
+    #[test]
+    fn the_width_fit_reaches_the_likelihoods_maximum() {
+        // An ellipse with σ = 0.03 and a fifth of the points uniform outliers, scored from a
+        // width far too small: Newton's fit must reach the maximum that EM, run 2000 steps,
+        // creeps up to, and the gradient there must vanish.
+        let mut pts = ellipse_points(2000, 0.03, 11);
+        let mut lcg = Lcg(12);
+        for _ in 0..500 {
+            pts.push(Point::new(
+                2.4 * lcg.next_f64() - 1.2,
+                1.6 * lcg.next_f64() - 0.8,
+            ));
+        }
+        let area = 2.4 * 1.6;
+        let truth = ellipse_truth(300);
+        let curve = Polyline::new(truth, true);
+        let (score, near) = mixture_fit(&pts, std::slice::from_ref(&curve), 0.01, area).unwrap();
+        let (mut s2, mut w) = (0.01 * 0.01, INITIAL_BACKGROUND);
+        for _ in 0..2000 {
+            (s2, w) = evaluate_width(&near, s2, w, area).em;
+        }
+        let em = evaluate_width(&near, s2, w, area);
+        assert!(score.loglik >= em.loglik - 1e-6, "{score:?} {em:?}");
+        assert!(
+            (score.sigma / em.sigma2.sqrt() - 1.0).abs() < 1e-4,
+            "{score:?} {em:?}"
+        );
+        assert!((score.background - em.w).abs() < 1e-4, "{score:?} {em:?}");
+        let at = evaluate_width(&near, score.sigma * score.sigma, score.background, area);
+        assert!(at.grad[0].abs() < 1e-3 && at.grad[1].abs() < 1e-2, "{at:?}");
+        // The fit itself: the noise's width, and about the outliers' share (500 of 2500, less
+        // those near the curve, counted as its points).
+        assert!((score.sigma - 0.03).abs() < 0.003, "{score:?}");
+        assert!((score.background - 0.2).abs() < 0.03, "{score:?}");
     }
 
     #[test]
