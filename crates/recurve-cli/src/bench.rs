@@ -768,6 +768,9 @@ fn parse_bench(n: usize) -> Result<()> {
     Ok(())
 }
 
+/// Stages listed in `bench slice`'s breakdown of the layers' time (the slowest first).
+const SLICE_STAGES_SHOWN: usize = 8;
+
 fn slice_bench(n: usize, layers: usize) -> Result<()> {
     use recurve::io::{Axis, InputFormat, ReadOptions};
     if layers == 0 {
@@ -834,6 +837,34 @@ fn slice_bench(n: usize, layers: usize) -> Result<()> {
             "NOT met"
         }
     );
+    // Where the layers' time went: each stage's wall time summed over the layers (the layers
+    // run in parallel, so the sums add up to about the CPU time, not the wall time above).
+    let mut sums: Vec<(String, f64)> = Vec::new();
+    for times in sliced.iter().filter_map(|l| l.seconds.as_ref()) {
+        let serde_json::Value::Object(map) = serde_json::to_value(times)? else {
+            continue;
+        };
+        for (stage, v) in map {
+            let v = v.as_f64().unwrap_or(0.0);
+            match sums.iter_mut().find(|(s, _)| *s == stage) {
+                Some(e) => e.1 += v,
+                None => sums.push((stage, v)),
+            }
+        }
+    }
+    let total = sums.iter().find(|(s, _)| s == "total").map_or(0.0, |e| e.1);
+    sums.retain(|(s, _)| s != "total");
+    sums.sort_by(|a, b| b.1.total_cmp(&a.1));
+    println!();
+    println!("| stage (summed over the layers) | seconds | share of the layers' total |");
+    println!("|---|---|---|");
+    for (stage, v) in sums.iter().take(SLICE_STAGES_SHOWN) {
+        println!(
+            "| {stage} | {v:.3} | {:.0} % |",
+            100.0 * v / total.max(f64::MIN_POSITIVE)
+        );
+    }
+    println!("| all stages (`total`) | {total:.3} | |");
     std::fs::remove_dir_all(&dir).ok();
     Ok(())
 }

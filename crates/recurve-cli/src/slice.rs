@@ -74,6 +74,8 @@ pub struct SliceLayer {
     pub curves: Vec<Polyline>,
     /// Why the layer has no curves, if it failed.
     pub error: Option<String>,
+    /// The layer's stage times (`None` where it failed).
+    pub seconds: Option<recurve::pipeline::StageTimes>,
 }
 
 /// Layer heights and slab thickness for a cloud spanning `[lo, hi]` along the axis.
@@ -154,9 +156,9 @@ pub fn slice_cloud(
             let a = sorted.partition_point(|p| p.0 < h - thickness / 2.0);
             let b = sorted.partition_point(|p| p.0 <= h + thickness / 2.0);
             let pts: Vec<Point> = sorted[a..b].iter().map(|p| p.1).collect();
-            let (curves, error) = match pipeline.run(&pts) {
-                Ok(rec) => (rec.curves, None),
-                Err(e) => (Vec::new(), Some(e.to_string())),
+            let (curves, error, seconds) = match pipeline.run(&pts) {
+                Ok(rec) => (rec.curves, None, Some(rec.stats.seconds)),
+                Err(e) => (Vec::new(), Some(e.to_string()), None),
             };
             bar.inc(1);
             SliceLayer {
@@ -164,6 +166,7 @@ pub fn slice_cloud(
                 points: pts.len(),
                 curves,
                 error,
+                seconds,
             }
         })
         .collect()
