@@ -858,7 +858,9 @@ impl Neighbours {
 /// floor within its steps. The trigger was calibrated on these values (a serif S draw's first
 /// pass: 1.4 % here, 0.01 % at the maximum, where a band 3.5 times the noise's explains
 /// every point; the finer grids it then tries explain the points by 3 000 nats more). A
-/// statistic of the band's tail that does not depend on a schedule is still to be found.
+/// statistic of the band's tail that does not depend on a schedule is still to be found. It
+/// costs what the score did before Newton's fit (up to 50 passes over the lists), once per
+/// run without background.
 pub fn scheduled_em_background(
     points: &[Point],
     curves: &[Polyline],
