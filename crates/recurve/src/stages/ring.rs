@@ -871,7 +871,7 @@ pub fn scheduled_em_background(
 }
 
 /// How [`mixture_fit_with`] fits the width and background weight.
-#[derive(Clone, Copy, PartialEq)]
+#[derive(Clone, Copy)]
 enum WidthFit {
     /// To the maximum ([`fit_width`]), each rebuild going on from the fit before.
     Newton,
