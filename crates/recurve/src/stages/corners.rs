@@ -85,13 +85,26 @@
 //! `e = q0 + N/λ` (`N` samples beyond a reference `q0` inside, `λ` the density measured
 //! inside), moved back only by what the counts establish beyond one standard error
 //! ([`CornerParams::trim_noisy_ends`]; 2 %-noise sine 0.0256 → 0.0140 of the diagonal).
-//! Where no outliers are expected near the end, the samples there are also read by their
-//! likelihood (`likely_end`: a uniform density up to the end, blurred by Gaussian noise, the
-//! end at its maximum-likelihood position; [`CornerParams::likely_ends`]): the counts move
-//! the end back no farther than it, and where they leave the end, it goes on to the last
-//! sample ahead along the line, no farther than it (`last_sample`). The march stops with a
-//! sample or two still ahead of its next step, a cell or more short of a sparse end; and a
-//! sparse end's count falls short of the denser inside's, so the counts alone cut it back.
+//! Where no outliers are expected near the end, the samples there are read by their
+//! likelihood instead (`likely_end`: a uniform density up to the end, blurred by Gaussian
+//! noise, the end at its maximum-likelihood position; [`CornerParams::likely_ends`]): the end
+//! moves back to it, or, where it lies past the march, goes on to the last sample ahead along
+//! the line, no farther than it (`last_sample`). The march stops with a sample or two still
+//! ahead of its next step, a cell or more short of a sparse end; and a sparse end's count
+//! falls short of the denser inside's, so the counts alone cut it back. The likelihood's
+//! noise width is the points' own spread across the curve inside the end (a Gaussian
+//! truncated at the band they are read in, `truncated_sigma`), not Stage 9b's `σ̂`, which
+//! reads discs of the inscribed radius and so cuts the noise's tails off (0.6–0.85 of the
+//! drawn noise on 1–2 %-noise sines and crosses).
+//! (Twenty-second session: the likelihood used to bound the counts' estimate on sparse ends
+//! only, and the counts', moved back by its estimate *plus one standard error*, placed dense
+//! ends about 0.25 noise widths long on average. Ends of open curves on 36 draws without
+//! outliers (sine, crossing, spiral, Hershey T and X at 0.5–2 % noise): signed error along the
+//! curve mean +0.24 → +0.10 noise widths, RMS 0.45 → 0.35; with only the likelihood's width
+//! kept, RMS 0.38. With a background term in the likelihood among outliers the ends came out
+//! short, −0.14 → −0.46 widths on average: a generator's outliers, like a scan's, stop at the
+//! data's extent, so none lie beyond an end on the bounding box while the model expects
+//! them; there the counts stay.)
 //! Measured with the session harness (427 runs: the shared cases, fresh draws, outlier draws
 //! and 80 random draws): 15 better and 3 worse by over 10 %, one topology fixed (a
 //! non-uniform B draw, 0.0282 → 0.0059); the non-uniform 1 %-noise spiral's fresh draws
@@ -143,9 +156,9 @@ pub struct CornerParams {
     #[serde(default = "yes")]
     pub trim_noisy_ends: bool,
     /// Where no outliers are expected near a noisy open end, read its samples by their
-    /// likelihood too (see `likely_end`): the counts move the end back no farther than it
-    /// puts the end, and an end they leave goes on to the last sample ahead along the line,
-    /// no farther than that either (see `last_sample`). Default `true`: the march stops with
+    /// likelihood instead of the counts (see `likely_end`): the end moves back to where it
+    /// puts the end, or goes on to the last sample ahead along the line, no farther than that
+    /// (see `last_sample`). Default `true`: the march stops with
     /// one sample left ahead of its next step, which on a sparse end is a cell or more short,
     /// and the counts cut sparse ends back (a 1 %-noise spiral with 10× varying density: end
     /// error 0.0194 → 0.0120 of the diagonal over 6 draws; see the module docs).
@@ -1718,11 +1731,21 @@ fn extend_ends(
 /// diagonal with the bare estimate, 0.0084 with the standard error). This estimate never
 /// extends the end: allowed to go past the march it ran beyond the sparse end of a
 /// non-uniformly sampled spiral (0.0079 → 0.0219; the straight line past the inner end
-/// reaches the next turn). Returns the marched points up to the estimated end, then the end
-/// itself ([`NoisyEnd::Back`], only with `trim`); where the end stays, the distance past the
-/// march's end at which the samples' likelihood puts it ([`NoisyEnd::Stays`], see
-/// [`likely_end`]: it caps [`last_sample`]); [`NoisyEnd::TooFew`] when too few samples
-/// measure it. `rho` is the march's disc radius, `sigma` the noise width.
+/// reaches the next turn).
+///
+/// With `sigma` given (no outliers expected near the end) the samples' likelihood
+/// ([`likely_end`]) decides instead, with the width the points inside the end show across
+/// the curve ([`truncated_sigma`] of their offsets within `max(ρ, 3σ)`, at least
+/// [`END_MIN_INTERIOR`] of them; else `sigma`): the end moves back to its estimate, not past
+/// the cut; where it lies past the march, the end stays and the estimate caps the step to
+/// the last sample. The counts remain where the likelihood has too few samples, and among
+/// outliers.
+///
+/// Returns the marched points up to the estimated end, then the end itself
+/// ([`NoisyEnd::Back`], only with `trim`); where the end stays, the distance past the
+/// march's end at which the samples' likelihood puts it ([`NoisyEnd::Stays`]: it caps
+/// [`last_sample`]); [`NoisyEnd::TooFew`] when too few samples measure it. `rho` is the
+/// march's disc radius, `sigma` the noise width.
 fn noisy_end(
     inward: &[Point],
     path: &[Point],
@@ -1764,6 +1787,8 @@ fn noisy_end(
     let at_last = arc[line.len() - 2];
     let q0 = -2.0 * rho;
     let (mut interior, mut beyond) = (0usize, 0usize);
+    let mut lateral = (0.0, 0usize);
+    let lat_reach = rho.max(3.0 * sigma.unwrap_or(0.0));
     // The window's positions, for the likelihood's estimate.
     let q_ref = (q0 - END_WINDOW_RHOS * rho).max(arc[0] - at_last);
     let mut window: Vec<f64> = Vec::new();
@@ -1781,10 +1806,18 @@ fn noisy_end(
                 best = (d2, arc[k - 1] + a.dist(c) - at_last);
             }
         }
+        let q = best.1;
+        if best.0 <= lat_reach * lat_reach
+            && q < q0
+            && q >= q0 - END_WINDOW_RHOS * rho
+            && q > arc[0] - at_last
+        {
+            lateral.0 += best.0;
+            lateral.1 += 1;
+        }
         if best.0 > rho * rho {
             return;
         }
-        let q = best.1;
         // Only as far ahead as `last_sample` looks: beyond, the straight line may reach
         // another stretch of the curves (a spiral's next turn ahead of its inner end).
         if q > q_ref && q <= MARCH_SPARSE_GROWTH * rho {
@@ -1796,8 +1829,29 @@ fn noisy_end(
             interior += 1;
         }
     });
-    let likely = sigma.and_then(|s| likely_end(&mut window, q_ref, s));
+    // The likelihood's width: the points' own spread across the curve inside the end (the
+    // global `σ̂` of Stage 9b reads a disc of an inscribed radius, which cuts its tails off:
+    // 0.6–0.85 of the drawn noise on 2 %-noise sines and crosses), where enough points tell it.
+    let sigma = sigma.map(|s| {
+        truncated_sigma(lateral.0 / lateral.1.max(1) as f64, lat_reach)
+            .filter(|_| lateral.1 >= END_MIN_INTERIOR)
+            .unwrap_or(s)
+    });
+    let likely = sigma.and_then(|s| likely_end(&mut window, (q_ref, MARCH_SPARSE_GROWTH * rho), s));
     let stays = || likely.map_or(NoisyEnd::TooFew, NoisyEnd::Stays);
+    if let Some(e) = likely {
+        // The likelihood places the end: back to it (never past the cut), or on to it.
+        if !trim || e >= 0.0 {
+            return stays();
+        }
+        return cut_back(
+            &line,
+            inner.len(),
+            &arc,
+            at_last,
+            e.max(arc[inner.len()] - at_last),
+        );
+    }
     if !trim || interior < END_MIN_INTERIOR {
         return stays();
     }
@@ -1806,24 +1860,18 @@ fn noisy_end(
     // standard error (Poisson counts in both windows), never past the march's end.
     let ahead = beyond as f64 / lambda;
     let stderr = ahead * (1.0 / beyond.max(1) as f64 + 1.0 / interior as f64).sqrt();
-    // Nor, on a sparse end where the likelihood is used, farther than it puts the end: the
-    // count falls short of the denser inside's `λ`, where the last samples' positions say
-    // more (a non-uniform Hershey A's free ends, 2.6–4.3 samples per noise width, were cut
-    // back by half a noise width to two: 0.0294 → 0.0237 and 0.0227 → 0.0133). On dense
-    // ends the two estimates agree to within the count's standard error and the count's
-    // stands (a 2 %-noise sine at 25 per width: the bound moved an end 0.2 widths out, and
-    // Stage 10e then fitted the sine as a polygon).
-    let sparse = sigma.is_some_and(|s| lambda * s < END_SPARSE_PER_WIDTH);
-    let bound = likely.filter(|_| sparse).unwrap_or(f64::NEG_INFINITY);
-    let e = (q0 + ahead + stderr)
-        .max(bound)
-        .clamp(arc[inner.len()] - at_last, 0.0);
+    let e = (q0 + ahead + stderr).clamp(arc[inner.len()] - at_last, 0.0);
     if e >= 0.0 {
         return stays();
     }
-    // The marched points before the end, then the end.
+    cut_back(&line, inner.len(), &arc, at_last, e)
+}
+
+/// The marched points of `line` (after its `inner` vertices and the cut) before position `e`
+/// (arc length relative to the march's end `at_last`, negative), then the point at `e`.
+fn cut_back(line: &[Point], inner: usize, arc: &[f64], at_last: f64, e: f64) -> NoisyEnd {
     let mut out: Vec<Point> = Vec::new();
-    for (k, &q) in line.iter().enumerate().skip(inner.len() + 1) {
+    for (k, &q) in line.iter().enumerate().skip(inner + 1) {
         let qa = arc[k] - at_last;
         if qa >= e {
             let (a, la) = (line[k - 1], arc[k - 1] - at_last);
@@ -1846,25 +1894,28 @@ fn noisy_end(
 /// end near the last of them, and a lone point in the noise tail beyond a dense end moves it
 /// little. Searched on a grid of `σ/8` from the median sample to 3σ past the last; `None`
 /// with fewer than [`END_MIN_SAMPLES`] samples. (Written by hand: a one-parameter search.)
-fn likely_end(qs: &mut [f64], q_ref: f64, sigma: f64) -> Option<f64> {
+fn likely_end(qs: &mut [f64], (q_ref, q_hi): (f64, f64), sigma: f64) -> Option<f64> {
     if qs.len() < END_MIN_SAMPLES || !(sigma > 0.0) {
         return None;
     }
     qs.sort_unstable_by(f64::total_cmp);
     let n = qs.len() as f64;
-    let log_phi = |z: f64| (0.5 * libm::erfc(-z.max(-30.0) / std::f64::consts::SQRT_2)).ln();
+    let cdf = |z: f64| 0.5 * libm::erfc(-z.max(-30.0) / std::f64::consts::SQRT_2);
+    let psi = |z: f64| z * cdf(z) + (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
     let loglik = |e: f64| {
-        let z = (e - q_ref) / sigma;
-        let cdf = 0.5 * libm::erfc(-z / std::f64::consts::SQRT_2);
-        let pdf = (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
-        let integral = sigma * (z * cdf + pdf);
+        // I(e): the integral of Φ((e − q)/σ) over the window.
+        let integral = sigma * (psi((e - q_ref) / sigma) - psi((e - q_hi) / sigma));
+        if !(integral > 0.0) {
+            return f64::NEG_INFINITY;
+        }
         // Samples more than 6σ inside the end add ln Φ(6) ≈ −1e-9 each: left out.
         let near = qs.partition_point(|&q| q < e - 6.0 * sigma);
-        let tail: f64 = qs[near..].iter().map(|&q| log_phi((e - q) / sigma)).sum();
+        let tail: f64 = qs[near..].iter().map(|&q| cdf((e - q) / sigma).ln()).sum();
         n * (n / integral).ln() - n + tail
     };
     let (lo, hi) = (qs[qs.len() / 2], qs[qs.len() - 1] + 3.0 * sigma);
-    let step = sigma / 8.0;
+    // At most 4096 steps: a tiny width (clean samples) searches the whole range coarser.
+    let step = (sigma / 8.0).max((hi - lo) / 4096.0);
     let steps = ((hi - lo) / step).ceil().min(4096.0) as usize;
     (0..=steps)
         .map(|k| lo + k as f64 * step)
@@ -1873,12 +1924,31 @@ fn likely_end(qs: &mut [f64], q_ref: f64, sigma: f64) -> Option<f64> {
         .map(|(e, _)| e)
 }
 
-/// Samples per noise width along the curve (`λ·σ`) under which an end counts as sparse and
-/// the likelihood bounds [`noisy_end`]'s trim. Chosen between the sparse ends that the counts
-/// cut back (a non-uniform Hershey A's, 2.6–4.3) and the dense ones they trim well (2 %-noise
-/// sines 18–28, 1 %-noise T strokes 10–12); a precision-weighted combination of the two
-/// estimates would not need it.
-const END_SPARSE_PER_WIDTH: f64 = 5.0;
+/// The width `σ` of a Gaussian whose mean square within `±rho` (truncated there) is `m2`:
+/// `E[x² | |x| < ρ] = σ²·(1 − 2aφ(a)/(2Φ(a) − 1))`, `a = ρ/σ`, increasing in `σ` towards
+/// `ρ²/3`; `None` where `m2` is within 5 % of that limit (the window is too narrow to tell the
+/// width). Solved by bisection (written by hand: one monotone equation).
+fn truncated_sigma(m2: f64, rho: f64) -> Option<f64> {
+    if !(m2 > 0.0) || !(rho > 0.0) || m2 >= 0.95 * rho * rho / 3.0 {
+        return None;
+    }
+    let msq = |sigma: f64| {
+        let a = rho / sigma;
+        let mass = libm::erf(a / std::f64::consts::SQRT_2);
+        let pdf = (-0.5 * a * a).exp() / (2.0 * std::f64::consts::PI).sqrt();
+        sigma * sigma * (1.0 - 2.0 * a * pdf / mass)
+    };
+    let (mut lo, mut hi) = (m2.sqrt(), 20.0 * rho);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if msq(mid) < m2 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
 
 /// Fewest samples along a noisy end for [`likely_end`].
 const END_MIN_SAMPLES: usize = 5;
@@ -2843,5 +2913,60 @@ mod tests {
         let dense = 2.0 * TIP_MAX_BACKGROUND / (2.0 * 1.5 * h * 2.0 * TIP_BAND_WIDTHS * width);
         assert!(quiet_ahead(0.5 * dense, 1.5 * h, width));
         assert!(!quiet_ahead(dense, 1.5 * h, width));
+    }
+
+    /// Gaussian draws of width `sigma` (Box–Muller on the test generator).
+    fn gaussians(n: usize, sigma: f64, seed: u64) -> Vec<f64> {
+        let mut lcg = crate::test_util::Lcg(seed);
+        (0..n)
+            .map(|_| {
+                let (u, v) = (1.0 - lcg.next_f64(), lcg.next_f64());
+                sigma * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_width_of_a_truncated_gaussian_is_recovered() {
+        // Offsets of width 1 read within ±1.5 and ±2.5: their RMS is 0.74 and 0.95 of the
+        // width; corrected for the truncation, within 3 % of it.
+        let xs = gaussians(40_000, 1.0, 7);
+        for rho in [1.5, 2.5] {
+            let kept: Vec<f64> = xs.iter().copied().filter(|x| x.abs() < rho).collect();
+            let m2 = kept.iter().map(|x| x * x).sum::<f64>() / kept.len() as f64;
+            let sigma = truncated_sigma(m2, rho).unwrap();
+            assert!(
+                (sigma - 1.0).abs() < 0.03,
+                "rho {rho}: {sigma} (RMS {})",
+                m2.sqrt()
+            );
+        }
+        // Spread evenly over the window: no width can be told.
+        assert!(truncated_sigma(1.0 / 3.0, 1.0).is_none());
+        assert!(truncated_sigma(0.0, 1.0).is_none());
+    }
+
+    #[test]
+    fn the_likely_end_of_a_noisy_stretch_is_where_its_samples_stop() {
+        // 6 samples per noise width up to 0, blurred by Gaussian noise: over 20 draws the
+        // estimates scatter by under half a width around the end, without a bias over a
+        // fifth of one (the count balance plus its standard error was 0.25 widths long).
+        let (sigma, lambda) = (0.2, 30.0);
+        let mut errs = Vec::new();
+        for seed in 1..=20u64 {
+            let n = (5.0 * lambda) as usize;
+            let noise = gaussians(n, sigma, seed);
+            let mut qs: Vec<f64> = (0..n)
+                .map(|k| -5.0 * (k as f64 + 0.5) / n as f64 + noise[k])
+                .filter(|&q| q > -3.0 && q <= 1.5)
+                .collect();
+            errs.push(likely_end(&mut qs, (-3.0, 1.5), sigma).unwrap() / sigma);
+        }
+        let mean = errs.iter().sum::<f64>() / errs.len() as f64;
+        let rms = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
+        assert!(
+            mean.abs() < 0.2 && rms < 0.5,
+            "mean {mean:.3}, RMS {rms:.3} widths"
+        );
     }
 }
