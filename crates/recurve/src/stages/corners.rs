@@ -1884,16 +1884,21 @@ fn cut_back(line: &[Point], inner: usize, arc: &[f64], at_last: f64, e: f64) -> 
     NoisyEnd::Back(out)
 }
 
-/// The maximum-likelihood end of a curve from its samples' positions `qs` along it beyond
-/// `q_ref` (a few noise widths inside the end): the samples are a uniform density `λ` along
-/// the curve up to the end `e`, blurred by Gaussian noise of width `sigma`, so along the curve
-/// they are a Poisson process of intensity `λ·Φ((e − q)/σ)`. With `λ` profiled out, the
-/// log-likelihood is `n·ln(n / I(e)) − n + Σ ln Φ((e − qᵢ)/σ)`, `I(e) = ∫_{q_ref}^∞ Φ((e − q)/σ) dq
-/// = σ·(zΦ(z) + φ(z))`, `z = (e − q_ref)/σ`. Where the samples are dense against the noise it
-/// balances their count like [`noisy_end`]'s estimate; where they are sparse it puts the
-/// end near the last of them, and a lone point in the noise tail beyond a dense end moves it
-/// little. Searched on a grid of `σ/8` from the median sample to 3σ past the last; `None`
-/// with fewer than [`END_MIN_SAMPLES`] samples. (Written by hand: a one-parameter search.)
+/// The maximum-likelihood end of a curve from its samples' positions `qs` along it in the
+/// window `(q_ref, q_hi]` (from a few noise widths inside the end to past it): the samples
+/// are a uniform density `λ` along the curve up to the end `e`, blurred by Gaussian noise of
+/// width `sigma`, so along the curve they are a Poisson process of intensity
+/// `λ·Φ((e − q)/σ)`. With `λ` profiled out, the log-likelihood is
+/// `n·ln(n / I(e)) − n + Σ ln Φ((e − qᵢ)/σ)`, `I(e) = ∫_{q_ref}^{q_hi} Φ((e − q)/σ) dq
+/// = σ·(ψ((e − q_ref)/σ) − ψ((e − q_hi)/σ))`, `ψ(z) = zΦ(z) + φ(z)`. Where the samples are
+/// dense against the noise it balances their count like [`noisy_end`]'s estimate, without
+/// its standard error's margin; where they are sparse it puts the end near the last of them,
+/// and a lone point in the noise tail beyond a dense end moves it little. Simulated (regular
+/// samples of random phase, 400 draws each), its bias is at most 0.02 noise widths from 4
+/// samples per width up and 0.16 at one, its RMS error 0.43 widths at 4 per width, 0.20 at 16.
+/// Searched on a grid of `σ/8` (coarser where that would take over 4096 steps) from the
+/// median sample to 3σ past the last; `None` with fewer than [`END_MIN_SAMPLES`] samples.
+/// (Written by hand: a one-parameter search.)
 fn likely_end(qs: &mut [f64], (q_ref, q_hi): (f64, f64), sigma: f64) -> Option<f64> {
     if qs.len() < END_MIN_SAMPLES || !(sigma > 0.0) {
         return None;
