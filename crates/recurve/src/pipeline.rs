@@ -185,7 +185,8 @@ pub struct Stats {
     pub piece_corners: usize,
     /// Open ends extended (Stage 10b).
     pub ends_extended: usize,
-    /// Noisy open ends moved back to where the sample counts put them (Stage 10b).
+    /// Noisy open ends moved back to where their samples put them: by likelihood where no
+    /// outliers are near, else by the counts (Stage 10b).
     pub ends_trimmed: usize,
     /// Noisy open ends carried on to the last sample ahead (Stage 10b).
     #[serde(default)]
