@@ -98,7 +98,7 @@
 //! drawn noise on 1–2 %-noise sines and crosses).
 //! (Twenty-second session: the likelihood used to bound the counts' estimate on sparse ends
 //! only, and the counts', moved back by its estimate *plus one standard error*, placed dense
-//! ends about 0.25 noise widths long on average. Ends of open curves on 36 draws without
+//! ends about 0.25 noise widths long on average. Ends of open curves on 30 draws without
 //! outliers (sine, crossing, spiral, Hershey T and X at 0.5–2 % noise): signed error along the
 //! curve mean +0.24 → +0.10 noise widths, RMS 0.45 → 0.35; with only the likelihood's width
 //! kept, RMS 0.38. With a background term in the likelihood among outliers the ends came out
