@@ -1785,12 +1785,38 @@ fn noisy_end(
         arc[k] = arc[k - 1] + line[k].dist(line[k - 1]);
     }
     let at_last = arc[line.len() - 2];
+    // The polyline the samples are projected on: `line` with the reversals of its vertices
+    // before the cut taken out (a vertex where the curve turns back by over 90°). Before the
+    // polish the curve can zig-zag over its last vertices, and arc lengths along a zig-zag
+    // stretch the samples' positions: on a dense 1 %-noise crossing an end came out a noise
+    // width long (0.0078 → 0.0098 with the likelihood's ends; 0.0043 without the zig-zag).
+    let (pl, parc, p_at_last) = {
+        let mut kept: Vec<Point> = Vec::with_capacity(line.len());
+        for &v in &line[..=inner.len()] {
+            while kept.len() >= 2 {
+                let (top, below) = (kept[kept.len() - 1], kept[kept.len() - 2]);
+                if (v - top).dot(top - below) < 0.0 {
+                    kept.pop();
+                } else {
+                    break;
+                }
+            }
+            kept.push(v);
+        }
+        kept.extend_from_slice(&line[inner.len() + 1..]);
+        let mut parc = vec![0.0; kept.len()];
+        for k in 1..kept.len() {
+            parc[k] = parc[k - 1] + kept[k].dist(kept[k - 1]);
+        }
+        let p_at_last = parc[kept.len() - 2];
+        (kept, parc, p_at_last)
+    };
     let q0 = -2.0 * rho;
     let (mut interior, mut beyond) = (0usize, 0usize);
     let mut lateral = (0.0, 0usize);
     let lat_reach = rho.max(3.0 * sigma.unwrap_or(0.0));
     // The window's positions, for the likelihood's estimate.
-    let q_ref = (q0 - END_WINDOW_RHOS * rho).max(arc[0] - at_last);
+    let q_ref = (q0 - END_WINDOW_RHOS * rho).max(parc[0] - p_at_last);
     let mut window: Vec<f64> = Vec::new();
     let reach = arc[line.len() - 1] - arc[0];
     // On dense data every `stride`-th point is enough: both counts shrink alike, and the
@@ -1798,19 +1824,19 @@ fn noisy_end(
     let stride = (index.moments_near(last, reach).count / END_MAX_POINTS).max(1);
     index.for_each_near_thinned(last, reach, stride, |x| {
         let mut best = (f64::INFINITY, 0.0);
-        for k in 1..line.len() {
-            let (a, b) = (line[k - 1], line[k]);
+        for k in 1..pl.len() {
+            let (a, b) = (pl[k - 1], pl[k]);
             let c = x.closest_on_segment(a, b);
             let d2 = x.dist2(c);
             if d2 < best.0 {
-                best = (d2, arc[k - 1] + a.dist(c) - at_last);
+                best = (d2, parc[k - 1] + a.dist(c) - p_at_last);
             }
         }
         let q = best.1;
         if best.0 <= lat_reach * lat_reach
             && q < q0
             && q >= q0 - END_WINDOW_RHOS * rho
-            && q > arc[0] - at_last
+            && q > parc[0] - p_at_last
         {
             lateral.0 += best.0;
             lateral.1 += 1;
@@ -1825,7 +1851,7 @@ fn noisy_end(
         }
         if q >= q0 {
             beyond += 1;
-        } else if q >= q0 - END_WINDOW_RHOS * rho && q > arc[0] - at_last {
+        } else if q >= q0 - END_WINDOW_RHOS * rho && q > parc[0] - p_at_last {
             interior += 1;
         }
     });
