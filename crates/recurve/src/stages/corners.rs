@@ -1780,10 +1780,7 @@ fn noisy_end(
     line.push(cut);
     line.extend_from_slice(path);
     line.push(last + t * (4.0 * rho));
-    let mut arc = vec![0.0; line.len()];
-    for k in 1..line.len() {
-        arc[k] = arc[k - 1] + line[k].dist(line[k - 1]);
-    }
+    let arc = arc_lengths(&line, false);
     let at_last = arc[line.len() - 2];
     // The polyline the samples are projected on: `line` with the reversals of its vertices
     // before the cut taken out (a vertex where the curve turns back by over 90°). Before the
@@ -1804,10 +1801,7 @@ fn noisy_end(
             kept.push(v);
         }
         kept.extend_from_slice(&line[inner.len() + 1..]);
-        let mut parc = vec![0.0; kept.len()];
-        for k in 1..kept.len() {
-            parc[k] = parc[k - 1] + kept[k].dist(kept[k - 1]);
-        }
+        let parc = arc_lengths(&kept, false);
         let p_at_last = parc[kept.len() - 2];
         (kept, parc, p_at_last)
     };
