@@ -34,8 +34,9 @@
 //! is a bevel; all but one in [`MAX_FAILED_PER`] apexes turn by the corner angle and pass Stage
 //! 10b's test of a corner against a smooth bend ([`pieces::corner_evidence`]: better than a
 //! cubic, no fillet much better), with enough evidence on average and per point; the apexes
-//! lie on the points ([`APEX_SUPPORT`]); and the polygon fits the points about as well as the
-//! curve ([`MAX_RESIDUAL_RATIO`]). Measured while designing the tests:
+//! lie on the points ([`APEX_SUPPORT`]); the polygon fits the points about as well as the
+//! curve ([`MAX_RESIDUAL_RATIO`]); and it fits them significantly better than a smooth curve
+//! of as many parameters ([`RIVAL_Z`], below). Measured while designing the tests:
 //! - the capped squared residuals alone do not separate the shapes: the polygons of the
 //!   2 %-noise rectangle and the 0.5 %-noise star, the truths, fit 0.6 % and 3 % *worse* than
 //!   the curves (which have far more parameters), while those of a glyph R's bowl and a
@@ -49,6 +50,20 @@
 //! - merging low-turn pieces (an octagon's ninth side) let a 2 %-noise sine become a triangle
 //!   wave whose apexes pass the corner test, 0.0140 → 0.0361; its apexes stick out of the
 //!   points (support 0.54), the true polygons' do not (0.85–1.2).
+//! - those tests are marginal where a smooth curve's crests have a radius of 2–3 noise
+//!   widths: the shared 2 %-noise sine (crests of 2.6 widths) became an 8-sided polygon
+//!   (0.0330; 0.0113 as a curve) with support 0.734, corner evidence 0.125 per point (bounds
+//!   0.7 and 0.1), and a capped squared residual 1.2 % *below the truth's*: eight free
+//!   vertices fit the noise. So the polygon is compared with its smooth rival, a cubic
+//!   B-spline of as many control points fitted to the same points (`smooth_rival`), by
+//!   Vuong's paired test of non-nested models: the per-point differences of the two capped
+//!   squared residuals must sum to [`RIVAL_Z`] of their standard errors. The sine's polygon
+//!   reaches 1.29; over the 392 runs of `scripts/compare.py` (shared cases, their redraws,
+//!   random draws 400–599) the 72 polygons that reached this test scored 8.2–420 where they
+//!   were true (gears, nuts, rectangles, stars, the 国's and 中's outlines); of the others
+//!   below 1.96, open pieces of glyphs failed the residual bound as well, and a 5 %-noise
+//!   non-uniform nut's 4-sided polygon (0.16), refused now, is replaced by Stage 13's ring
+//!   either way.
 //!
 //! Measured on the shared cases (suite.py, against the build before): the 1 %-noise gear
 //! 0.0264 → 0.0215 (corner recall 0.146 → 0.500), the 2 %-noise rectangle 0.0082 → 0.0061
@@ -237,7 +252,9 @@ impl Fit<'_, '_> {
     ///   and by [`PIECE_CORNER_EFFECT`] per point;
     /// - the apexes lie on the points ([`APEX_SUPPORT`]);
     /// - the polygon fits the points within [`MAX_RESIDUAL_RATIO`] of the curve's squared
-    ///   residuals (each capped at [`CAP_SIGMAS`] noise widths `sigma`).
+    ///   residuals (each capped at [`CAP_SIGMAS`] noise widths `sigma`);
+    /// - and it fits them better than its smooth rival ([`smooth_rival`], as many
+    ///   parameters) by [`RIVAL_Z`] standard errors of the per-point difference.
     fn is_polygon(
         &self,
         curve: &[Point],
@@ -300,9 +317,14 @@ impl Fit<'_, '_> {
         }
         let cap = CAP_SIGMAS * sigma;
         let cap2 = cap * cap;
-        let mut sums = [0.0; 2];
+        let Some(rival) = smooth_rival(poly, closed, self.index, cap, self.stride) else {
+            return false;
+        };
+        // The capped squared residuals of the curve and the polygon, and the moments of the
+        // rival's less the polygon's per point (for the paired test).
+        let (mut sums, mut gain) = ([0.0; 2], [0.0; 3]);
         for_each_near(
-            &[curve, poly],
+            &[curve, poly, &rival],
             closed,
             self.index,
             cap,
@@ -311,9 +333,17 @@ impl Fit<'_, '_> {
                 for (s, n) in sums.iter_mut().zip(near) {
                     *s += n.0.min(cap2);
                 }
+                let d = near[2].0.min(cap2) - near[1].0.min(cap2);
+                gain[0] += 1.0;
+                gain[1] += d;
+                gain[2] += d * d;
             },
         );
-        sums[1] <= MAX_RESIDUAL_RATIO * sums[0]
+        let spread = (gain[2] - gain[1] * gain[1] / gain[0].max(1.0))
+            .max(0.0)
+            .sqrt();
+        let z = gain[1] / spread.max(f64::MIN_POSITIVE);
+        sums[1] <= MAX_RESIDUAL_RATIO * sums[0] && z >= RIVAL_Z
     }
 
     /// The evidence for a corner at `x` between the sides from `a` and to `b`, when it turns
@@ -513,6 +543,178 @@ fn refit_once(
     Some((verts, fit_sigma))
 }
 
+/// The polygon must fit the points better than its smooth rival by this many standard errors
+/// of the difference (a paired test of the two fits' per-point squared residuals, Vuong's
+/// test of non-nested models with as many parameters each, at 5 % two-sided).
+pub const RIVAL_Z: f64 = 1.96;
+
+/// Spans of the smooth rival sampled this many times each for the distances to it.
+const RIVAL_SAMPLES: usize = 8;
+
+/// Fits of the smooth rival, each on the points' parameters found on the one before.
+const RIVAL_PASSES: usize = 3;
+
+/// The smooth curve a polygon of `poly.len()` vertices must fit the points better than: a
+/// cubic B-spline of as many control points (as many parameters), clamped at an open curve's
+/// ends, periodic on a closed one, its knots uniform in arc length along `poly`, fitted by
+/// least squares to the points within `reach` of `poly` (their parameters first where their
+/// nearest points lie on `poly`, then on the spline, [`RIVAL_PASSES`] fits in all). A tiny
+/// bending penalty keeps spans without points defined. Returned sampled [`RIVAL_SAMPLES`]
+/// times per span. The least squares are written here (the basis by the Cox–de Boor
+/// recursion); no crate in use fits splines to points.
+fn smooth_rival(
+    poly: &[Point],
+    closed: bool,
+    index: &PointIndex,
+    reach: f64,
+    stride: usize,
+) -> Option<Vec<Point>> {
+    let m = if closed {
+        poly.len().max(3)
+    } else {
+        poly.len().max(4)
+    };
+    let spline = Spline { m, closed };
+    let total = *arc_lengths(poly, closed).last()?;
+    if !(total > 0.0) {
+        return None;
+    }
+    let mut params: Vec<(Point, f64)> = Vec::new();
+    for_each_near(&[poly], closed, index, reach, stride, |q, near| {
+        params.push((q, near[0].1 / total));
+    });
+    let mut samples = Vec::new();
+    for pass in 0..RIVAL_PASSES {
+        if pass > 0 {
+            // The parameters re-found on the sampled spline: arc lengths along it mapped back
+            // to the spline's parameter, linearly between samples.
+            let cum = arc_lengths(&samples, false);
+            let ts: Vec<f64> = (0..samples.len())
+                .map(|j| j as f64 / (samples.len() - 1) as f64)
+                .collect();
+            params.clear();
+            for_each_near(&[&samples], false, index, reach, stride, |q, near| {
+                let s = near[0].1;
+                let j = cum.partition_point(|&c| c <= s).clamp(1, cum.len() - 1);
+                let (c0, c1) = (cum[j - 1], cum[j]);
+                let f = if c1 > c0 { (s - c0) / (c1 - c0) } else { 0.0 };
+                params.push((q, ts[j - 1] + f * (ts[j] - ts[j - 1])));
+            });
+        }
+        let ctrl = spline.fit(&params)?;
+        let count = RIVAL_SAMPLES * spline.spans();
+        // Sampled as an open polyline (a closed one's last sample is its first).
+        samples = (0..=count)
+            .map(|j| spline.at(&ctrl, j as f64 / count as f64))
+            .collect();
+    }
+    if closed {
+        samples.pop();
+    }
+    Some(samples)
+}
+
+/// A uniform cubic B-spline of `m` control points over the parameter range [0, 1]: periodic
+/// when `closed`, else clamped (its ends at the first and last control points).
+struct Spline {
+    m: usize,
+    closed: bool,
+}
+
+impl Spline {
+    /// Spans between knots.
+    fn spans(&self) -> usize {
+        if self.closed {
+            self.m
+        } else {
+            self.m - 3
+        }
+    }
+
+    /// The control points the curve at `t` depends on and their weights.
+    fn basis(&self, t: f64) -> ([usize; 4], [f64; 4]) {
+        let spans = self.spans();
+        let x = t.clamp(0.0, 1.0) * spans as f64;
+        let span = (x.floor() as usize).min(spans - 1);
+        let u = x - span as f64;
+        if self.closed {
+            let v = 1.0 - u;
+            let w = [
+                v * v * v / 6.0,
+                (3.0 * u * u * u - 6.0 * u * u + 4.0) / 6.0,
+                (-3.0 * u * u * u + 3.0 * u * u + 3.0 * u + 1.0) / 6.0,
+                u * u * u / 6.0,
+            ];
+            let i = |k: usize| (span + k) % self.m;
+            return ([i(0), i(1), i(2), i(3)], w);
+        }
+        // Cox–de Boor on the clamped knots 0,0,0,0, 1, 2, …, spans−1, spans,spans,spans,spans
+        // (in units of a span), for the span [span, span + 1).
+        let knot = |j: isize| (j - 3).clamp(0, spans as isize) as f64;
+        let k = span as isize + 3; // the knot index starting the span
+        let mut n = [1.0, 0.0, 0.0, 0.0];
+        let (mut left, mut right) = ([0.0; 4], [0.0; 4]);
+        for j in 1..4 {
+            left[j] = x - knot(k + 1 - j as isize);
+            right[j] = knot(k + j as isize) - x;
+            let mut saved = 0.0;
+            for r in 0..j {
+                let denom = right[r + 1] + left[j - r];
+                let temp = if denom > 0.0 { n[r] / denom } else { 0.0 };
+                n[r] = saved + right[r + 1] * temp;
+                saved = left[j - r] * temp;
+            }
+            n[j] = saved;
+        }
+        ([span, span + 1, span + 2, span + 3], n)
+    }
+
+    /// The curve of control points `ctrl` at `t`.
+    fn at(&self, ctrl: &[Point], t: f64) -> Point {
+        let (idx, w) = self.basis(t);
+        idx.iter()
+            .zip(w)
+            .fold(Point::new(0.0, 0.0), |acc, (&i, w)| acc + ctrl[i] * w)
+    }
+
+    /// The control points fitting the points at their parameters by least squares, with a
+    /// bending penalty (control points' second differences) of a millionth of the points
+    /// per control point.
+    fn fit(&self, params: &[(Point, f64)]) -> Option<Vec<Point>> {
+        let m = self.m;
+        if params.len() < m {
+            return None;
+        }
+        let mut a = vec![0.0; m * m];
+        let mut b = vec![Point::new(0.0, 0.0); m];
+        for &(q, t) in params {
+            let (idx, w) = self.basis(t);
+            for (&i, &wi) in idx.iter().zip(&w) {
+                b[i] += q * wi;
+                for (&j, &wj) in idx.iter().zip(&w) {
+                    a[i * m + j] += wi * wj;
+                }
+            }
+        }
+        let lambda = 1e-6 * params.len() as f64 / m as f64;
+        let triples = if self.closed { m } else { m - 2 };
+        for k in 0..triples {
+            let idx = [k, (k + 1) % m, (k + 2) % m];
+            let w = [1.0, -2.0, 1.0];
+            for (&i, &wi) in idx.iter().zip(&w) {
+                for (&j, &wj) in idx.iter().zip(&w) {
+                    a[i * m + j] += lambda * wi * wj;
+                }
+            }
+        }
+        for i in 0..m {
+            a[i * m + i] += 1e-12 * params.len() as f64;
+        }
+        crate::stages::ring::cholesky_solve(&mut a, m, &mut b)?;
+        Some(b)
+    }
+}
+
 /// A straight piece: its total-least-squares line and where along the curve it starts and
 /// ends.
 struct Line {
@@ -695,7 +897,7 @@ fn for_each_near(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_util::{indexed, noisy_arc, noisy_polygon, sorted_bits, Lcg};
+    use crate::test_util::{gauss, indexed, noisy_arc, noisy_polygon, sorted_bits, Lcg};
 
     /// Stage 10e with default parameters (corners of 25°) on `set` over the points `pts`.
     fn refit_points(pts: &[Point], set: &CurveSet, sigma: f64) -> (CurveSet, usize) {
@@ -820,6 +1022,103 @@ mod tests {
             let (out, count) = refit_points(&pts, &set, sigma);
             assert_eq!(count, 0, "noise {sigma}");
             assert_eq!(out, set);
+        }
+    }
+
+    /// `n` samples of the sine y = 0.5 + 0.12·sin(4πx), x in [0, 1] (two periods, crests of
+    /// radius 0.053), evenly spaced in x, with isotropic noise `sigma`.
+    fn noisy_sine(n: usize, sigma: f64, seed: u64) -> Vec<Point> {
+        let mut lcg = Lcg(seed);
+        (0..n)
+            .map(|i| {
+                let x = i as f64 / (n - 1) as f64;
+                let y = 0.5 + 0.12 * (4.0 * std::f64::consts::PI * x).sin();
+                Point::new(x + gauss(&mut lcg, sigma), y + gauss(&mut lcg, sigma))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_noisy_sine_stays_a_curve() {
+        // At 2 % noise the crests' radius is 2.6 noise widths, and polygons of 8 sides pass
+        // the corner and support tests and fit the points slightly better than the truth
+        // (the shared 2 %-noise sine did: 0.0330); their smooth rival ties them.
+        let sigma = 0.0206;
+        let sine: Vec<Point> = (0..=200)
+            .map(|k| {
+                let x = k as f64 / 200.0;
+                Point::new(x, 0.5 + 0.12 * (4.0 * std::f64::consts::PI * x).sin())
+            })
+            .collect();
+        let set = CurveSet {
+            vertices: sine,
+            curves: vec![CurveRef {
+                segment: 0,
+                verts: (0..=200).collect(),
+                closed: false,
+            }],
+        };
+        for seed in 1..=12 {
+            let pts = noisy_sine(2000, sigma, seed);
+            let (out, count) = refit_points(&pts, &set, sigma);
+            assert_eq!(count, 0, "seed {seed}");
+            assert_eq!(out, set);
+        }
+    }
+
+    #[test]
+    fn the_smooth_rival_follows_a_smooth_curve() {
+        // Nearly noise-free points of a sine and of a circle: the rival of an 8-sided polygon
+        // around them lies on them. On the sine, 9 control points make 3 spans a period, and
+        // a cubic's best fit over a third of a period misses a sine by about 5 % of its
+        // amplitude (0.006 here, a third of the 2 %-noise sine's noise width).
+        let sigma = 0.001;
+        let pts = noisy_sine(4000, sigma, 1);
+        let poly: Vec<Point> = (0..=8)
+            .map(|k| {
+                let x = k as f64 / 8.0;
+                Point::new(x, 0.5 + 0.12 * (4.0 * std::f64::consts::PI * x).sin())
+            })
+            .collect();
+        let (g, c) = indexed(&pts);
+        let index = PointIndex::new(&pts, &g, &c);
+        let rival = smooth_rival(&poly, false, &index, 0.1, 1).unwrap();
+        let sine_at = |q: Point| 0.5 + 0.12 * (4.0 * std::f64::consts::PI * q.x).sin();
+        let worst = rival
+            .iter()
+            .map(|&q| (q.y - sine_at(q)).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 0.008, "{worst}");
+        assert!(rival[0].x < 0.01 && rival[rival.len() - 1].x > 0.99);
+        let centre = Point::new(0.5, 0.5);
+        let pts = noisy_arc(centre, 0.3, std::f64::consts::TAU, 4000, sigma, 2);
+        let (g, c) = indexed(&pts);
+        let index = PointIndex::new(&pts, &g, &c);
+        let rival = smooth_rival(&regular(8, 0.3), true, &index, 0.1, 1).unwrap();
+        let worst = rival
+            .iter()
+            .map(|&q| (q.dist(centre) - 0.3).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 0.003, "{worst}");
+    }
+
+    #[test]
+    fn spline_weights_sum_to_one() {
+        for (m, closed) in [(4, false), (9, false), (3, true), (8, true)] {
+            let s = Spline { m, closed };
+            for k in 0..=50 {
+                let (idx, w) = s.basis(k as f64 / 50.0);
+                assert!(
+                    (w.iter().sum::<f64>() - 1.0).abs() < 1e-12,
+                    "{m} {closed} {k}"
+                );
+                assert!(w.iter().all(|&w| w >= -1e-15) && idx.iter().all(|&i| i < m));
+            }
+            if !closed {
+                let ctrl: Vec<Point> = (0..m).map(|i| Point::new(i as f64, 0.0)).collect();
+                assert_eq!(s.at(&ctrl, 0.0), ctrl[0]);
+                assert!(s.at(&ctrl, 1.0).dist(ctrl[m - 1]) < 1e-12);
+            }
         }
     }
 

@@ -393,7 +393,7 @@ fn principal_ellipse(points: &[Point]) -> Option<(Point, Point, f64, f64)> {
 /// Solves `A x = b` for a symmetric positive definite `A` (row-major, `k × k`) and two right
 /// sides, by Cholesky. Written by hand: a 64 × 64 system per EM iteration needs no linear
 /// algebra crate. `None` if `A` is not positive definite.
-fn cholesky_solve(a: &mut [f64], k: usize, b: &mut [Point]) -> Option<()> {
+pub(crate) fn cholesky_solve(a: &mut [f64], k: usize, b: &mut [Point]) -> Option<()> {
     cholesky_factor(a, k)?;
     cholesky_apply(a, k, b);
     Some(())
