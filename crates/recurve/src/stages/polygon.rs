@@ -555,13 +555,15 @@ const RIVAL_SAMPLES: usize = 8;
 const RIVAL_PASSES: usize = 3;
 
 /// The smooth curve a polygon of `poly.len()` vertices must fit the points better than: a
-/// cubic B-spline of as many control points (as many parameters), clamped at an open curve's
-/// ends, periodic on a closed one, its knots uniform in arc length along `poly`, fitted by
-/// least squares to the points within `reach` of `poly` (their parameters first where their
-/// nearest points lie on `poly`, then on the spline, [`RIVAL_PASSES`] fits in all). A tiny
-/// bending penalty keeps spans without points defined. Returned sampled [`RIVAL_SAMPLES`]
-/// times per span. The least squares are written here (the basis by the Cox–de Boor
-/// recursion); no crate in use fits splines to points.
+/// cubic B-spline of as many control points (as many parameters; at least the 4 a cubic
+/// needs, 3 when closed), clamped at an open curve's ends, periodic on a closed one, its knots
+/// uniform in arc length along `poly`, fitted by least squares to the points within `reach`
+/// of `poly` (their parameters first where their nearest points lie on `poly`, then on the
+/// spline, [`RIVAL_PASSES`] fits in all). A tiny bending penalty keeps spans without points
+/// defined. Returned sampled [`RIVAL_SAMPLES`] times per span; `None` where there are fewer
+/// points than control points (the polygon is then refused: too few points to show it). The
+/// least squares are written here (the basis by the Cox–de Boor recursion); no crate in use
+/// fits splines to points.
 fn smooth_rival(
     poly: &[Point],
     closed: bool,
