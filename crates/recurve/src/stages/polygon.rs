@@ -56,14 +56,23 @@
 //!   0.7 and 0.1), and a capped squared residual 1.2 % *below the truth's*: eight free
 //!   vertices fit the noise. So the polygon is compared with its smooth rival, a cubic
 //!   B-spline of as many control points fitted to the same points (`smooth_rival`), by
-//!   Vuong's paired test of non-nested models: the per-point differences of the two capped
-//!   squared residuals must sum to [`RIVAL_Z`] of their standard errors. The sine's polygon
-//!   reaches 1.29; over the 392 runs of `scripts/compare.py` (shared cases, their redraws,
-//!   random draws 400–599) the 72 polygons that reached this test scored 8.2–420 where they
-//!   were true (gears, nuts, rectangles, stars, the 国's and 中's outlines); of the others
-//!   below 1.96, open pieces of glyphs failed the residual bound as well, and a 5 %-noise
-//!   non-uniform nut's 4-sided polygon (0.16), refused now, is replaced by Stage 13's ring
-//!   either way.
+//!   Vuong's paired test of non-nested models, twice: on the points' capped squared
+//!   distances, and on their log-likelihoods under Stage 13's mixture (`mixture_z`), each
+//!   difference summing to [`RIVAL_Z`] of its standard error. Each test alone let a false
+//!   polygon through: on squared distances a 7-sided polygon of a sine redraw (made by an
+//!   experimental Stage 10b) beat the truth itself by z = 4.2 — least squares lean outward at
+//!   a tight crest — and lost to its rival by the mixture (−0.96); by the mixture the unit
+//!   test's sine at seed 5 scored 3.36 (8 control points for two periods miss a sine by a
+//!   tenth of its amplitude), by squared distances under 1.96. The shared sine's polygon
+//!   scores 1.29 and −2.02. Over the 392 runs of `scripts/compare.py` with random draws
+//!   400–599, the 72 polygons that reached the squared test scored 8.2–420 where they were
+//!   true (gears, nuts, rectangles, stars, the 国's and 中's outlines); over 492 runs (random
+//!   400–699) the 76 that reached the mixture test scored 7–274 where true, bar the 1 %-noise
+//!   gear's first pass (1.81; its final pass's 7.15 is kept, the output unchanged). Below
+//!   1.96 otherwise: open glyph pieces that fail the residual bound anyway, a 5 %-noise
+//!   non-uniform nut's 4-gon (Stage 13's ring replaces it either way) and a 500-point glyph
+//!   buried in 130 % outliers (wrong either way, 0.27 → 0.50). Only the sine's output and
+//!   that glyph's changed.
 //!
 //! Measured on the shared cases (suite.py, against the build before): the 1 %-noise gear
 //! 0.0264 → 0.0215 (corner recall 0.146 → 0.500), the 2 %-noise rectangle 0.0082 → 0.0061
@@ -92,10 +101,11 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 
-use crate::geom::{arc_lengths, line_intersection, point_at_arc, Point};
+use crate::geom::{arc_lengths, line_intersection, point_at_arc, BBox, Point, Polyline};
 use crate::stages::corners::{PIECE_CORNER_EFFECT, PIECE_CORNER_EVIDENCE};
 use crate::stages::pieces;
 use crate::stages::projection::{CurveRef, CurveSet, Moments, PointIndex};
+use crate::stages::ring;
 
 /// Parameters of Stage 10e.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -254,7 +264,8 @@ impl Fit<'_, '_> {
     /// - the polygon fits the points within [`MAX_RESIDUAL_RATIO`] of the curve's squared
     ///   residuals (each capped at [`CAP_SIGMAS`] noise widths `sigma`);
     /// - and it fits them better than its smooth rival ([`smooth_rival`], as many
-    ///   parameters) by [`RIVAL_Z`] standard errors of the per-point difference.
+    ///   parameters) by [`RIVAL_Z`] standard errors of the per-point difference, both in
+    ///   capped squared distance and in the mixture's log-likelihood ([`mixture_z`]).
     fn is_polygon(
         &self,
         curve: &[Point],
@@ -320,30 +331,28 @@ impl Fit<'_, '_> {
         let Some(rival) = smooth_rival(poly, closed, self.index, cap, self.stride) else {
             return false;
         };
-        // The capped squared residuals of the curve and the polygon, and the moments of the
-        // rival's less the polygon's per point (for the paired test).
-        let (mut sums, mut gain) = ([0.0; 2], [0.0; 3]);
+        // The capped squared residuals of the curve and the polygon, the paired differences
+        // of the rival's and the polygon's, and the points near the polygon or its rival.
+        let (mut sums, mut gain, mut near_either) = ([0.0; 2], Paired::default(), Vec::new());
         for_each_near(
             &[curve, poly, &rival],
             closed,
             self.index,
             cap,
             self.stride,
-            |_, near| {
+            |q, near| {
                 for (s, n) in sums.iter_mut().zip(near) {
                     *s += n.0.min(cap2);
                 }
-                let d = near[2].0.min(cap2) - near[1].0.min(cap2);
-                gain[0] += 1.0;
-                gain[1] += d;
-                gain[2] += d * d;
+                gain.add(near[2].0.min(cap2) - near[1].0.min(cap2));
+                if near[1].0 < cap2 || near[2].0 < cap2 {
+                    near_either.push(q);
+                }
             },
         );
-        let spread = (gain[2] - gain[1] * gain[1] / gain[0].max(1.0))
-            .max(0.0)
-            .sqrt();
-        let z = gain[1] / spread.max(f64::MIN_POSITIVE);
-        sums[1] <= MAX_RESIDUAL_RATIO * sums[0] && z >= RIVAL_Z
+        sums[1] <= MAX_RESIDUAL_RATIO * sums[0]
+            && gain.z() >= RIVAL_Z
+            && mixture_z(&near_either, poly, &rival, closed, sigma).is_some_and(|z| z >= RIVAL_Z)
     }
 
     /// The evidence for a corner at `x` between the sides from `a` and to `b`, when it turns
@@ -544,9 +553,67 @@ fn refit_once(
 }
 
 /// The polygon must fit the points better than its smooth rival by this many standard errors
-/// of the difference (a paired test of the two fits' per-point squared residuals, Vuong's
-/// test of non-nested models with as many parameters each, at 5 % two-sided).
+/// of the difference, in capped squared distance and in the mixture's log-likelihood
+/// (paired tests of the two fits per point, Vuong's test of non-nested models with as many
+/// parameters each, at 5 % two-sided).
 pub const RIVAL_Z: f64 = 1.96;
+
+/// Running sums of paired differences, for Vuong's statistic.
+#[derive(Default)]
+struct Paired {
+    n: f64,
+    sum: f64,
+    sum2: f64,
+}
+
+impl Paired {
+    /// Adds one point's difference (rival's misfit less the polygon's).
+    fn add(&mut self, d: f64) {
+        self.n += 1.0;
+        self.sum += d;
+        self.sum2 += d * d;
+    }
+
+    /// The sum over its standard error (positive where the polygon fits better).
+    fn z(&self) -> f64 {
+        let spread = (self.sum2 - self.sum * self.sum / self.n.max(1.0))
+            .max(0.0)
+            .sqrt();
+        self.sum / spread.max(f64::MIN_POSITIVE)
+    }
+}
+
+/// Vuong's statistic of the polygon `poly` against its smooth `rival` on `points` by Stage
+/// 13's mixture likelihood (points uniform along the curve, blurred by Gaussian noise, and a
+/// uniform background over the points' bounding box; width and background fitted to their
+/// maximum for each curve, from `sigma`): the sum of the points' log-likelihood differences
+/// over its standard error. Squared distances alone lean outward at a crest of a radius of
+/// a few noise widths (the points' mean distance from its centre exceeds the radius), so an
+/// apex outside the crest wins on them; the mixture convolves the curve with the noise. `None`
+/// where a fit fails.
+fn mixture_z(
+    points: &[Point],
+    poly: &[Point],
+    rival: &[Point],
+    closed: bool,
+    sigma: f64,
+) -> Option<f64> {
+    let b = BBox::of(points)?;
+    let area = b.width() * b.height();
+    let loglik = |v: &[Point]| {
+        let line = [Polyline {
+            closed,
+            points: v.to_vec(),
+        }];
+        ring::mixture_loglik_pointwise(points, &line, sigma, area).map(|(_, values)| values)
+    };
+    let (a, r) = (loglik(poly)?, loglik(rival)?);
+    let mut gain = Paired::default();
+    for (x, y) in a.iter().zip(&r) {
+        gain.add(x - y);
+    }
+    Some(gain.z())
+}
 
 /// Spans of the smooth rival sampled this many times each for the distances to it.
 const RIVAL_SAMPLES: usize = 8;
@@ -712,7 +779,7 @@ impl Spline {
         for i in 0..m {
             a[i * m + i] += 1e-12 * params.len() as f64;
         }
-        crate::stages::ring::cholesky_solve(&mut a, m, &mut b)?;
+        ring::cholesky_solve(&mut a, m, &mut b)?;
         Some(b)
     }
 }
