@@ -105,6 +105,7 @@ use crate::geom::{arc_lengths, line_intersection, point_at_arc, BBox, Point, Pol
 use crate::stages::corners::{PIECE_CORNER_EFFECT, PIECE_CORNER_EVIDENCE};
 use crate::stages::pieces;
 use crate::stages::projection::{CurveRef, CurveSet, Moments, PointIndex};
+use crate::stages::resolution::vuong;
 use crate::stages::ring;
 
 /// Parameters of Stage 10e.
@@ -331,9 +332,11 @@ impl Fit<'_, '_> {
         let Some(rival) = smooth_rival(poly, closed, self.index, cap, self.stride) else {
             return false;
         };
-        // The capped squared residuals of the curve and the polygon, the paired differences
-        // of the rival's and the polygon's, and the points near the polygon or its rival.
-        let (mut sums, mut gain, mut near_either) = ([0.0; 2], Paired::default(), Vec::new());
+        // The capped squared residuals of the curve and the polygon, and the points near the
+        // polygon or its rival.
+        let (mut sums, mut near_either) = ([0.0; 2], Vec::new());
+        // Per point, minus the capped squared distance (a Gaussian log-likelihood up to scale).
+        let (mut fit_poly, mut fit_rival) = (Vec::new(), Vec::new());
         for_each_near(
             &[curve, poly, &rival],
             closed,
@@ -344,14 +347,15 @@ impl Fit<'_, '_> {
                 for (s, n) in sums.iter_mut().zip(near) {
                     *s += n.0.min(cap2);
                 }
-                gain.add(near[2].0.min(cap2) - near[1].0.min(cap2));
+                fit_poly.push(-near[1].0.min(cap2));
+                fit_rival.push(-near[2].0.min(cap2));
                 if near[1].0 < cap2 || near[2].0 < cap2 {
                     near_either.push(q);
                 }
             },
         );
         sums[1] <= MAX_RESIDUAL_RATIO * sums[0]
-            && gain.z() >= RIVAL_Z
+            && vuong(&fit_poly, &fit_rival).is_some_and(|z| z >= RIVAL_Z)
             && mixture_z(&near_either, poly, &rival, closed, sigma).is_some_and(|z| z >= RIVAL_Z)
     }
 
@@ -558,33 +562,8 @@ fn refit_once(
 /// parameters each, at 5 % two-sided).
 pub const RIVAL_Z: f64 = 1.96;
 
-/// Running sums of paired differences, for Vuong's statistic.
-#[derive(Default)]
-struct Paired {
-    n: f64,
-    sum: f64,
-    sum2: f64,
-}
-
-impl Paired {
-    /// Adds one point's difference (rival's misfit less the polygon's).
-    fn add(&mut self, d: f64) {
-        self.n += 1.0;
-        self.sum += d;
-        self.sum2 += d * d;
-    }
-
-    /// The sum over its standard error (positive where the polygon fits better).
-    fn z(&self) -> f64 {
-        let spread = (self.sum2 - self.sum * self.sum / self.n.max(1.0))
-            .max(0.0)
-            .sqrt();
-        self.sum / spread.max(f64::MIN_POSITIVE)
-    }
-}
-
-/// Vuong's statistic of the polygon `poly` against its smooth `rival` on `points` by Stage
-/// 13's mixture likelihood (points uniform along the curve, blurred by Gaussian noise, and a
+/// Vuong's statistic ([`vuong`], Stage 14's) of the polygon `poly` against its smooth `rival`
+/// on `points` by Stage 13's mixture likelihood (points uniform along the curve, blurred by Gaussian noise, and a
 /// uniform background over the points' bounding box; width and background fitted to their
 /// maximum for each curve, from `sigma`): the sum of the points' log-likelihood differences
 /// over its standard error. Squared distances alone lean outward at a crest of a radius of
@@ -607,12 +586,7 @@ fn mixture_z(
         }];
         ring::mixture_loglik_pointwise(points, &line, sigma, area).map(|(_, values)| values)
     };
-    let (a, r) = (loglik(poly)?, loglik(rival)?);
-    let mut gain = Paired::default();
-    for (x, y) in a.iter().zip(&r) {
-        gain.add(x - y);
-    }
-    Some(gain.z())
+    vuong(&loglik(poly)?, &loglik(rival)?)
 }
 
 /// Spans of the smooth rival sampled this many times each for the distances to it.
