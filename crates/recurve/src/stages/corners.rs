@@ -13,7 +13,8 @@
 //! intersection. A candidate is accepted only if the input points near it are fitted better
 //! by the two lines meeting at the intersection than by the current curve (mean squared
 //! distance), and only if the angle between the arms measured further out, over `[L, 2L − ε]`,
-//! is about the same (straight arms; on a circular arc it grows ≈ 1.8×), and only if a disc
+//! is about the same (straight arms; on a circular arc it grows ≈ 1.8×; a candidate closer to
+//! an open end than that outer window reaches is rejected, see below), and only if a disc
 //! at the apex holds at least 30 % of the input points of discs on the arms (two corners closer than the window, as at the end of a
 //! narrow bar, make the arms meet far outside the points). Both reject smooth bends of high curvature.
 //! A candidate that fails the point test is tried once more with its arms refitted to the
@@ -25,6 +26,24 @@
 //! at the window's scale. An accepted corner replaces the vertices within `ε` of it by the
 //! intersection. `ε = max(2h, 1.5·r)` and `L = ε + max(3h, 2·r)`, with `r` the inscribed
 //! radius at the vertex and `h` the cell side.
+//!
+//! **Near an open end** the outer window `[L, 2L − ε]` runs past the curve's end, and the
+//! scale test used to be skipped there: the first and last crests of a 2 %-noise sine (radius
+//! 2.6 noise widths, at a window of about three radii) passed the near tests alone and became
+//! corners, their apexes 0.020–0.036 of the diagonal off the sine (twenty-fourth session).
+//! Such a candidate is now rejected, and it still counts as the local maximum of the angle
+//! within `ε`: rejecting it outright made a weaker neighbour one step further in the local
+//! maximum, and that one passed (the shared 2 %-noise sine 0.0113 → 0.0196). A true corner
+//! that close to an end is left to the corners between pieces (below), whose evidence
+//! against a smooth bend does not need the outer window. Measured on the session harness
+//! (`scripts/compare.py`, 492 runs): 7 better and 6 worse by over 10 %, one topology fixed; the
+//! worse six have the wrong topology before and after (a non-uniform CJK glyph with 2 % noise
+//! 0.123 → 0.166, a non-uniform bunny slice with 5 % noise 0.103 → 0.134, four 500-point
+//! draws among 50–130 % outliers); the better ones are a 2 %-noise sine and 3 %-noise T draws
+//! (0.035 → 0.020; 0.044 → 0.034 with its topology right; 0.016 → 0.011), a 1 %-noise 中
+//! (0.068 → 0.032) and three glyphs among outliers or with 3 % noise. On 16 draws of a
+//! 2 %-noise sine: seeds 2, 6, 8 0.020 → 0.012, 0.027 → 0.011, 0.036 → 0.029, the others the
+//! same.
 //!
 //! **Corners between pieces.** Where corners follow each other closer than the window `L`
 //! (gear teeth, a bar's end, short glyph strokes), the scale test fails at every vertex. The
@@ -2113,7 +2132,7 @@ fn restore(
     };
     let min_cos = p.min_angle_deg.to_radians().cos();
     // Candidates at every vertex (read-only, in parallel; collected in order).
-    let candidate = |k: usize| -> Option<(f64, Candidate)> {
+    let candidate = |k: usize| -> Option<(f64, Candidate, bool)> {
         let v = verts[k] as usize;
         if inc[v] >= 3 {
             return None;
@@ -2175,7 +2194,10 @@ fn restore(
         }
         // Scale test: the angle between the arms measured further out, over [len, 2·len − eps],
         // stays the same at a corner (straight arms) and grows on a smooth bend (by the ratio of
-        // the windows' mid-arcs, (3·len − eps)/(len + eps) ≈ 1.8 on a circular arc).
+        // the windows' mid-arcs, (3·len − eps)/(len + eps) ≈ 1.8 on a circular arc). Where that
+        // window runs past an open end the test cannot be made, and the candidate is rejected
+        // (after it has suppressed the weaker ones around it; module doc).
+        let far_fits = closed || (s[k] >= 2.0 * len - eps && total - s[k] >= 2.0 * len - eps);
         if let Some((la2, lb2)) = arms(len, 2.0 * len - eps) {
             let a1 = cos.clamp(-1.0, 1.0).acos();
             let a2 = la2.1.dot(lb2.1).clamp(-1.0, 1.0).acos();
@@ -2183,7 +2205,11 @@ fn restore(
                 return None;
             }
         }
-        Some((cos.clamp(-1.0, 1.0).acos(), (x, eps, len, la.0, lb.0)))
+        Some((
+            cos.clamp(-1.0, 1.0).acos(),
+            (x, eps, len, la.0, lb.0),
+            far_fits,
+        ))
     };
     // A refining pass looks again only at the corners restored before: candidates within their
     // `ε` of a restored apex.
@@ -2194,13 +2220,15 @@ fn restore(
             apexes.iter().any(|a| a.dist(pos[v]) <= eps)
         })
     };
-    let found: Vec<Option<(f64, Candidate)>> = (0..n)
+    let found: Vec<Option<(f64, Candidate, bool)>> = (0..n)
         .into_par_iter()
         .with_min_len(PAR_MIN_LEN)
         .map(|k| if near_apex(k) { candidate(k) } else { None })
         .collect();
     let angle: Vec<f64> = found.iter().map(|c| c.map_or(0.0, |c| c.0)).collect();
     let cand: Vec<Option<Candidate>> = found.iter().map(|c| c.map(|c| c.1)).collect();
+    // Whether the scale test could be made (see `candidate`).
+    let far_fits: Vec<bool> = found.iter().map(|c| c.is_none_or(|c| c.2)).collect();
     // Local maxima of the angle within ±eps, each tested against the points (read-only, in
     // parallel; collected in order). None: not a local maximum; Some(None): rejected.
     // Model test on the input points near a corner at vertex k with apex x (see `passes`
@@ -2311,6 +2339,9 @@ fn restore(
         }
         if !is_max {
             return None;
+        }
+        if !far_fits[k] {
+            return Some(None);
         }
         if passes(x, arm_a, arm_b) {
             // Accepted, but with its apex off the points: the refitted corner, unless its
@@ -2498,6 +2529,41 @@ mod tests {
     use super::*;
     use crate::stages::projection::CurveRef;
     use crate::test_util::indexed;
+
+    #[test]
+    fn the_end_crests_of_a_noisy_sine_stay_round() {
+        // At 2 % noise a sine's crests have a radius of 2.6 noise widths, and over the
+        // corner windows they look like corners. The first and last crests lie closer to
+        // the curve's ends than twice the arms' reach, where the straight-arm test cannot be
+        // made; it used to be skipped there, and these draws (of `recurve synth sine -n 2000
+        // --noise 2%`) got a corner at an end crest, its apex 0.020–0.036 of the diagonal off
+        // the sine.
+        use crate::synth::{generate, Shape, SynthParams};
+        use crate::{Params, Pipeline};
+        for seed in [2, 6, 8] {
+            let case = generate(&SynthParams {
+                n: 2000,
+                noise: 0.02,
+                seed,
+                ..SynthParams::new(Shape::Sine)
+            })
+            .unwrap();
+            let rec = Pipeline::new(Params::default()).run(&case.points).unwrap();
+            let truth: Vec<Point> = case.truth.iter().flat_map(|c| c.points.clone()).collect();
+            let bbox = crate::geom::BBox::of(&truth).unwrap();
+            let (lo, hi, diag) = (bbox.min.x, bbox.max.x, bbox.diagonal());
+            // The end quarters of the sine's two periods: each holds one crest.
+            let quarter = 0.25 * (hi - lo);
+            let worst = rec
+                .curves
+                .iter()
+                .flat_map(|c| c.points.iter())
+                .filter(|q| q.x < lo + quarter || q.x > hi - quarter)
+                .map(|&q| dist2_polyline(q, &truth).sqrt())
+                .fold(0.0, f64::max);
+            assert!(worst < 0.85 * 0.02 * diag, "seed {seed}: {}", worst / diag);
+        }
+    }
 
     /// Two closed squares of side 1 at x = 0 and x = 1 + `gap`, and an open curve joining
     /// the right side's midpoint of the first to the left side's midpoint of the second.
