@@ -376,8 +376,19 @@ impl Reconstruction {
             line(format!(
                 "  stray curves: {} dropped ({points} points in their bands, no more than the \
                  background the curves leave unexplained puts there: {} points, {:.3} per unit \
-                 area)",
-                stray.dropped, stray.unexplained, stray.density
+                 area){}",
+                stray.dropped,
+                stray.unexplained,
+                stray.density,
+                if stray.spikes > 0 {
+                    format!(
+                        "; {} vertices removed where a dropped curve met a kept one that \
+                         turns back there",
+                        stray.spikes
+                    )
+                } else {
+                    String::new()
+                }
             ));
         }
         let closed = self.curves.iter().filter(|c| c.closed).count();

@@ -852,12 +852,25 @@ impl Pipeline {
         if report.dropped > 0 {
             let keep: Vec<bool> = report.tests.iter().map(|t| !t.dropped).collect();
             let curves = std::mem::take(&mut rec.curves);
+            let mut joints: Vec<Point> = Vec::new();
+            for (c, &k) in curves.iter().zip(&keep) {
+                if !k && !c.closed {
+                    joints.extend(c.points.first().copied());
+                    joints.extend(c.points.last().copied());
+                }
+            }
             rec.curves = curves
                 .into_iter()
                 .zip(keep)
                 .filter_map(|(c, k)| k.then_some(c))
                 .collect();
+            let mut report = report;
+            for c in &mut rec.curves {
+                report.spikes += stray::unspike(c, &joints);
+            }
             rec.stats.curves = rec.curves.len();
+            rec.stats.stray = report;
+            return;
         }
         rec.stats.stray = report;
     }

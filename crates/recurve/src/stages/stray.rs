@@ -24,6 +24,12 @@
 //! has hundreds of points in its band against a few expected; the gear's clumps had about ten
 //! against three.
 //!
+//! Where a dropped curve met a kept one at a junction, the kept one's vertex there was placed
+//! by Stage 10 at the least-squares meeting point of all the arms, the dropped one's
+//! included; where the kept curve turns back by over 90° at it, it is a spike and is removed
+//! ([`unspike`]; on the session harness the curves of 8 of 492 runs changed, one by over 2 %
+//! of its Hausdorff distance, better: a 3 %-noise T with 10 % outliers 0.0338 → 0.0292).
+//!
 //! Not tested: clean samples (Stage 10c ran the curves through them; no noise width), a
 //! single curve, and inputs with a background Stage 1 measured (Stage 3 handled it). The
 //! most supported curve is never dropped. The last gate is measured: with it removed, 4 of
@@ -31,7 +37,7 @@
 //! outliers 0.073 → 0.129, a g with 6.4× 0.162 → 0.312): amid dense outliers the sparse
 //! stretches of real curves hold no significant excess over the background.
 
-use crate::geom::Polyline;
+use crate::geom::{Point, Polyline};
 use crate::stages::components::poisson_log_tail;
 
 /// Parameters of Stage 13b.
@@ -86,6 +92,10 @@ pub struct StrayReport {
     pub tests: Vec<StrayTest>,
     /// Curves dropped.
     pub dropped: usize,
+    /// Vertices removed where a dropped curve met a kept one and the kept one turned back
+    /// there ([`unspike`]).
+    #[serde(default)]
+    pub spikes: usize,
 }
 
 /// The test of module doc on `curves`, from each point's nearest curve and its distance
@@ -133,10 +143,91 @@ pub fn test(curves: &[Polyline], nearest: &[(usize, f64)], sigma: f64, area: f64
     report
 }
 
+/// Removes from `c` the vertices at `joints` (the free ends of the curves this stage dropped)
+/// at which `c` turns back by more than 90°, and returns how many. Such a vertex was a
+/// junction: Stage 10 put it at the least-squares meeting point of all its arms, the dropped
+/// one included, and without that arm it is a spike sticking out towards where the arm was
+/// (a 3 %-noise Hershey T with 10 % outliers: a spike of 0.04, 1.3 noise widths, on its stem;
+/// 0.0338 → 0.0292). No curve through a junction turns back there but for that pull; a kept
+/// curve's own end at a joint is left as it is.
+pub fn unspike(c: &mut Polyline, joints: &[Point]) -> usize {
+    let mut removed = 0;
+    // The joints, and the neighbours of every vertex removed: the filter pulled them towards
+    // the junction too, and with the spike gone they can turn back in their turn.
+    let mut near: Vec<Point> = joints.to_vec();
+    let mut k = 0;
+    while !near.is_empty() && c.points.len() > if c.closed { 3 } else { 2 } && k < c.points.len() {
+        let n = c.points.len();
+        let interior = c.closed || (k > 0 && k + 1 < n);
+        let q = c.points[k];
+        // The same vertex, up to the rounding of the output's coordinates.
+        let tol = 1e-9 * (1.0 + q.x.abs().max(q.y.abs()));
+        if interior && near.iter().any(|j| j.dist2(q) <= tol * tol) {
+            let a = c.points[(k + n - 1) % n];
+            let b = c.points[(k + 1) % n];
+            if (q - a).dot(b - q) < 0.0 {
+                c.points.remove(k);
+                removed += 1;
+                near.extend([a, b]);
+                // Look again at the vertex before, which now has a new neighbour.
+                k = k.saturating_sub(1);
+                continue;
+            }
+        }
+        k += 1;
+    }
+    removed
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geom::Point;
+
+    #[test]
+    fn a_spike_left_at_a_dropped_curves_junction_is_removed() {
+        let p = |x: f64, y: f64| Point::new(x, y);
+        // A straight stem whose vertex at y = 0.5 was pulled 0.04 sideways by a third arm.
+        let stem = Polyline::new(
+            vec![
+                p(0.0, 1.0),
+                p(0.0, 0.52),
+                p(0.04, 0.5),
+                p(0.0, 0.48),
+                p(0.0, 0.0),
+            ],
+            false,
+        );
+        let mut c = stem.clone();
+        assert_eq!(unspike(&mut c, &[p(0.0, 0.52)]), 0, "no reversal there");
+        let mut c = stem.clone();
+        assert_eq!(unspike(&mut c, &[p(0.04, 0.5)]), 1);
+        assert_eq!(
+            c.points,
+            vec![p(0.0, 1.0), p(0.0, 0.52), p(0.0, 0.48), p(0.0, 0.0)]
+        );
+        // A neighbour the junction pulled too, turning back once the spike is gone, goes with
+        // it.
+        let mut c = Polyline::new(
+            vec![
+                p(0.0, 1.0),
+                p(0.0, 0.52),
+                p(0.03, 0.51),
+                p(0.04, 0.5),
+                p(0.0, 0.49),
+                p(0.0, 0.0),
+            ],
+            false,
+        );
+        assert_eq!(unspike(&mut c, &[p(0.04, 0.5)]), 2);
+        assert_eq!(
+            c.points,
+            vec![p(0.0, 1.0), p(0.0, 0.52), p(0.0, 0.49), p(0.0, 0.0)]
+        );
+        // A reversal that is not at a joint stays, and so does an end at one.
+        let mut c = stem.clone();
+        assert_eq!(unspike(&mut c, &[p(0.3, 0.3), p(0.0, 1.0)]), 0);
+        assert_eq!(c, stem);
+    }
 
     #[test]
     fn a_clump_at_the_background_density_is_dropped_a_curve_is_not() {
