@@ -848,7 +848,7 @@ impl Pipeline {
             .iter()
             .map(|h| (set.arc_position(h.seg, h.t).0, h.dist))
             .collect();
-        let report = stray::test(&rec.curves, &nearest, sigma, bbox.width() * bbox.height());
+        let mut report = stray::test(&rec.curves, &nearest, sigma, bbox.width() * bbox.height());
         if report.dropped > 0 {
             let keep: Vec<bool> = report.tests.iter().map(|t| !t.dropped).collect();
             let curves = std::mem::take(&mut rec.curves);
@@ -864,13 +864,10 @@ impl Pipeline {
                 .zip(keep)
                 .filter_map(|(c, k)| k.then_some(c))
                 .collect();
-            let mut report = report;
             for c in &mut rec.curves {
                 report.spikes += stray::unspike(c, &joints);
             }
             rec.stats.curves = rec.curves.len();
-            rec.stats.stray = report;
-            return;
         }
         rec.stats.stray = report;
     }

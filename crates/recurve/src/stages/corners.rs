@@ -2132,7 +2132,7 @@ fn restore(
     };
     let min_cos = p.min_angle_deg.to_radians().cos();
     // Candidates at every vertex (read-only, in parallel; collected in order).
-    let candidate = |k: usize| -> Option<(f64, Candidate, bool)> {
+    let candidate = |k: usize| -> Option<(f64, Candidate)> {
         let v = verts[k] as usize;
         if inc[v] >= 3 {
             return None;
@@ -2196,8 +2196,7 @@ fn restore(
         // stays the same at a corner (straight arms) and grows on a smooth bend (by the ratio of
         // the windows' mid-arcs, (3·len − eps)/(len + eps) ≈ 1.8 on a circular arc). Where that
         // window runs past an open end the test cannot be made, and the candidate is rejected
-        // (after it has suppressed the weaker ones around it; module doc).
-        let far_fits = closed || (s[k] >= 2.0 * len - eps && total - s[k] >= 2.0 * len - eps);
+        // in `test` (after it has suppressed the weaker ones around it; module doc).
         if let Some((la2, lb2)) = arms(len, 2.0 * len - eps) {
             let a1 = cos.clamp(-1.0, 1.0).acos();
             let a2 = la2.1.dot(lb2.1).clamp(-1.0, 1.0).acos();
@@ -2205,11 +2204,7 @@ fn restore(
                 return None;
             }
         }
-        Some((
-            cos.clamp(-1.0, 1.0).acos(),
-            (x, eps, len, la.0, lb.0),
-            far_fits,
-        ))
+        Some((cos.clamp(-1.0, 1.0).acos(), (x, eps, len, la.0, lb.0)))
     };
     // A refining pass looks again only at the corners restored before: candidates within their
     // `ε` of a restored apex.
@@ -2220,15 +2215,13 @@ fn restore(
             apexes.iter().any(|a| a.dist(pos[v]) <= eps)
         })
     };
-    let found: Vec<Option<(f64, Candidate, bool)>> = (0..n)
+    let found: Vec<Option<(f64, Candidate)>> = (0..n)
         .into_par_iter()
         .with_min_len(PAR_MIN_LEN)
         .map(|k| if near_apex(k) { candidate(k) } else { None })
         .collect();
     let angle: Vec<f64> = found.iter().map(|c| c.map_or(0.0, |c| c.0)).collect();
     let cand: Vec<Option<Candidate>> = found.iter().map(|c| c.map(|c| c.1)).collect();
-    // Whether the scale test could be made (see `candidate`).
-    let far_fits: Vec<bool> = found.iter().map(|c| c.is_none_or(|c| c.2)).collect();
     // Local maxima of the angle within ±eps, each tested against the points (read-only, in
     // parallel; collected in order). None: not a local maximum; Some(None): rejected.
     // Model test on the input points near a corner at vertex k with apex x (see `passes`
@@ -2340,7 +2333,8 @@ fn restore(
         if !is_max {
             return None;
         }
-        if !far_fits[k] {
+        // The scale test's outer window runs past an open end: it could not be made.
+        if !closed && (s[k] < 2.0 * len - eps || total - s[k] < 2.0 * len - eps) {
             return Some(None);
         }
         if passes(x, arm_a, arm_b) {
