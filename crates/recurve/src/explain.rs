@@ -293,9 +293,15 @@ impl Reconstruction {
             });
         }
         if self.stats.corners_restored > 0 {
+            let rays = match self.stats.ray_apexes {
+                0 => String::new(),
+                k => format!(
+                    "; {k} acute, their apex moved to where two rays fitted to the points meet"
+                ),
+            };
             line(format!(
                 "  corners: {} restored, {} of them between straight pieces of the points (corners \
-                 closer together than the arms' window)",
+                 closer together than the arms' window){rays}",
                 self.stats.corners_restored, self.stats.piece_corners
             ));
         }

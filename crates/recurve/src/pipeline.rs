@@ -183,6 +183,10 @@ pub struct Stats {
     /// the points (see [`crate::stages::pieces`]).
     #[serde(default)]
     pub piece_corners: usize,
+    /// Of [`corners_restored`](Self::corners_restored), acute ones whose apex the two-ray
+    /// model fitted to the points moved (see [`crate::stages::corners::CornerParams::ray_apex`]).
+    #[serde(default)]
+    pub ray_apexes: usize,
     /// Open ends extended (Stage 10b).
     pub ends_extended: usize,
     /// Noisy open ends moved back to where their samples put them: by likelihood where no
@@ -1505,6 +1509,7 @@ impl Pipeline {
             empty_neighbourhoods: initial.empty_neighbourhoods,
             corners_restored: corner_report.corners,
             piece_corners: corner_report.piece_corners,
+            ray_apexes: corner_report.ray_apexes,
             ends_extended: corner_report.ends_extended,
             ends_trimmed: corner_report.ends_trimmed,
             ends_reached: corner_report.ends_reached,

@@ -845,3 +845,56 @@ fn a_finer_grid_that_parts_two_close_curves_is_not_kept() {
         );
     }
 }
+
+/// Stage 10b's acute corners: the wedge between a glyph R's leg and bowl (arms 46° apart)
+/// is merged by the grid near its tip, and the vertex arms met short of it. On twelve fresh
+/// draws of the bundled 1 %-noise R (measured when written) the two-ray fit to the points
+/// moved the wedge's apex on four (seeds 101, 102, 104, 111: the tip 1.42–2.08 noise widths
+/// off the curve without it, 0.24–0.52 with it) and left the other eight as they were (on
+/// six of them 1.1–2.5 widths off: the tip comes out flat or round, with no corner there
+/// to re-place). The fit must never put the tip further off, and must bring it within 0.6
+/// widths on at least four draws that were over 1.4 off.
+#[test]
+fn an_acute_wedge_keeps_its_tip() {
+    let wedge = recurve::geom::Point::new(0.4742, 0.4689);
+    let mut fixed = 0;
+    for seed in 101..=112 {
+        let c = bundled_draw(
+            "glyph-dejavusans-R_n1_o0",
+            4000,
+            0.01,
+            0,
+            Sampling::Uniform,
+            seed,
+        );
+        let tip = *c
+            .corners
+            .iter()
+            .min_by(|a, b| a.dist(wedge).total_cmp(&b.dist(wedge)))
+            .unwrap();
+        let all: Vec<_> = c.truth.iter().flat_map(|t| t.points.clone()).collect();
+        let sigma = 0.01 * recurve::geom::BBox::of(&all).unwrap().diagonal();
+        // Distance from the tip to the reconstruction, in noise widths.
+        let off = |params: Params| {
+            let rec = Pipeline::new(params).run(&c.points).unwrap();
+            rec.curves
+                .iter()
+                .flat_map(|cv| cv.edges())
+                .map(|(a, b)| tip.dist_to_segment(a, b))
+                .fold(f64::INFINITY, f64::min)
+                / sigma
+        };
+        let with = off(Params::default());
+        let mut p = Params::default();
+        p.corners.ray_apex = false;
+        let without = off(p);
+        assert!(
+            with <= without + 0.05,
+            "seed {seed}: {with} against {without}"
+        );
+        if without > 1.4 && with < 0.6 {
+            fixed += 1;
+        }
+    }
+    assert!(fixed >= 4, "{fixed}");
+}

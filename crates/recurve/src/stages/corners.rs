@@ -57,6 +57,39 @@
 //! arms no longer run into the rounding, and the apex moves to where they meet
 //! ([`CornerParams::refine_pass`]).
 //!
+//! **Acute corners** (twenty-fifth session). Where a corner's arms are less than 90° apart
+//! they run within a noise width or a cell of each other for a while before the tip, the
+//! grid merges them there, and the curve comes to the tip along the wedge's middle. The
+//! vertex arms over `[ε, L]` then start on that blunted stretch, open wider than the true
+//! arms and meet short of the tip. The refitted arms of `fit_arms` do no better where the
+//! arms bend away from each other within `L` (a glyph R's bowl meeting its leg, a B's
+//! bowls at its waist): lines fitted over the reach open wider than the arms at the tip
+//! and cross inside it. A glyph R's wedge (0.5 % noise, 30k points) kept its apex 0.0054 of
+//! the diagonal inside the tip, a non-uniform B's waist 0.0128, a noise-free R's 0.0009
+//! (each the case's Hausdorff distance; iterated to convergence, the k-lines stayed 2–3
+//! noise widths inside on the first two). Every acute corner the first pass accepts is
+//! therefore re-placed by the two-ray corner model fitted to the points within `L`
+//! (`fit_rays`: least squares of the distances to the nearer ray, the points behind the
+//! apex to the apex, so the apex is held also by where the points end; on a synthetic
+//! wedge whose arms bend away, 0.2–0.4 noise widths off the tip against the k-lines'
+//! 0.6–1.0, and on straight arms 0.4–0.6 widths past it, the noise tail pulling it out, where
+//! the k-lines come within 0.3–0.5; unit test), and the new apex is kept where it moved at
+//! most `ε`, lies on the points (the confirming reading of `apex_on_points`), the arms end
+//! there (`ends_at_apex`: at a T junction the fit slid the apex along the bar, a 1 %-noise
+//! T 0.0063 → 0.0109) and the model test still passes. Only the vertices within `L` of a
+//! moved apex are straightened onto its arms: farther along a curved arm (the B's bowl)
+//! that made a kink. Not in the refining pass: there the fit starts from nearly the same
+//! apex on the same points, and its only news is a second try at corners whose first fit
+//! failed the tests (on the session harness that pass's placements made a sparse 5 %-noise
+//! rectangle among outliers flip from a polygon, 0.047 → 0.136, and took back half of an R
+//! draw's gain). Not for obtuse corners: there the arms part quickly, the vertex arms
+//! place the apex well, and on the session harness the fit moved false corners on smooth
+//! bends (2 %-noise sine crests, a sparse rectangle) further out. Nor with the refitted
+//! corner's test at twice the reach: the R draws' wedges, whose arms bend within `2L`, lost
+//! their gain. A cusp between two arcs (a glyph 8's waist) is left as it was: over `L` its
+//! arms curve, the rays meet about 0.006 of the diagonal short of the tip, and the apex test
+//! refutes them.
+//!
 //! **Spurs (off by default).** Open curves from a junction to a free end shorter than
 //! `ξ + 2r(J)` can be removed first: medial-axis branches towards the corners of a wide band
 //! that pruning kept. Curves left meeting end to end are joined. Measured worse overall (see
@@ -214,6 +247,13 @@ pub struct CornerParams {
     /// 0.137.
     #[serde(default = "yes")]
     pub refine_pass: bool,
+    /// Re-place the apex of every accepted acute corner (arms less than 90° apart) by the
+    /// two-ray corner model fitted to the input points (`fit_rays`; module doc, "Acute
+    /// corners"). Default `true`: where the two arms run within the noise of each other the
+    /// grid merges them, and the vertex arms meet short of the tip (a glyph R's wedge with
+    /// 0.5 % noise, 30k points: 0.0054 → 0.0024 of the diagonal).
+    #[serde(default = "yes")]
+    pub ray_apex: bool,
 }
 
 /// `true`, the serde default of fields added after a format was published.
@@ -242,6 +282,7 @@ impl Default for CornerParams {
             drop_unsupported_spurs: true,
             piece_corners: true,
             refine_pass: true,
+            ray_apex: true,
         }
     }
 }
@@ -279,6 +320,10 @@ pub struct CornerReport {
     /// [`crate::stages::pieces`]).
     #[serde(default)]
     pub piece_corners: usize,
+    /// Of the restored corners, acute ones whose apex the two-ray model fitted to the points
+    /// moved ([`CornerParams::ray_apex`]).
+    #[serde(default)]
+    pub ray_apexes: usize,
     /// Vertices (ids into the output's vertex pool) that are the apexes of restored corners,
     /// in both passes; Stage 10f keeps them where they are.
     #[serde(skip)]
@@ -418,6 +463,141 @@ fn fit_arms(
         cb = pb;
     }
     Some((x, ca, cb, da, db))
+}
+
+/// The two-ray corner model fitted to the input points within `reach` of the apex: the apex
+/// `x` and the rays' unit directions that minimise the squared distances of the points to
+/// the nearer ray (a point behind both rays: to the apex), points farther than `band` from
+/// both left out (the far side of a stroke, outliers). Alternating, until the apex stops
+/// moving or [`RAY_ROUNDS`]: each point to its nearer ray; each ray's direction the principal
+/// axis of its points about the apex; the apex by linear least squares of the points' normal
+/// offsets from the rays and the distances of the points behind them (linear in `x` once the
+/// assignment and directions are fixed). Written here: it is [`fit_arms`]'s k-lines with
+/// rays for lines, a few dozen lines over the grid's disc queries.
+///
+/// Unlike [`fit_arms`], whose apex is only where its two lines cross, the points behind the
+/// apex hold it to where the points end: where the arms bend away from each other within
+/// the reach, the lines open wider than the arms at the tip and cross inside it (module
+/// doc, "Acute corners"). On straight arms the noise tail past the tip pulls the apex
+/// 0.4–0.6 noise widths out (unit test). Returns the apex, the arms' centroids and the unit
+/// directions into each arm, or `None` where an arm keeps fewer than 8 points or the apex is
+/// undetermined.
+fn fit_rays(
+    index: &PointIndex,
+    x: Point,
+    arm_a: Point,
+    arm_b: Point,
+    reach: f64,
+    band: f64,
+) -> Option<(Point, Point, Point, Point, Point)> {
+    let mut x = x;
+    let mut dir = [(arm_a - x).normalized()?, (arm_b - x).normalized()?];
+    let mut centroid = [arm_a, arm_b];
+    let stride = (index.moments_near(x, reach).count / FIT_ARMS_MAX_POINTS).max(1);
+    let mut pts = Vec::new();
+    for _ in 0..RAY_ROUNDS {
+        pts.clear();
+        index.for_each_near_thinned(x, reach, stride, |p| pts.push(p));
+        // The nearer ray of a point within the band (0 or 1), `None` beyond it.
+        let nearer = |d: Point, dir: &[Point; 2]| -> Option<usize> {
+            let e = [to_ray(d, dir[0]), to_ray(d, dir[1])];
+            let i = usize::from(e[1] < e[0]);
+            (e[i] < band).then_some(i)
+        };
+        // Directions: second moments about the apex of each ray's points ahead of it.
+        let mut m = [[0.0f64; 3]; 2];
+        let mut sum = [Point::ZERO; 2];
+        let mut count = [0usize; 2];
+        for &p in &pts {
+            let d = p - x;
+            let Some(i) = nearer(d, &dir) else { continue };
+            if d.dot(dir[i]) <= 0.0 {
+                continue;
+            }
+            m[i][0] += d.x * d.x;
+            m[i][1] += d.x * d.y;
+            m[i][2] += d.y * d.y;
+            sum[i] += p;
+            count[i] += 1;
+        }
+        if count[0] < 8 || count[1] < 8 {
+            return None;
+        }
+        for i in 0..2 {
+            let t = 0.5 * (2.0 * m[i][1]).atan2(m[i][0] - m[i][2]);
+            let v = Point::new(t.cos(), t.sin());
+            dir[i] = if v.dot(dir[i]) >= 0.0 { v } else { -v };
+            centroid[i] = sum[i] / count[i] as f64;
+        }
+        // Apex: normal equations of the offsets (a ray's points: along its normal; points
+        // behind: both coordinates).
+        let (mut a, mut rhs) = ([0.0f64; 3], Point::ZERO);
+        for &p in &pts {
+            let d = p - x;
+            let Some(i) = nearer(d, &dir) else { continue };
+            if d.dot(dir[i]) > 0.0 {
+                let nn = dir[i].perp();
+                a[0] += nn.x * nn.x;
+                a[1] += nn.x * nn.y;
+                a[2] += nn.y * nn.y;
+                rhs += nn * nn.dot(p);
+            } else {
+                a[0] += 1.0;
+                a[2] += 1.0;
+                rhs += p;
+            }
+        }
+        let det = a[0] * a[2] - a[1] * a[1];
+        if !(det > 1e-9 * (a[0] + a[2]).powi(2)) {
+            return None;
+        }
+        let next = Point::new(
+            (a[2] * rhs.x - a[1] * rhs.y) / det,
+            (a[0] * rhs.y - a[1] * rhs.x) / det,
+        );
+        let moved = next.dist(x);
+        x = next;
+        if moved < 1e-4 * band {
+            break;
+        }
+    }
+    Some((x, centroid[0], centroid[1], dir[0], dir[1]))
+}
+
+/// Distance from `d` (relative to a ray's origin) to the ray along the unit direction `u`.
+fn to_ray(d: Point, u: Point) -> f64 {
+    if d.dot(u) > 0.0 {
+        d.cross(u).abs()
+    } else {
+        d.norm()
+    }
+}
+
+/// Rounds of [`fit_rays`] at most (on the shared glyphs' wedges it settles in 5–12).
+const RAY_ROUNDS: usize = 20;
+
+/// Whether the two-ray corner `(x, da, db)` has no points along its arms' extensions past
+/// the apex: of the points within `band` of an arm's line and not of the other ray, those
+/// `[band, 2·band]` behind the apex are at most half those `[band, 2·band]` ahead of it. A
+/// line that goes on through the apex (a T junction's bar, an apex slid along one arm)
+/// holds as many behind as ahead; a corner only its noise tail, inside `band`.
+fn ends_at_apex(index: &PointIndex, x: Point, da: Point, db: Point, band: f64) -> bool {
+    let (mut behind, mut ahead) = ([0usize; 2], [0usize; 2]);
+    index.for_each_near_thinned(x, 2.0 * band, 1, |p| {
+        let d = p - x;
+        for (i, (u, w)) in [(da, db), (db, da)].into_iter().enumerate() {
+            if d.cross(u).abs() >= band || to_ray(d, w) < band {
+                continue;
+            }
+            let t = d.dot(u);
+            if (-2.0 * band..=-band).contains(&t) {
+                behind[i] += 1;
+            } else if (band..=2.0 * band).contains(&t) {
+                ahead[i] += 1;
+            }
+        }
+    });
+    (0..2).all(|i| 2 * behind[i] <= ahead[i])
 }
 
 /// A corner re-placed on arms refitted to the input points ([`fit_arms`] over
@@ -2364,6 +2544,37 @@ fn restore(
         .with_min_len(PAR_MIN_LEN)
         .map(test)
         .collect();
+    // Acute corners re-placed by the two-ray model fitted to the points (module doc, "Acute
+    // corners"), in the first pass only: kept where the apex moves at most `eps`, lies on the
+    // points, the arms end there and the model test still passes. The flag marks a moved
+    // apex.
+    let band = ARM_BAND_SIGMAS * noise.unwrap_or(0.0).max(0.5 * h);
+    let place = |a: Accepted| -> (Accepted, bool) {
+        let (k, x, arm_a, arm_b, eps, len) = a;
+        let acute = match ((arm_a - x).normalized(), (arm_b - x).normalized()) {
+            (Some(u), Some(w)) => u.dot(w) > 0.0,
+            _ => false,
+        };
+        if !p.ray_apex || !acute || refine_near.is_some() {
+            return (a, false);
+        }
+        match fit_rays(index, x, arm_a, arm_b, len, band) {
+            Some((y, ca, cb, da, db))
+                if y.dist(x) <= eps
+                    && apex_on_points(index, y, ca, cb, noise, h, false)
+                    && ends_at_apex(index, y, da, db, band)
+                    && model_test(k, y, eps, len, ca, cb) =>
+            {
+                ((k, y, ca, cb, eps, len), true)
+            }
+            _ => (a, false),
+        }
+    };
+    let tested: Vec<Option<Option<(Accepted, bool)>>> = tested
+        .into_par_iter()
+        .with_min_len(PAR_MIN_LEN)
+        .map(|t| t.map(|a| a.map(place)))
+        .collect();
     let mut remove = vec![false; n];
     // An accepted corner at vertex k replaces the vertices within `eps` of it.
     let mark_removed = |remove: &mut [bool], k: usize, eps: f64| {
@@ -2378,8 +2589,10 @@ fn restore(
     // In a refining pass, each corner restored before is refined at most once (its apex
     // vertex and the next one beyond the removed rounding can both be local maxima).
     let mut refined = vec![false; refine_near.map_or(0, <[Point]>::len)];
+    // Whether each of `replace` had its apex moved by the two-ray fit.
+    let mut placed: Vec<bool> = Vec::new();
     for t in tested.into_iter().flatten() {
-        let Some((k, x, arm_a, arm_b, eps, len)) = t else {
+        let Some(((k, x, arm_a, arm_b, eps, len), moved)) = t else {
             if refine_near.is_none() {
                 report.rejected += 1;
             }
@@ -2395,9 +2608,11 @@ fn restore(
             }
         } else {
             report.corners += 1;
+            report.ray_apexes += usize::from(moved);
         }
         mark_removed(&mut remove, k, eps);
         replace.push((k, x, arm_a, arm_b, eps, len));
+        placed.push(moved);
     }
     // Corners between straight pieces of the points (see `stages::pieces`), where the
     // vertex arms found none: corners closer together than the vertex arms' window.
@@ -2473,10 +2688,11 @@ fn restore(
                 report.piece_corners += 1;
                 mark_removed(&mut remove, k, eps);
                 replace.push((k, c.apex, c.arm_a, c.arm_b, eps, len));
+                placed.push(false);
             }
         }
     }
-    for &(k, x, arm_a, arm_b, eps, len) in &replace {
+    for (&(k, x, arm_a, arm_b, eps, len), &moved) in replace.iter().zip(&placed) {
         remove[k] = false;
         pos[verts[k] as usize] = x;
         // Straighten the arms: the vertices kept within `len` of the corner move onto the
@@ -2493,7 +2709,10 @@ fn restore(
                     break;
                 }
                 let v = verts[at(j)] as usize;
-                if arc(k, sign * o) >= eps && inc[v] == 2 {
+                // A moved apex's arms are known only within the fit's reach of it: on a
+                // curved arm (a glyph B's bowl into its waist), vertices farther along
+                // pulled onto the arm line make a kink.
+                if arc(k, sign * o) >= eps && inc[v] == 2 && (!moved || pos[v].dist(x) <= len) {
                     let q = pos[v];
                     pos[v] = x + dir * (q - x).dot(dir);
                 }
@@ -2913,6 +3132,55 @@ mod tests {
                 let out = drop_unsupported_spurs(&set, &index, width, 300.0, &mut report);
                 out.validate("10b unsupported spurs").unwrap();
                 assert!(before.iter().zip(&out.incidence()).all(|(b, a)| a <= b));
+            }
+        }
+    }
+
+    #[test]
+    fn two_rays_fitted_to_a_wedge_find_its_tip() {
+        // A wedge whose arms are 46° apart (a glyph R's between leg and bowl), its tip at
+        // (0.5, 0.5), arms 0.3 long, 2000 samples with noise σ = 0.005; both fits start from an
+        // apex 4σ inside the tip, as the grid's merged band leaves it, with a reach of 0.15.
+        // Measured when written, over these seeds: on straight arms the k-lines of `fit_arms`
+        // come within 0.28–0.52σ of the tip and the rays 0.42–0.63σ past it (the noise tail
+        // past the tip pulls the apex out). Where the arms bend away from each other (by
+        // 0.5·t², 2.25σ at the reach: a bowl meeting a leg), the lines fitted over the reach
+        // open wider than the arms at the tip and cross 0.63–0.95σ inside it, while the
+        // rays' apex, held also by where the points end, stays within 0.22–0.40σ.
+        use crate::test_util::{gauss, Lcg};
+        let tip = Point::new(0.5, 0.5);
+        let half = 23f64.to_radians();
+        let (ua, ub) = (
+            Point::new(half.cos(), half.sin()),
+            Point::new(half.cos(), -half.sin()),
+        );
+        let sigma = 0.005;
+        for (kappa, rays_within, lines_beyond) in [(0.0, 0.7, 0.0), (0.5, 0.5, 0.6)] {
+            for seed in 1..=4 {
+                let mut lcg = Lcg(seed);
+                let pts: Vec<Point> = (0..2000)
+                    .map(|i| {
+                        // Each arm bends away from the other by kappa·t².
+                        let (u, away) = if i % 2 == 0 {
+                            (ua, ua.perp())
+                        } else {
+                            (ub, -ub.perp())
+                        };
+                        let t = 0.3 * lcg.next_f64();
+                        let q = tip + u * t + away * (kappa * t * t);
+                        q + Point::new(gauss(&mut lcg, sigma), gauss(&mut lcg, sigma))
+                    })
+                    .collect();
+                let (g, c) = indexed(&pts);
+                let index = PointIndex::new(&pts, &g, &c);
+                let start = tip + Point::new(4.0 * sigma, 0.0);
+                let (arm_a, arm_b) = (start + ua * 0.1, start + ub * 0.1);
+                let band = ARM_BAND_SIGMAS * sigma;
+                let rays = fit_rays(&index, start, arm_a, arm_b, 0.15, band).unwrap();
+                let lines = fit_arms(&index, start, arm_a, arm_b, 0.15, band).unwrap();
+                let (r, l) = (rays.0.dist(tip) / sigma, lines.0.dist(tip) / sigma);
+                assert!(r < rays_within, "bend {kappa}, seed {seed}: rays {r}");
+                assert!(l > lines_beyond, "bend {kappa}, seed {seed}: lines {l}");
             }
         }
     }
