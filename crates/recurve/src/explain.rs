@@ -296,7 +296,7 @@ impl Reconstruction {
             let rays = match self.stats.ray_apexes {
                 0 => String::new(),
                 k => format!(
-                    "; {k} acute, their apex moved to where two rays fitted to the points meet"
+                    "; {k} of them acute, their apexes moved to where two rays fitted to the points meet"
                 ),
             };
             line(format!(
