@@ -3155,7 +3155,7 @@ mod tests {
             Point::new(half.cos(), -half.sin()),
         );
         let sigma = 0.005;
-        for (kappa, rays_within, lines_beyond) in [(0.0, 0.7, 0.0), (0.5, 0.5, 0.6)] {
+        for (kappa, rays_within, lines_beyond) in [(0.0, 0.7, None), (0.5, 0.5, Some(0.6))] {
             for seed in 1..=4 {
                 let mut lcg = Lcg(seed);
                 let pts: Vec<Point> = (0..2000)
@@ -3180,7 +3180,9 @@ mod tests {
                 let lines = fit_arms(&index, start, arm_a, arm_b, 0.15, band).unwrap();
                 let (r, l) = (rays.0.dist(tip) / sigma, lines.0.dist(tip) / sigma);
                 assert!(r < rays_within, "bend {kappa}, seed {seed}: rays {r}");
-                assert!(l > lines_beyond, "bend {kappa}, seed {seed}: lines {l}");
+                if let Some(beyond) = lines_beyond {
+                    assert!(l > beyond, "bend {kappa}, seed {seed}: lines {l}");
+                }
             }
         }
     }
