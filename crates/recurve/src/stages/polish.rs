@@ -47,7 +47,18 @@
 //! weighted by its posterior of being a curve point: a Gaussian band of the curve's points per
 //! unit length against ρ. The ellipse with 6.4× outliers has more outliers than curve points in
 //! its band of 3 widths; unweighted, it came out 0.0167 (0.0149 before the stage), weighted
-//! 0.0105.
+//! 0.0105. The curve's points per unit length are counted locally (twenty-sixth session), over
+//! the points nearest along the arc (about [`DENSITY_POINTS`] of them the curve's), less the
+//! background expected in that stretch of the band, counting only the part of the band inside
+//! the points' box (the outliers are uniform in the box; along its edges the band's outer half
+//! holds none). And a window whose points' posteriors sum to fewer than [`MIN_WINDOW_POINTS`]
+//! is not fitted: the weighted fit does not see how small its weights are, and a window of
+//! background with a few curve points fits the background. A rectangle whose density varies
+//! 10× along it, among 130 % outliers, had its curve's average density for every stretch: on
+//! its sparse side the fit followed a clump of outliers 2 noise widths inward (0.0194 →
+//! 0.0080). With the box's edges ignored the ellipse with 6.4× outliers came out worse
+//! (0.0106 → 0.0121: at its four extremes, on the box's edges, the expected background was
+//! twice the real one and the curve's density read as nothing); with them 0.0099.
 //!
 //! **Cost.** Points are assigned to curves with a k-d tree over samples of the curves' edges.
 //! Vertices are fitted about [`FIT_SPACING`] noise widths apart and the ones between placed on
@@ -71,7 +82,7 @@
 use rayon::prelude::*;
 
 use crate::geom::kdtree::KdTree;
-use crate::geom::{arc_lengths, Point};
+use crate::geom::{arc_lengths, BBox, Point};
 use crate::stages::projection::CurveSet;
 
 /// Parameters of Stage 10f.
@@ -125,8 +136,9 @@ const SCALES: usize = 9;
 /// Points are gathered within this many `b` of the vertex along the curve, where the biweight
 /// kernel falls to zero.
 const REACH: f64 = 3.0;
-/// A window with fewer points is not fitted.
-const MIN_WINDOW_POINTS: usize = 8;
+/// A window with fewer points is not fitted, nor one whose points' posteriors of being the
+/// curve's (among outliers) sum to fewer.
+pub const MIN_WINDOW_POINTS: usize = 8;
 /// A window with more points is read at a stride (see the module docs, Cost).
 pub const MAX_WINDOW_POINTS: usize = 2000;
 /// Vertices are fitted about this many noise widths apart along the curve, half the smallest
@@ -196,6 +208,10 @@ pub fn polish(
         return (out, report);
     }
     let model = Model {
+        bbox: BBox::of(&sample).unwrap_or(BBox {
+            min: Point::new(0.0, 0.0),
+            max: Point::new(1.0, 1.0),
+        }),
         noise,
         band: noise * p.band_sigmas,
         background: background / stride as f64,
@@ -238,6 +254,85 @@ pub fn polish(
         report.median_scale = scales[scales.len() / 2];
     }
     (out, report)
+}
+
+/// Points counted for the local density of the curve's own points along it (module docs,
+/// Outliers): about this many of the curve's, the relative error of their count about 18 %.
+pub const DENSITY_POINTS: usize = 32;
+
+/// The curve's own points per unit length at each point of `on` (sorted by arc): the points
+/// nearest along the arc, about [`DENSITY_POINTS`] of them the curve's on average (`share` is
+/// the curve's average share of the band's points), span a stretch; their count over its
+/// length, less the background's (`band_rate` points per unit length of the band, times the
+/// share `inside[i]` of the band inside the outliers' box), at least a thousandth of the
+/// curve's average. Windows at an open curve's ends (and, on a closed one, at the seam) are
+/// shifted inward.
+fn local_density(on: &[OnCurve], inside: &[f64], band_rate: f64, share: f64, len: f64) -> Vec<f64> {
+    let n = on.len();
+    let average = (n as f64 * share / len).max(1e-9);
+    let k = ((DENSITY_POINTS as f64 / share.clamp(1e-3, 1.0)).ceil() as usize).max(DENSITY_POINTS);
+    if n <= k {
+        return vec![average; n];
+    }
+    let floor = 1e-3 * average;
+    // Prefix sums of the in-box shares, for each window's mean.
+    let mut prefix = Vec::with_capacity(n + 1);
+    prefix.push(0.0);
+    for &f in inside {
+        prefix.push(prefix[prefix.len() - 1] + f);
+    }
+    (0..n)
+        .map(|i| {
+            let lo = i.saturating_sub(k / 2).min(n - 1 - k);
+            let span = on[lo + k].s - on[lo].s;
+            if !(span > 0.0) {
+                return average;
+            }
+            let f = (prefix[lo + k + 1] - prefix[lo]) / (k + 1) as f64;
+            (k as f64 / span - band_rate * f).max(floor)
+        })
+        .collect()
+}
+
+/// The share of the band of half-width `band` across the curve at each point's foot (its arc
+/// position `s` on the polyline `curve` with arc lengths `cum`) that lies inside `bbox`: the
+/// outliers are uniform in the points' box, and along its edges the band's outer half holds
+/// none.
+fn band_inside(on: &[OnCurve], curve: &[Point], cum: &[f64], band: f64, bbox: BBox) -> Vec<f64> {
+    let n = curve.len();
+    on.iter()
+        .map(|o| {
+            let e = cum.partition_point(|&c| c <= o.s).clamp(1, cum.len() - 1) - 1;
+            let (a, b) = (curve[e], curve[(e + 1) % n]);
+            let t = if cum[e + 1] > cum[e] {
+                ((o.s - cum[e]) / (cum[e + 1] - cum[e])).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let foot = a.lerp(b, t);
+            let Some(dir) = (b - a).normalized() else {
+                return 1.0;
+            };
+            let nrm = dir.perp() * band;
+            // Liang–Barsky: the part of foot + u·nrm, u in [−1, 1], inside the box.
+            let (mut lo, mut hi) = (-1.0f64, 1.0f64);
+            for (p, d, min, max) in [
+                (foot.x, nrm.x, bbox.min.x, bbox.max.x),
+                (foot.y, nrm.y, bbox.min.y, bbox.max.y),
+            ] {
+                if d.abs() < 1e-300 {
+                    if p < min || p > max {
+                        return 0.0;
+                    }
+                    continue;
+                }
+                let (u0, u1) = ((min - p) / d, (max - p) / d);
+                lo = lo.max(u0.min(u1));
+                hi = hi.min(u0.max(u1));
+            }
+            ((hi - lo) / 2.0).clamp(0.0, 1.0)
+        })
+        .collect()
 }
 
 /// Index `k + by` among `n`: wrapped around on a closed curve, `None` past an open one's ends.
@@ -378,8 +473,10 @@ impl Stretch<'_> {
         let stride = (to - from).div_ceil(MAX_WINDOW_POINTS).max(1);
         let (mut s, mut tw, mut q, mut w2) = ([0.0f64; 5], [0.0f64; 3], [0.0f64; 5], 0.0);
         let mut count = 0usize;
+        let mut curve_points = 0.0;
         for o in self.points[from..to].iter().step_by(stride) {
             count += 1;
+            curve_points += o.weight;
             let d = o.p - v;
             let x = d.dot(t) / b;
             let w = d.dot(n);
@@ -394,6 +491,12 @@ impl Stretch<'_> {
                 xk *= x;
             }
             w2 += g * w * w;
+        }
+        // Among outliers the weights are the points' posteriors of being the curve's: a window
+        // holding fewer than MIN_WINDOW_POINTS of the curve's points (by their sum) fits the
+        // background.
+        if curve_points * (stride as f64) < MIN_WINDOW_POINTS as f64 {
+            return None;
         }
         let gi = inverse3([s[0], s[1], s[2], s[3], s[4]])?;
         let c: [f64; 3] =
@@ -462,6 +565,7 @@ fn inverse3(m: [f64; 5]) -> Option<[[f64; 3]; 3]> {
 /// the points used) and Γ.
 #[derive(Clone, Copy)]
 struct Model {
+    bbox: BBox,
     noise: f64,
     band: f64,
     background: f64,
@@ -482,6 +586,7 @@ fn fit_curve(
         band,
         background,
         gamma,
+        ..
     } = model;
     let c = &set.curves[ci];
     let n = c.verts.len();
@@ -510,16 +615,30 @@ fn fit_curve(
     // Gaussian band (its points per unit length, less the background's share of the band); each
     // point weighted by its posterior of being a curve point. Without background every weight
     // is 1. With 6.4x outliers the band of 3 widths held more outliers than curve points, and
-    // unweighted fits pulled the ellipse towards their mean.
+    // unweighted fits pulled the ellipse towards their mean. The curve's points per unit
+    // length are counted locally (`local_density`): with the curve's average, where the
+    // sampling density varies along it, the background's points weighed too much in the
+    // sparse parts (the curve's few points there taken for as many as anywhere).
     let band_area = 2.0 * band * len;
-    let along = ((on.len() as f64 - background * band_area) / len).max(1e-9);
-    let ratio = background * (std::f64::consts::TAU).sqrt() * noise / along;
+    let average = ((on.len() as f64 - background * band_area) / len).max(1e-9);
+    // The background's points per unit length within one √(2π) noise widths of the curve.
+    let spread = background * (std::f64::consts::TAU).sqrt() * noise;
+    let along = if background > 0.0 {
+        let inside = band_inside(on, &curve, &cum, band, model.bbox);
+        let share = average * len / on.len() as f64;
+        local_density(on, &inside, background * 2.0 * band, share, len)
+    } else {
+        vec![average; on.len()]
+    };
+    let weight = |i: usize, o: &OnCurve| {
+        1.0 / (1.0 + spread / along[i] * (0.5 * (o.dist / noise).powi(2)).exp())
+    };
     let points: Vec<OnCurve> = laps
         .iter()
         .flat_map(|&lap| {
-            on.iter().map(move |o| OnCurve {
+            on.iter().enumerate().map(move |(i, o)| OnCurve {
                 s: o.s + lap * len,
-                weight: 1.0 / (1.0 + ratio * (0.5 * (o.dist / noise).powi(2)).exp()),
+                weight: weight(i, o),
                 ..*o
             })
         })
@@ -924,6 +1043,103 @@ mod tests {
         let same = vec![Point::new(0.5, 0.5); 100];
         let (out, _) = polish(&set, &same, &fixed, &[false], scatter(0.01), &p);
         assert!(out.vertices.iter().all(|v| v.is_finite()));
+    }
+
+    /// A straight line at y = 0.5 along the lower edge of the points' box, its density 2000
+    /// points per unit length but 200 on x in [0.4, 0.6], among `outliers` points uniform on
+    /// one side of it (from 2 noise widths below it to y = 1: outliers uniform in the box of the
+    /// clean points, the line one of its sides); the polished curve's largest offset on the
+    /// sparse stretch, in noise widths, started on the line.
+    fn sparse_stretch_offset(seed: u64, outliers: usize) -> f64 {
+        let sigma = 0.005;
+        let mut lcg = Lcg(seed);
+        let mut points = Vec::new();
+        let mut line = |from: f64, to: f64, count: usize, lcg: &mut Lcg| {
+            for i in 0..count {
+                let x = from + (to - from) * (i as f64 + 0.5) / count as f64;
+                points.push(Point::new(x, 0.5 + gauss(lcg, sigma)));
+            }
+        };
+        line(0.05, 0.4, 700, &mut lcg);
+        line(0.4, 0.6, 40, &mut lcg);
+        line(0.6, 0.95, 700, &mut lcg);
+        let low = 0.5 - 2.0 * sigma;
+        for _ in 0..outliers {
+            points.push(Point::new(
+                lcg.next_f64(),
+                low + (1.0 - low) * lcg.next_f64(),
+            ));
+        }
+        let vertices: Vec<Point> = (0..=180)
+            .map(|k| Point::new(0.05 + 0.005 * k as f64, 0.5))
+            .collect();
+        let set = CurveSet {
+            vertices,
+            curves: vec![CurveRef {
+                segment: 0,
+                verts: (0..181).collect(),
+                closed: false,
+            }],
+        };
+        let scatter = Scatter {
+            noise: sigma,
+            background: outliers as f64 / (1.0 - low),
+            h: 0.01,
+        };
+        let fixed = vec![false; set.vertices.len()];
+        let (out, _) = polish(
+            &set,
+            &points,
+            &fixed,
+            &[false],
+            scatter,
+            &Default::default(),
+        );
+        out.vertices
+            .iter()
+            .filter(|v| (0.4..=0.6).contains(&v.x))
+            .map(|v| (v.y - 0.5).abs() / sigma)
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn a_sparse_stretch_among_outliers_does_not_follow_them() {
+        // 10 000 outliers put about 260 per unit length in the band's upper half: on the
+        // sparse stretch they outnumber the curve's points there. With the curve's average
+        // density for their posteriors (about 1600 per unit length) and the background
+        // counted on both sides, they weighed like curve points, and the fits were pulled
+        // towards them: 0.70 noise widths at worst over these six draws (0.18 now).
+        let worst = (1..=6)
+            .map(|seed| sparse_stretch_offset(seed, 10_000))
+            .fold(0.0, f64::max);
+        assert!(worst < 0.4, "{worst}");
+    }
+
+    #[test]
+    fn the_band_outside_the_points_box_holds_no_background() {
+        let curve = [Point::new(0.0, 0.0), Point::new(1.0, 0.0)];
+        let cum = [0.0, 1.0];
+        let on: Vec<OnCurve> = [0.25, 0.5]
+            .iter()
+            .map(|&s| OnCurve {
+                s,
+                p: Point::new(s, 0.0),
+                dist: 0.0,
+                weight: 1.0,
+            })
+            .collect();
+        let inside = |y: f64| {
+            let bbox = BBox {
+                min: Point::new(0.0, y),
+                max: Point::new(1.0, 1.0),
+            };
+            band_inside(&on, &curve, &cum, 0.1, bbox)
+        };
+        for (y, share) in [(0.0, 0.5), (-0.1, 1.0), (-0.05, 0.75), (0.2, 0.0)] {
+            for f in inside(y) {
+                assert!((f - share).abs() < 1e-12, "{y}: {f}");
+            }
+        }
     }
 
     #[test]
