@@ -561,8 +561,8 @@ fn inverse3(m: [f64; 5]) -> Option<[[f64; 3]; 3]> {
     ])
 }
 
-/// The fit's constants for one curve: noise width, band half-width, background density (of
-/// the points used) and Γ.
+/// The fit's constants for one curve: the points' box, noise width, band half-width,
+/// background density (of the points used) and Γ.
 #[derive(Clone, Copy)]
 struct Model {
     bbox: BBox,
