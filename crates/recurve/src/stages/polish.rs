@@ -922,6 +922,19 @@ mod tests {
         }
     }
 
+    /// One open curve through `vertices`, in order.
+    fn open_polyline(vertices: Vec<Point>) -> CurveSet {
+        let n = vertices.len() as u32;
+        CurveSet {
+            vertices,
+            curves: vec![CurveRef {
+                segment: 0,
+                verts: (0..n).collect(),
+                closed: false,
+            }],
+        }
+    }
+
     fn noisy_circle(radius: f64, sigma: f64, count: usize) -> Vec<Point> {
         let tau = std::f64::consts::TAU;
         noisy_arc(Point::new(0.5, 0.5), radius, tau, count, sigma, 7)
@@ -983,14 +996,7 @@ mod tests {
             .collect();
         vertices.extend((1..=40).map(|k| Point::new(0.5, 0.5 + 0.01 * k as f64)));
         let apex = 40u32;
-        let set = CurveSet {
-            vertices,
-            curves: vec![CurveRef {
-                segment: 0,
-                verts: (0..81).collect(),
-                closed: false,
-            }],
-        };
+        let set = open_polyline(vertices);
         let mut fixed = vec![false; set.vertices.len()];
         fixed[apex as usize] = true;
         let (out, _) = polish(
@@ -1073,14 +1079,7 @@ mod tests {
         let vertices: Vec<Point> = (0..=180)
             .map(|k| Point::new(0.05 + 0.005 * k as f64, 0.5))
             .collect();
-        let set = CurveSet {
-            vertices,
-            curves: vec![CurveRef {
-                segment: 0,
-                verts: (0..181).collect(),
-                closed: false,
-            }],
-        };
+        let set = open_polyline(vertices);
         let scatter = Scatter {
             noise: sigma,
             background: outliers as f64 / (1.0 - low),
