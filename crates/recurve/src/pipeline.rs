@@ -1379,6 +1379,9 @@ impl Pipeline {
         estimates.noise_width = noise_width;
 
         let smoothed_curves = normals::smooth_features(&refit_curves, grid.h, &p.feature);
+        let background_box = (estimates.background_density > 0.0)
+            .then(|| components::background_box(&normalized.points, &grid, &components))
+            .flatten();
         lap(&mut t.feature);
 
         let (refined_curves, corner_report) = corners::refine(
@@ -1389,6 +1392,7 @@ impl Pipeline {
             p.prune.branch_length * grid.h,
             noise_width,
             estimates.background_density,
+            background_box,
             &p.corners,
         );
         lap(&mut t.corners);

@@ -249,6 +249,12 @@ impl BBox {
         self.max.y = self.max.y.max(p.y);
     }
 
+    /// Whether `p` lies in the box (edges included).
+    #[inline]
+    pub fn contains(&self, p: Point) -> bool {
+        p.x >= self.min.x && p.x <= self.max.x && p.y >= self.min.y && p.y <= self.max.y
+    }
+
     /// Width (x extent).
     pub fn width(&self) -> f64 {
         self.max.x - self.min.x

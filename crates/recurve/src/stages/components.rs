@@ -44,7 +44,7 @@
 //! result is deterministic. Cost O(G).
 
 use crate::error::InvariantError;
-use crate::geom::Point;
+use crate::geom::{BBox, Point};
 use crate::stages::grid::OccupancyGrid;
 use rayon::prelude::*;
 
@@ -404,6 +404,62 @@ pub fn background_density(points: &[Point], extent: Point) -> f64 {
     background_level(full) / (1.0 / (nb * nb) as f64)
 }
 
+/// The outliers' box: the bounding box of the points of cells farther than
+/// [`BACKGROUND_BOX_CLEARANCE`] cells from every kept cell, or `None` where fewer than
+/// [`BACKGROUND_BOX_MIN_POINTS`] points are that far (no background to speak of).
+///
+/// Uniform outliers fill the box of the clean shape, while the noisy curve points reach past
+/// it by their noise tails: the points' box is too wide by about the noise there, and a model
+/// that expects background in that margin reads the curves' own tail points as background
+/// (the likelihood of an open end at the box's edge puts it short: Stage 10b). The points far
+/// from every kept segment are the outliers', and with many of them their extremes lie close
+/// to the box's edges (n uniform points leave about 1/n of each side empty); the curves'
+/// noise tails stay near their segments. O(cells · clearance + points).
+pub fn background_box(points: &[Point], grid: &OccupancyGrid, comps: &Components) -> Option<BBox> {
+    let (nx, ny) = (grid.nx, grid.ny);
+    let reach = BACKGROUND_BOX_CLEARANCE;
+    // The kept cells dilated by `reach` cells, a row pass then a column pass (a square
+    // neighbourhood is separable).
+    let mut rows = vec![false; nx * ny];
+    for j in 0..ny {
+        for i in 0..nx {
+            if comps.labels[grid.index(i, j)] != 0 {
+                for a in i.saturating_sub(reach)..(i + reach + 1).min(nx) {
+                    rows[grid.index(a, j)] = true;
+                }
+            }
+        }
+    }
+    let mut near = vec![false; nx * ny];
+    for j in 0..ny {
+        for i in 0..nx {
+            if rows[grid.index(i, j)] {
+                for b in j.saturating_sub(reach)..(j + reach + 1).min(ny) {
+                    near[grid.index(i, b)] = true;
+                }
+            }
+        }
+    }
+    let mut bbox: Option<BBox> = None;
+    let mut count = 0usize;
+    for c in (0..nx * ny).filter(|&c| grid.counts[c] > 0 && !near[c]) {
+        for &k in grid.points_in(c) {
+            let q = points[k as usize];
+            count += 1;
+            match bbox.as_mut() {
+                Some(b) => b.include(q),
+                None => bbox = Some(BBox { min: q, max: q }),
+            }
+        }
+    }
+    bbox.filter(|_| count >= BACKGROUND_BOX_MIN_POINTS)
+}
+
+/// Cells within this many of a kept cell are left out of [`background_box`].
+pub const BACKGROUND_BOX_CLEARANCE: usize = 2;
+/// Fewest points far from the kept segments for [`background_box`] to tell a box.
+pub const BACKGROUND_BOX_MIN_POINTS: usize = 30;
+
 /// The background level per block from block counts: 0 where at least
 /// [`SPARSE_EMPTY_BLOCKS`] of them are empty, else `q + 0.52·√q` from their
 /// [`BACKGROUND_QUANTILE`] quantile `q` ([`background_density`]).
@@ -667,6 +723,40 @@ mod tests {
         }
         let rho = background_density(&pts, Point::new(1.0, 1.0));
         assert!((rho - 20_000.0).abs() < 0.15 * 20_000.0, "{rho}");
+    }
+
+    #[test]
+    fn the_background_box_is_the_outliers_not_the_curves() {
+        // A noisy line from x = 0.02 to 0.98 and 500 outliers uniform in [0.1, 0.9]²: the
+        // box of the points far from the kept segment is the outliers' (the line reaches
+        // past it on both sides); the line alone has none.
+        let mut lcg = crate::test_util::Lcg(5);
+        let mut line: Vec<Point> = (0..4000)
+            .map(|k| {
+                let (u, v) = (1.0 - lcg.next_f64(), lcg.next_f64());
+                let n = 0.005 * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos();
+                Point::new(0.02 + 0.96 * (k as f64 + 0.5) / 4000.0, 0.5 + n)
+            })
+            .collect();
+        let boxed = |pts: &[Point]| {
+            let g = crate::stages::grid::build(pts, Point::new(1.0, 1.0), 50, 1 << 20).unwrap();
+            let c = segment(&g, 5.0, 0.0, 2);
+            assert_eq!(c.segments.len(), 1);
+            background_box(pts, &g, &c)
+        };
+        assert_eq!(boxed(&line), None);
+        line.extend(
+            (0..500).map(|_| Point::new(0.1 + 0.8 * lcg.next_f64(), 0.1 + 0.8 * lcg.next_f64())),
+        );
+        let b = boxed(&line).unwrap();
+        for (got, want) in [
+            (b.min.x, 0.1),
+            (b.min.y, 0.1),
+            (b.max.x, 0.9),
+            (b.max.y, 0.9),
+        ] {
+            assert!((got - want).abs() < 0.02, "{b:?}");
+        }
     }
 
     #[test]

@@ -148,6 +148,26 @@
 //! truncated at the band they are read in, `truncated_sigma`), not Stage 9b's `σ̂`, which
 //! reads discs of the inscribed radius and so cuts the noise's tails off (0.6–0.85 of the
 //! drawn noise on 1–2 %-noise sines and crosses).
+//! Among outliers (twenty-seventh session) the samples are read by their likelihood too, with
+//! a background term (`likely_end_among`): along the curve the window's samples are a
+//! Poisson process of intensity `λ·Φ((e − q)/σ) + β(q)`, `β(q)` the background's density
+//! (Stage 3) times the length of the band's cross-section at `q` that lies in indexed cells
+//! (the outliers elsewhere went with their segments) and inside the outliers' box
+//! ([`crate::stages::components::background_box`]: a generator's outliers, like a scan's,
+//! stop at the data's extent, while noisy curve points reach past it, so the points' box is
+//! too wide by the noise tails: with the indexed cells alone, and without the margin below,
+//! the Hershey X's ends at the box's corners came out short, 0.0121 → 0.0161). The noise
+//! width is the
+//! points' spread across the curve inside the end less the background's expected share.
+//! The end moves from the march's end, back or on along the tangent, only as far as the
+//! nearest position within half a nat of the likelihood's maximum
+//! ([`END_LIKELIHOOD_MARGIN`]); the counts' rule had no background and never went past the
+//! march (in the band around an end among outliers they read background ahead as curve
+//! samples and left the end at the march's, which among outliers stops where the
+//! background ahead thins out: the 0.5 %-noise sine with 50 % outliers ended 1.2 noise
+//! widths short at the box's left edge, its X draws' ends overshot the box by half a
+//! width). Measured on the session harness (492 runs): 10 better, 6 worse by over 10 %,
+//! topology unchanged; BENCHMARKS.md, twenty-seventh session.
 //! (Twenty-second session: the likelihood used to bound the counts' estimate on sparse ends
 //! only, and the counts', moved back by its estimate *plus one standard error*, placed dense
 //! ends about 0.25 noise widths long on average. Ends of open curves on 30 draws without
@@ -172,7 +192,7 @@
 
 use rayon::prelude::*;
 
-use crate::geom::{arc_lengths, line_intersection, point_at_arc, Point};
+use crate::geom::{arc_lengths, line_intersection, point_at_arc, BBox, Point};
 use crate::stages::components::poisson_log_tail;
 use crate::stages::pieces;
 pub use crate::stages::projection::PointIndex;
@@ -213,7 +233,9 @@ pub struct CornerParams {
     /// (see `last_sample`). Default `true`: the march stops with
     /// one sample left ahead of its next step, which on a sparse end is a cell or more short,
     /// and the counts cut sparse ends back (a 1 %-noise spiral with 10× varying density: end
-    /// error 0.0194 → 0.0120 of the diagonal over 6 draws; see the module docs).
+    /// error 0.0194 → 0.0120 of the diagonal over 6 draws; see the module docs). Among
+    /// outliers the likelihood has a background term (see `likely_end_among`) and the end
+    /// moves, back or on along the tangent, only by what the samples establish.
     #[serde(default = "yes")]
     pub likely_ends: bool,
     /// Join curves that cross into two through-curves meeting at their crossing point (see
@@ -1644,6 +1666,7 @@ pub fn refine(
     spur_length: f64,
     noise: Option<f64>,
     background: f64,
+    background_box: Option<BBox>,
     p: &CornerParams,
 ) -> (CurveSet, CornerReport) {
     let mut report = CornerReport::default();
@@ -1672,7 +1695,7 @@ pub fn refine(
         work = drop_unsupported_spurs(&work, index, width, background, &mut report);
     }
     if p.extend_ends {
-        let likely_background = p.likely_ends.then_some(background);
+        let likely_background = p.likely_ends.then_some((background, background_box));
         let ends = (p.trim_noisy_ends, width, likely_background);
         extend_ends(&mut work, radius, index, h, ends, &mut report);
         if p.link_ends {
@@ -1745,7 +1768,7 @@ fn extend_ends(
     radius: &[f64],
     index: &PointIndex,
     h: f64,
-    (trim_noisy, width, likely_background): (bool, f64, Option<f64>),
+    (trim_noisy, width, likely_background): (bool, f64, Option<(f64, Option<BBox>)>),
     report: &mut CornerReport,
 ) {
     let inc = set.incidence();
@@ -1860,16 +1883,23 @@ fn extend_ends(
                 // Noisy end: the march ran into the noise tail beyond the end, or stopped
                 // short of a sparse end's last samples. The samples' likelihood is used where
                 // no outliers are expected near the end.
-                let likely = likely_background
-                    .filter(|&b| quiet_ahead(b, rho, width))
-                    .map(|_| width);
+                let model = match likely_background {
+                    Some((b, _)) if quiet_ahead(b, rho, width) => EndModel::Quiet(width),
+                    Some((b, bbox)) => EndModel::Among {
+                        sigma: width,
+                        background: b,
+                        bbox,
+                    },
+                    _ => EndModel::Counts,
+                };
+                let likely = matches!(model, EndModel::Quiet(_));
                 // With neither rule on (outliers near, trimming off) the march's end stands.
-                if trim_noisy || likely.is_some() {
+                if trim_noisy || model != EndModel::Counts {
                     let inward: Vec<Point> = order[cut..]
                         .iter()
                         .map(|&w| set.vertices[w as usize])
                         .collect();
-                    let counted = noisy_end(&inward, &path, t, (rho, likely), trim_noisy, index);
+                    let counted = noisy_end(&inward, &path, t, (rho, model), trim_noisy, index);
                     // How far past the march the samples' likelihood lets the end go.
                     let cap = match counted {
                         NoisyEnd::Back(cut_path) => {
@@ -1880,7 +1910,15 @@ fn extend_ends(
                         NoisyEnd::Stays(ahead) => Some(ahead),
                         NoisyEnd::TooFew => Some(f64::INFINITY),
                     };
-                    if let Some(cap) = cap.filter(|_| likely.is_some()) {
+                    // Among outliers the farthest sample may be one: the end goes on along
+                    // the tangent to where the likelihood puts it.
+                    if let (EndModel::Among { .. }, Some(ahead)) = (model, cap) {
+                        if ahead > 0.0 && ahead.is_finite() {
+                            path.push(last + t * ahead);
+                            report.ends_reached += 1;
+                        }
+                    }
+                    if let Some(cap) = cap.filter(|_| likely) {
                         let tip = last_sample(index, last, t, rho, width, h);
                         if let Some(tip) = tip.filter(|_| cap > 0.0) {
                             path.push(last + (tip - last) * (cap / tip.dist(last)).min(1.0));
@@ -1949,10 +1987,21 @@ fn noisy_end(
     inward: &[Point],
     path: &[Point],
     t: Point,
-    (rho, sigma): (f64, Option<f64>),
+    (rho, model): (f64, EndModel),
     trim: bool,
     index: &PointIndex,
 ) -> NoisyEnd {
+    let (sigma, background) = match model {
+        EndModel::Counts => (None, None),
+        EndModel::Quiet(s) => (Some(s), None),
+        EndModel::Among {
+            sigma, background, ..
+        } => (Some(sigma), Some(background)),
+    };
+    let bbox = match model {
+        EndModel::Among { bbox, .. } => bbox,
+        _ => None,
+    };
     let Some(&last) = path.last() else {
         return NoisyEnd::TooFew;
     };
@@ -2011,18 +2060,24 @@ fn noisy_end(
     // The window's positions, for the likelihood's estimate.
     let q_ref = (q0 - END_WINDOW_RHOS * rho).max(parc[0] - p_at_last);
     let mut window: Vec<f64> = Vec::new();
+    // Among outliers, each window sample's expected background intensity along the curve:
+    // the background density times the length of the band's cross-section at its foot that
+    // lies in indexed cells (outliers elsewhere were dropped with their segments, or lie
+    // outside the points' box).
+    let mut window_background: Vec<f64> = Vec::new();
     let reach = arc[line.len() - 1] - arc[0];
     // On dense data every `stride`-th point is enough: both counts shrink alike, and the
     // standard error below is computed from the counts actually made.
     let stride = (index.moments_near(last, reach).count / END_MAX_POINTS).max(1);
+    let thinned_background = background.map(|b| b.max(0.0) / stride as f64);
     index.for_each_near_thinned(last, reach, stride, |x| {
-        let mut best = (f64::INFINITY, 0.0);
+        let mut best = (f64::INFINITY, 0.0, Point::ZERO, Point::ZERO);
         for k in 1..pl.len() {
             let (a, b) = (pl[k - 1], pl[k]);
             let c = x.closest_on_segment(a, b);
             let d2 = x.dist2(c);
             if d2 < best.0 {
-                best = (d2, parc[k - 1] + a.dist(c) - p_at_last);
+                best = (d2, parc[k - 1] + a.dist(c) - p_at_last, c, b - a);
             }
         }
         let q = best.1;
@@ -2041,6 +2096,9 @@ fn noisy_end(
         // another stretch of the curves (a spiral's next turn ahead of its inner end).
         if q > q_ref && q <= MARCH_SPARSE_GROWTH * rho {
             window.push(q);
+            if let (Some(b), Some(dir)) = (thinned_background, best.3.normalized()) {
+                window_background.push(b * covered(index, bbox, best.2, dir.perp(), rho));
+            }
         }
         if q >= q0 {
             beyond += 1;
@@ -2051,12 +2109,42 @@ fn noisy_end(
     // The likelihood's width: the points' own spread across the curve inside the end (the
     // global `σ̂` of Stage 9b reads a disc of an inscribed radius, which cuts its tails off:
     // 0.6–0.85 of the drawn noise on 2 %-noise sines and crosses), where enough points tell it.
+    // Among outliers the background's expected share of those offsets is taken out first
+    // (spread evenly across the indexed part of the band).
+    let lateral = match thinned_background {
+        Some(b) => {
+            let (lo, hi) = ((q0 - END_WINDOW_RHOS * rho).max(parc[0] - p_at_last), q0);
+            let steps = 12;
+            let dq = (hi - lo).max(0.0) / steps as f64;
+            let expected: f64 = (0..steps)
+                .filter_map(|k| {
+                    let s = lo + (k as f64 + 0.5) * dq + p_at_last;
+                    let e = parc.partition_point(|&c| c <= s).clamp(1, parc.len() - 1);
+                    let dir = (pl[e] - pl[e - 1]).normalized()?;
+                    let foot = pl[e - 1] + dir * (s - parc[e - 1]);
+                    Some(b * covered(index, bbox, foot, dir.perp(), lat_reach) * dq)
+                })
+                .sum();
+            (
+                lateral.0 - expected * lat_reach * lat_reach / 3.0,
+                (lateral.1 as f64 - expected).max(0.0) as usize,
+            )
+        }
+        None => lateral,
+    };
     let sigma = sigma.map(|s| {
         truncated_sigma(lateral.0 / lateral.1.max(1) as f64, lat_reach)
             .filter(|_| lateral.1 >= END_MIN_INTERIOR)
             .unwrap_or(s)
     });
-    let likely = sigma.and_then(|s| likely_end(&mut window, (q_ref, MARCH_SPARSE_GROWTH * rho), s));
+    let span = (q_ref, MARCH_SPARSE_GROWTH * rho);
+    let likely = sigma.and_then(|s| {
+        if thinned_background.is_some() {
+            likely_end_among(&mut window, &window_background, span, s)
+        } else {
+            likely_end(&mut window, span, s)
+        }
+    });
     let stays = || likely.map_or(NoisyEnd::TooFew, NoisyEnd::Stays);
     if let Some(e) = likely {
         // The likelihood places the end: back to it (never past the cut), or on to it.
@@ -2148,6 +2236,121 @@ fn likely_end(qs: &mut [f64], (q_ref, q_hi): (f64, f64), sigma: f64) -> Option<f
         .map(|(e, _)| e)
 }
 
+/// The maximum-likelihood end among outliers: like [`likely_end`], with a background term.
+/// The samples at positions `qs` (in the window `(q_ref, q_hi]`) are a Poisson process of
+/// intensity `λ·Φ((e − q)/σ) + βᵢ` along the curve, `βᵢ` (`background`, one per sample) the
+/// background's intensity at the sample's position (its density times the indexed length of
+/// the band's cross-section there). The background's integral does not depend on `e` or `λ`,
+/// so the log-likelihood is `Σ ln(λΦᵢ + βᵢ) − λ·I(e)`; `λ` is profiled out by bisection (the
+/// score `Σ Φᵢ/(λΦᵢ + βᵢ) − I(e)` falls monotonically and changes sign in `[0, n/I(e)]`).
+/// Searched on a grid of `σ/8` (at most 512 steps) over the window. The end moves from the
+/// march's end (position 0) only by what the samples establish: of the positions whose
+/// log-likelihood is within [`END_LIKELIHOOD_MARGIN`] of the best, the nearest to 0, and 0
+/// itself where it is among them (see that constant). `None` with fewer than
+/// [`END_MIN_SAMPLES`] samples. (Written by hand: a two-parameter search.)
+fn likely_end_among(
+    qs: &mut [f64],
+    background: &[f64],
+    (q_ref, q_hi): (f64, f64),
+    sigma: f64,
+) -> Option<f64> {
+    if qs.len() < END_MIN_SAMPLES || qs.len() != background.len() || !(sigma > 0.0) {
+        return None;
+    }
+    let n = qs.len() as f64;
+    let cdf = |z: f64| 0.5 * libm::erfc(-z.max(-30.0) / std::f64::consts::SQRT_2);
+    let psi = |z: f64| z * cdf(z) + (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let mut phi = vec![0.0; qs.len()];
+    let loglik = |e: f64, phi: &mut [f64]| {
+        let integral = sigma * (psi((e - q_ref) / sigma) - psi((e - q_hi) / sigma));
+        if !(integral > 0.0) {
+            return f64::NEG_INFINITY;
+        }
+        for (f, &q) in phi.iter_mut().zip(qs.iter()) {
+            *f = cdf((e - q) / sigma);
+        }
+        let score = |lambda: f64| -> f64 {
+            phi.iter()
+                .zip(background)
+                .map(|(&f, &b)| if f > 0.0 { f / (lambda * f + b) } else { 0.0 })
+                .sum::<f64>()
+                - integral
+        };
+        let (mut lo, mut hi) = (0.0, n / integral);
+        if score(hi * 1e-9) > 0.0 {
+            for _ in 0..50 {
+                let mid = 0.5 * (lo + hi);
+                if score(mid) > 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+        } else {
+            hi = 0.0;
+        }
+        let lambda = 0.5 * (lo + hi);
+        let mut sum = -lambda * integral;
+        for (&f, &b) in phi.iter().zip(background) {
+            let mu = lambda * f + b;
+            if !(mu > 0.0) {
+                return f64::NEG_INFINITY;
+            }
+            sum += mu.ln();
+        }
+        sum
+    };
+    let step = (sigma / 8.0).max((q_hi - q_ref) / 512.0);
+    let steps = ((q_hi - q_ref) / step).ceil().min(512.0) as usize;
+    let curve: Vec<(f64, f64)> = (0..=steps)
+        .map(|k| q_ref + k as f64 * step)
+        .map(|e| (e, loglik(e, &mut phi)))
+        .filter(|(_, l)| l.is_finite())
+        .collect();
+    let best = curve.iter().map(|c| c.1).fold(f64::NEG_INFINITY, f64::max);
+    let at0 = loglik(0.0, &mut phi);
+    if at0.is_finite() && at0 >= best - END_LIKELIHOOD_MARGIN {
+        return Some(0.0);
+    }
+    curve
+        .iter()
+        .filter(|c| c.1 >= best - END_LIKELIHOOD_MARGIN)
+        .min_by(|a, b| a.0.abs().total_cmp(&b.0.abs()))
+        .map(|c| c.0)
+}
+
+/// The length of the cross-section `foot + u·nrm`, `u` in `[−half, half]` (`nrm` a unit
+/// normal), that lies in cells the index holds points of, from 16 evenly spaced samples.
+fn covered(index: &PointIndex, bbox: Option<BBox>, foot: Point, nrm: Point, half: f64) -> f64 {
+    const SAMPLES: usize = 16;
+    let du = 2.0 * half / SAMPLES as f64;
+    let inside = (0..SAMPLES)
+        .map(|k| foot + nrm * (-half + (k as f64 + 0.5) * du))
+        .filter(|&q| index.covers(q) && bbox.is_none_or(|b| b.contains(q)))
+        .count();
+    inside as f64 * du
+}
+
+/// How the samples at a noisy end are read ([`noisy_end`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum EndModel {
+    /// By their counts only.
+    Counts,
+    /// No outliers expected near the end: by their likelihood ([`likely_end`]), with this
+    /// noise width where the points do not tell it.
+    Quiet(f64),
+    /// Among outliers: by their likelihood with a background term of `background` points
+    /// per unit area in the indexed cells ([`likely_end_among`]).
+    Among {
+        /// The noise width where the points do not tell it.
+        sigma: f64,
+        /// The background's density, points per unit area.
+        background: f64,
+        /// The background's box, where known ([`crate::stages::components::background_box`]).
+        bbox: Option<BBox>,
+    },
+}
+
 /// The width `σ` of a Gaussian whose mean square within `±rho` (truncated there) is `m2`:
 /// `E[x² | |x| < ρ] = σ²·(1 − 2aφ(a)/(2Φ(a) − 1))`, `a = ρ/σ`, increasing in `σ` towards
 /// `ρ²/3`; `None` where `m2` is within 5 % of that limit (the window is too narrow to tell the
@@ -2176,6 +2379,16 @@ fn truncated_sigma(m2: f64, rho: f64) -> Option<f64> {
 
 /// Fewest samples along a noisy end for [`likely_end`].
 const END_MIN_SAMPLES: usize = 5;
+
+/// How far below its maximum (nats) the log-likelihood of an end among outliers may fall at
+/// the position [`likely_end_among`] returns: ½, one standard error's interval, as the
+/// counts' rule ([`noisy_end`]) moves an end only by what the counts establish beyond one
+/// standard error. Taken at the maximum itself (margin 0), a sparse side among 130 %
+/// outliers (a non-uniformly sampled rectangle, its sparse side's curve samples as dense as
+/// the background's in the band) was cut short by half its length, and the corner joining
+/// it tilted the side (0.0080 → 0.0292 of the diagonal; with ½, 0.0080). With 2 the gains
+/// on the sine and Hershey X draws were gone.
+const END_LIKELIHOOD_MARGIN: f64 = 0.5;
 
 /// What the counts of [`noisy_end`] say about a noisy end.
 enum NoisyEnd {
@@ -3323,5 +3536,44 @@ mod tests {
             mean.abs() < 0.2 && rms < 0.5,
             "mean {mean:.3}, RMS {rms:.3} widths"
         );
+    }
+
+    #[test]
+    fn the_likely_end_among_outliers_discounts_the_background() {
+        // 6 samples per noise width up to −2 widths (the march ran on past the end), and a
+        // background of half the curve's density along the window, none past 0.8 (the
+        // outliers' box). Over 20 draws the end with the background term comes out within
+        // a noise width of the truth on average (its margin keeps it towards the march's
+        // end); without the term the background ahead holds it far past the truth.
+        let (sigma, lambda, beta) = (0.2, 30.0, 15.0);
+        let truth = -2.0 * sigma;
+        let (lo, hi) = (-3.0, 1.5);
+        let (mut with, mut without) = (Vec::new(), Vec::new());
+        for seed in 1..=20u64 {
+            let n = (5.0 * lambda) as usize;
+            let noise = gaussians(n, sigma, seed);
+            let mut qs: Vec<f64> = (0..n)
+                .map(|k| truth - 5.0 * (k as f64 + 0.5) / n as f64 + noise[k])
+                .collect();
+            let mut lcg = crate::test_util::Lcg(seed + 100);
+            let edge = 0.8;
+            let outliers = (beta * (edge - lo)) as usize;
+            qs.extend((0..outliers).map(|_| lo + (edge - lo) * lcg.next_f64()));
+            qs.retain(|&q| q > lo && q <= hi);
+            let background: Vec<f64> = qs
+                .iter()
+                .map(|&q| if q <= edge { beta } else { 0.0 })
+                .collect();
+            let e = likely_end_among(&mut qs.clone(), &background, (lo, hi), sigma).unwrap();
+            with.push((e - truth) / sigma);
+            without.push((likely_end(&mut qs, (lo, hi), sigma).unwrap() - truth) / sigma);
+        }
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let (a, b) = (mean(&with), mean(&without));
+        assert!(
+            a.abs() < 1.0,
+            "with the background: mean error {a:.3} widths"
+        );
+        assert!(b > 3.0, "without it: mean error {b:.3} widths");
     }
 }

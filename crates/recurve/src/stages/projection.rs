@@ -655,6 +655,17 @@ impl<'a> PointIndex<'a> {
         &self.points
     }
 
+    /// Whether unit-box point `p` lies in a cell whose points are indexed (a kept, non-empty
+    /// cell); `false` outside the grid.
+    pub fn covers(&self, p: Point) -> bool {
+        let g = self.grid.to_grid(p);
+        if !(g.x >= 0.0 && g.y >= 0.0) {
+            return false;
+        }
+        let (i, j) = (g.x as usize, g.y as usize);
+        i < self.grid.nx && j < self.grid.ny && self.slot[self.grid.index(i, j)] != u32::MAX
+    }
+
     /// Whether no point is indexed.
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
