@@ -161,7 +161,7 @@
 //! points' spread across the curve inside the end less the background's expected share.
 //! The end moves from the march's end, back or on along the tangent, only as far as the
 //! nearest position within half a nat of the likelihood's maximum
-//! ([`END_LIKELIHOOD_MARGIN`]); the counts' rule had no background and never went past the
+//! (`END_LIKELIHOOD_MARGIN`); the counts' rule had no background and never went past the
 //! march (in the band around an end among outliers they read background ahead as curve
 //! samples and left the end at the march's, which among outliers stops where the
 //! background ahead thins out: the 0.5 %-noise sine with 50 % outliers ended 1.2 noise
