@@ -200,6 +200,9 @@ pub struct Stats {
     /// Crossings joined into through-curves (Stage 10b, [`crate::stages::crossing`]).
     #[serde(default)]
     pub crossings_joined: usize,
+    /// T-junctions straightened (Stage 10b, [`crate::stages::crossing::join_tees`]).
+    #[serde(default)]
+    pub tees_joined: usize,
     /// Short links between junctions removed (Stage 10b, [`crate::stages::corners::drop_links`]).
     #[serde(default)]
     pub links_dropped: usize,
@@ -1519,6 +1522,7 @@ impl Pipeline {
             ends_reached: corner_report.ends_reached,
             ends_linked: corner_report.ends_linked,
             crossings_joined: corner_report.crossings_joined,
+            tees_joined: corner_report.tees_joined,
             links_dropped: corner_report.links_dropped,
             links_unsupported: corner_report.links_unsupported,
             spurs_dropped: corner_report.spurs_dropped,

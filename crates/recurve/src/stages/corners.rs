@@ -108,7 +108,9 @@
 //! A's crossbar, 4.6 cells apart, ran side by side over the gap as two curves.
 //!
 //! **Crossings.** Curves that cross are re-paired into two through-curves meeting at their
-//! crossing point, after end linking (see [`crate::stages::crossing`]).
+//! crossing point, after end linking (see [`crate::stages::crossing`]); after the links and
+//! spurs below are dropped, T-junctions are straightened: the bar through the point where
+//! the stem's line, fitted to the points, meets the bar's (same module, "Tees").
 //!
 //! **Links.** Then open curves from one junction to another shorter than `ξ` are removed
 //! ([`drop_links`]): where two curves touch within the noise the band is one, and its medial
@@ -242,6 +244,11 @@ pub struct CornerParams {
     /// [`crate::stages::crossing`]). Default `true`.
     #[serde(default = "yes")]
     pub join_crossings: bool,
+    /// Straighten T-junctions: where two of a junction's three arms continue each other, join
+    /// them through the point where the third arm's line meets theirs, both lines fitted to
+    /// the points (see [`crate::stages::crossing::join_tees`]). Default `true`.
+    #[serde(default = "yes")]
+    pub join_tees: bool,
     /// Remove open curves from one junction to another shorter than `ξ` (see
     /// [`drop_links`]). Default `true`.
     #[serde(default = "yes")]
@@ -299,6 +306,7 @@ impl Default for CornerParams {
             trim_noisy_ends: true,
             likely_ends: true,
             join_crossings: true,
+            join_tees: true,
             drop_links: true,
             drop_spurs: false,
             drop_unsupported_spurs: true,
@@ -327,6 +335,9 @@ pub struct CornerReport {
     pub ends_linked: usize,
     /// Crossings joined into through-curves (see [`crate::stages::crossing`]).
     pub crossings_joined: usize,
+    /// T-junctions straightened (see [`crate::stages::crossing::join_tees`]).
+    #[serde(default)]
+    pub tees_joined: usize,
     /// Short links between junctions removed (see [`drop_links`]).
     pub links_dropped: usize,
     /// Of [`links_dropped`](Self::links_dropped), those removed for want of points rather
@@ -1693,6 +1704,11 @@ pub fn refine(
     }
     if p.drop_unsupported_spurs {
         work = drop_unsupported_spurs(&work, index, width, background, &mut report);
+    }
+    if p.join_tees {
+        let (joined, count) = crate::stages::crossing::join_tees(&work, radius, h, index, width);
+        work = joined;
+        report.tees_joined = count;
     }
     if p.extend_ends {
         let likely_background = p.likely_ends.then_some((background, background_box));

@@ -1,5 +1,7 @@
-//! Stage 10b — crossings: two curves that cross come out as two through-curves (not in the
-//! paper; [`CornerParams::join_crossings`](crate::stages::corners::CornerParams::join_crossings), on by
+//! Stage 10b — crossings: two curves that cross come out as two through-curves, and a stroke
+//! that ends on another meets it at a straight T (not in the paper;
+//! [`CornerParams::join_crossings`](crate::stages::corners::CornerParams::join_crossings) and
+//! [`CornerParams::join_tees`](crate::stages::corners::CornerParams::join_tees), on by
 //! default).
 //!
 //! Where two strokes cross, their band is an X, and the medial axis of an X forks twice: two
@@ -32,13 +34,37 @@
 //! `reach = max(3h, 2r)`, as at open ends, the 2 %-noise crossing's curved strokes were cut by
 //! the chords: 0.0337 against 0.0133.) Clusters are joined one at a time, straightest first.
 //!
-//! Anything else at a junction is left as the partition made it: a T (one curve ending on
-//! another), three curves meeting, and crossings at a shallow angle, whose junctions lie
+//! **Tees** ([`join_tees`], after the crossings and after Stage 10b's links and spurs are
+//! dropped; twenty-seventh session). Where one stroke ends on another (a Hershey T's stem on
+//! its bar), the medial axis meets the bar at a junction pulled towards the stem, and the
+//! paper's partition, taking the longest path first, runs the stem round a rounded corner
+//! into one half of the bar and ends the other half at the junction, dipped towards the stem
+//! (a 1 %-noise T: the bar's left half ended 0.015 below the bar, the stem bent over its last
+//! 0.05). At a vertex where three curve edges meet, the three slots are found as for a
+//! crossing; two of them continue each other (their chord within [`MAX_TURN_DEG`] of both
+//! directions) and the third leaves at [`MIN_TEE_DEG`] or more to that chord. The bar's line
+//! is fitted to the points of both its arms, the stem's to its own (total least squares over
+//! `[reach, 3·reach]` of arc from the junction, within two noise widths or a cell of the
+//! arm): the curves' vertices near a junction are bent towards it, and their chords put `X`
+//! off the bar (the chord rule as for crossings left the 1 %-noise T at 0.0078, against
+//! 0.0063 before; fitted, 0.0060). Where the lines meet between the bar's `P`s within `reach`
+//! of the junction, the bar is joined through `X` and the stem ends there. Measured on the
+//! session harness (492 runs): 7 better, 3 worse by over 10 %, topology unchanged: every
+//! Hershey T draw better (a 1 %-noise draw among 130 % outliers 0.0079 → 0.0039, a 2 %-noise
+//! one with 50 % 0.0128 → 0.0055, a 0.5 %-noise one 0.0050 → 0.0030), the three worse all
+//! wrong in topology either way (the 2 %-noise `&` 0.0389 → 0.0455, whose outline's merged
+//! bands make junctions that are no tees; `hello` among 130 % outliers 0.0991 → 0.1120). With
+//! 30° instead of 60° the 0.5 %-noise `hello` got worse (0.0104 → 0.0129: a 35° fork where
+//! two of its strokes meet, joined as a tee, made loops in the wedge) and the horse with 50 %
+//! outliers (0.0422 → 0.0466).
+//!
+//! Anything else at a junction is left as the partition made it: three curves meeting with
+//! no two continuing each other (a Y), and crossings at a shallow angle, whose junctions lie
 //! farther apart than `2·reach` (the Hershey 8 with 1 % noise: a bridge of about 14 cells;
 //! there the chords would cut the curved strokes by more than the junctions are off them).
 
 use crate::geom::Point;
-use crate::stages::projection::{CurveRef, CurveSet};
+use crate::stages::projection::{CurveRef, CurveSet, Moments, PointIndex};
 
 /// Largest angle between the chord joining two arms and the direction of either arm,
 /// degrees.
@@ -63,6 +89,127 @@ pub fn join_crossings(set: &CurveSet, radius: &[f64], h: f64) -> (CurveSet, usiz
     }
     (out, joined)
 }
+
+/// Straightens the T-junctions of `set` (module docs, "Tees"): where three curve edges meet at
+/// a vertex and two of its arms continue each other, those two are joined through `X`, the
+/// point where the third arm's line meets their chord, and the third ends there. `radius`
+/// and `h` as for [`join_crossings`]. Returns the new set and the number of tees joined.
+pub fn join_tees(
+    set: &CurveSet,
+    radius: &[f64],
+    h: f64,
+    index: &PointIndex,
+    width: f64,
+) -> (CurveSet, usize) {
+    let mut out = set.clone();
+    let mut joined = 0;
+    // Points made here (incidence 3) are not junctions to straighten again.
+    let made = set.vertices.len() as u32;
+    let rounds = out.incidence().iter().filter(|&&i| i == 3).count();
+    for _ in 0..rounds {
+        let Some(best) = best_tee(&out, radius, h, made, (index, width)) else {
+            break;
+        };
+        apply(&mut out, best);
+        joined += 1;
+    }
+    (out, joined)
+}
+
+/// The straightest tee of `set`, if any, among vertices of incidence 3 below `made`.
+fn best_tee(
+    set: &CurveSet,
+    radius: &[f64],
+    h: f64,
+    made: u32,
+    (index, width): (&PointIndex, f64),
+) -> Option<Crossing> {
+    let inc = set.incidence();
+    let pos = &set.vertices;
+    let r_at = |v: u32| radius.get(v as usize).copied().unwrap_or(h).max(h);
+    let cos_turn = MAX_TURN_DEG.to_radians().cos();
+    let band = (2.0 * width).max(h);
+    let mut best: Option<Crossing> = None;
+    for (v, _) in inc
+        .iter()
+        .enumerate()
+        .filter(|(v, &i)| i == 3 && (*v as u32) < made)
+    {
+        let v = v as u32;
+        let reach = (2.0 * h).max(r_at(v));
+        let Some((pieces, 0, touched)) = cut(set, &[v], 2.0 * reach) else {
+            continue;
+        };
+        let Some(slots) = slots_of(pos, &pieces, reach).filter(|s| s.len() == 3) else {
+            continue;
+        };
+        // The moments of the points along slot `k`'s arm, over [reach, 3·reach] of arc from
+        // the junction (within `band` of its chord there), about `origin`.
+        let arm = |k: usize, origin: Point| -> Option<Moments> {
+            let (piece, first, at, p, _) = slots[k];
+            let verts: Vec<u32> = if first {
+                pieces[piece].verts.clone()
+            } else {
+                pieces[piece].verts.iter().rev().copied().collect()
+            };
+            let far = pos[verts[walk(pos, &verts, at, 2.0 * reach)?] as usize];
+            let mut m = Moments::default();
+            index.for_each_near(p.lerp(far, 0.5), 0.5 * p.dist(far) + band, |q| {
+                let c = q.closest_on_segment(p, far);
+                if c != p && c != far && q.dist(c) <= band {
+                    m.add(q - origin);
+                }
+            });
+            Some(m)
+        };
+        for (a, b, c) in [(0, 1, 2), (0, 2, 1), (1, 2, 0)] {
+            let Some(chord) = (slots[b].3 - slots[a].3).normalized() else {
+                continue;
+            };
+            let score = (-slots[a].4.dot(chord)).min(slots[b].4.dot(chord));
+            if score < cos_turn || best.as_ref().is_some_and(|k| k.score >= score) {
+                continue;
+            }
+            // The stem, at a clear angle to the bar.
+            if slots[c].4.cross(chord).abs() < MIN_TEE_DEG.to_radians().sin() {
+                continue;
+            }
+            // Lines fitted to the points: the bar's to both its arms' (taken as one straight
+            // stroke across the junction), the stem's to its own; X where they meet.
+            let origin = pos[v as usize];
+            let (Some(ma), Some(mb), Some(mc)) = (arm(a, origin), arm(b, origin), arm(c, origin))
+            else {
+                continue;
+            };
+            let (Some((cb, nb, _)), Some((cs, ns, _))) = ((ma + mb).line(), mc.line()) else {
+                continue;
+            };
+            let (pb, ps) = (origin + cb, origin + cs);
+            let Some((u, _)) = segment_params(pb, pb + nb.perp(), ps, ps + ns.perp()) else {
+                continue;
+            };
+            let x = pb + nb.perp() * u;
+            // X between the bar's Ps, and near the junction.
+            let along = (x - slots[a].3).dot(chord);
+            if along <= 0.0 || along >= slots[a].3.dist(slots[b].3) || x.dist(origin) > reach {
+                continue;
+            }
+            let mut mate = [0usize; 3];
+            (mate[a], mate[b], mate[c]) = (b, a, c);
+            best = Some(Crossing {
+                replaced: touched.clone(),
+                curves: trace(&pieces, &slots, &mate),
+                x,
+                score,
+            });
+        }
+    }
+    best
+}
+
+/// Smallest angle between a tee's stem and its bar's chord, degrees: a shallower fork is a Y
+/// or two strokes merging, whose wedge the bar's line would cut (module docs, "Tees").
+pub const MIN_TEE_DEG: f64 = 60.0;
 
 /// A piece of a curve cut at a junction cluster: its vertices in curve order, and whether
 /// its first and its last vertex lie in the cluster (*slots*, where it may be joined).
@@ -218,9 +365,9 @@ fn cut(
 }
 
 /// The curves made by joining `pieces` through the crossing (vertex `u32::MAX`) where slot
-/// `k` of `slots` is paired with slot `mate[k]`: each piece is cut back to the `P`s of its
-/// slots, and traced from a free end (or, for a cycle of pieces, from any piece) through its
-/// mates.
+/// `k` of `slots` is paired with slot `mate[k]` (with itself: the piece ends at the crossing,
+/// a tee's stem): each piece is cut back to the `P`s of its slots, and traced from a free end
+/// (or, for a cycle of pieces, from any piece) through its mates.
 fn trace(pieces: &[Piece], slots: &[Slot], mate: &[usize]) -> Vec<CurveRef> {
     let slot_of =
         |piece: usize, first: bool| slots.iter().position(|s| s.0 == piece && s.1 == first);
@@ -289,6 +436,42 @@ fn trace(pieces: &[Piece], slots: &[Slot], mate: &[usize]) -> Vec<CurveRef> {
     out
 }
 
+/// The slots of `pieces`, each with its `P` at `reach` into the piece and the direction over
+/// the next `reach`; `None` where a piece is too short for its slots (a piece with two must
+/// be long enough for both).
+fn slots_of(pos: &[Point], pieces: &[Piece], reach: f64) -> Option<Vec<Slot>> {
+    let mut slots: Vec<Slot> = Vec::new();
+    for (k, piece) in pieces.iter().enumerate() {
+        let n = piece.verts.len();
+        let mut used = 0;
+        for first in [true, false] {
+            if !(if first {
+                piece.slot_first
+            } else {
+                piece.slot_last
+            }) {
+                continue;
+            }
+            let verts: Vec<u32> = if first {
+                piece.verts.clone()
+            } else {
+                piece.verts.iter().rev().copied().collect()
+            };
+            let (p, far, pp, dir) = walk(pos, &verts, 0, reach).and_then(|p| {
+                let far = walk(pos, &verts, p, reach)?;
+                let (pp, pf) = (pos[verts[p] as usize], pos[verts[far] as usize]);
+                Some((p, far, pp, (pf - pp).normalized()?))
+            })?;
+            used += far;
+            slots.push((k, first, p, pp, dir));
+        }
+        if used >= n {
+            return None;
+        }
+    }
+    Some(slots)
+}
+
 /// The straightest crossing of `set`, if any, among clusters of vertices below `made`.
 fn best_crossing(set: &CurveSet, radius: &[f64], h: f64, made: u32) -> Option<Crossing> {
     let inc = set.incidence();
@@ -308,45 +491,9 @@ fn best_crossing(set: &CurveSet, radius: &[f64], h: f64, made: u32) -> Option<Cr
         if bridges + 1 != cluster.len() {
             continue;
         }
-        // The slots, each with its P at `reach` into the piece and the direction over the
-        // next `reach`; a piece with two slots must be long enough for both.
-        let mut slots: Vec<Slot> = Vec::new();
-        let mut short = false;
-        for (k, piece) in pieces.iter().enumerate() {
-            let n = piece.verts.len();
-            let mut used = 0;
-            for first in [true, false] {
-                if !(if first {
-                    piece.slot_first
-                } else {
-                    piece.slot_last
-                }) {
-                    continue;
-                }
-                let verts: Vec<u32> = if first {
-                    piece.verts.clone()
-                } else {
-                    piece.verts.iter().rev().copied().collect()
-                };
-                let found = walk(pos, &verts, 0, reach).and_then(|p| {
-                    let far = walk(pos, &verts, p, reach)?;
-                    let (pp, pf) = (pos[verts[p] as usize], pos[verts[far] as usize]);
-                    Some((p, far, pp, (pf - pp).normalized()?))
-                });
-                let Some((p, far, pp, dir)) = found else {
-                    short = true;
-                    continue;
-                };
-                used += far;
-                slots.push((k, first, p, pp, dir));
-            }
-            if used >= n {
-                short = true;
-            }
-        }
-        if short || slots.len() != 4 {
+        let Some(slots) = slots_of(pos, &pieces, reach).filter(|s| s.len() == 4) else {
             continue;
-        }
+        };
         // How well slot j continues slot i through the cluster: the worse of the chord's turns.
         let turn = |i: usize, j: usize| -> Option<f64> {
             let chord = (slots[j].3 - slots[i].3).normalized()?;
@@ -468,6 +615,66 @@ mod tests {
     fn rev(mut a: Vec<Point>) -> Vec<Point> {
         a.reverse();
         a
+    }
+
+    #[test]
+    fn a_tee_is_straightened_on_its_points() {
+        // A T (bar y = 0.6 from x = 0.2 to 0.8, stem x = 0.5 down to 0.2) sampled with a
+        // small jitter, and the curves a partition makes of it: the stem turning into the
+        // right half of the bar at a junction pulled off both strokes to (0.49, 0.585), the
+        // left half ending there. The bar comes out one curve through X at (0.5, 0.6), the
+        // stem ending at X.
+        let p = Point::new;
+        let mut pts = Vec::new();
+        for k in 0..=600 {
+            let f = k as f64 / 600.0;
+            let jitter = 0.003 * if k % 2 == 0 { 1.0 } else { -1.0 };
+            pts.push(p(0.2 + 0.6 * f, 0.6 + jitter));
+            if f > 0.02 {
+                pts.push(p(0.5 + jitter, 0.6 - 0.4 * f));
+            }
+        }
+        let (g, c) = crate::test_util::indexed(&pts);
+        let index = PointIndex::new(&pts, &g, &c);
+        let j = p(0.49, 0.585);
+        let stem_and_right = then(
+            then(seg(p(0.5, 0.2), p(0.5, 0.57)), seg(p(0.5, 0.57), j)),
+            then(seg(j, p(0.51, 0.6)), seg(p(0.51, 0.6), p(0.8, 0.6))),
+        );
+        let left = then(seg(p(0.2, 0.6), p(0.47, 0.6)), seg(p(0.47, 0.6), j));
+        let set = set_of(&[stem_and_right, left]);
+        let (out, joined) = join_tees(&set, &[], H, &index, 0.005);
+        assert_eq!(joined, 1);
+        out.validate("tees").unwrap();
+        let inc = out.incidence();
+        let x = (0..out.vertices.len()).find(|&v| inc[v] == 3).unwrap();
+        let xp = out.vertices[x];
+        assert!(xp.dist(p(0.5, 0.6)) < 0.002, "{xp:?}");
+        let ends = |c: &CurveRef| {
+            (
+                out.vertices[c.verts[0] as usize],
+                out.vertices[*c.verts.last().unwrap() as usize],
+            )
+        };
+        let bar = out
+            .curves
+            .iter()
+            .find(|c| {
+                let (a, b) = ends(c);
+                a.dist(p(0.2, 0.6)).min(b.dist(p(0.2, 0.6))) < 1e-9
+                    && a.dist(p(0.8, 0.6)).min(b.dist(p(0.8, 0.6))) < 1e-9
+            })
+            .expect("the bar as one curve");
+        assert!(bar.verts.contains(&(x as u32)));
+        let stem = out.curves.iter().find(|c| !std::ptr::eq(*c, bar)).unwrap();
+        let (a, b) = ends(stem);
+        assert!(a.dist(xp).min(b.dist(xp)) < 1e-12);
+        // A fork whose third arm leaves at 40° to the others' line is a Y: left alone.
+        let fork = then(seg(p(0.2, 0.6), p(0.47, 0.6)), seg(p(0.47, 0.6), j));
+        let y_arm = then(seg(j, p(0.51, 0.6)), seg(p(0.51, 0.6), p(0.8, 0.6)));
+        let branch = seg(j, j + p(0.766, -0.643) * 0.3);
+        let y = set_of(&[then(fork, y_arm), branch]);
+        assert_eq!(join_tees(&y, &[], H, &index, 0.005).1, 0);
     }
 
     /// The four arms of an X whose medial axis forks at `(∓0.015, 0)`: up-left, down-left
