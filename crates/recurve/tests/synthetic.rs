@@ -768,11 +768,18 @@ fn curves_merged_by_a_coarse_grid_among_outliers_part_at_a_finer_one() {
 /// band's pin-holes are over 1 % of its cells but within the bound's sampling error, and the
 /// run there has the same two open curves. Measured when written: seed 3 0.0099 → 0.0028,
 /// seed 6 0.0071 → 0.0056 (kept); seed 7's candidate has the same curves but explains the
-/// points significantly worse (z = −2.8), and is not kept.
+/// points significantly worse (z = −2.8), and is not kept. Since the tees are straightened
+/// (Stage 10b, twenty-seventh session) seed 6's first run is 0.0042 and its finer one 0.0047:
+/// the finer grid's gain there was the junction's, which the tee now removes; it is still
+/// kept, and asserted not worse beyond the draws' noise (15 %). Seed 7's candidate now
+/// explains the points as well as the first run (z = −0.70) and is kept too; of seeds 1–24
+/// none is left whose candidate has the same curves and is not kept, so that case is not
+/// tested here (the z rule itself: `stages::density`, its unit test
+/// `a_candidate_is_kept_with_the_same_curves_or_a_clearly_better_fit`).
 #[test]
 fn a_finer_grid_solid_within_sampling_error_is_kept_where_its_curves_are_the_same() {
     let max_loss = recurve::stages::density::MAX_LOSS_Z;
-    for (seed, kept) in [(3, true), (6, true), (7, false)] {
+    for (seed, kept, gain) in [(3, true, true), (6, true, false)] {
         let c = bundled_draw(
             "hershey-futural-T_n1_o0",
             2000,
@@ -801,8 +808,9 @@ fn a_finer_grid_solid_within_sampling_error_is_kept_where_its_curves_are_the_sam
                 "seed {seed}: {check:?}"
             );
             assert_eq!(rec.params.depth, check.depth, "seed {seed}");
+            let bound = if gain { 0.85 } else { 1.15 };
             assert!(
-                h < 0.85 * h_off,
+                h < bound * h_off,
                 "seed {seed}: finer {h:.4}, first {h_off:.4}"
             );
         } else {
