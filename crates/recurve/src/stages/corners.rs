@@ -159,8 +159,8 @@
 //! stop at the data's extent, while noisy curve points reach past it, so the points' box is
 //! too wide by the noise tails: with the indexed cells alone, and without the margin below,
 //! the Hershey X's ends at the box's corners came out short, 0.0121 → 0.0161). The noise
-//! width is the
-//! points' spread across the curve inside the end less the background's expected share.
+//! width is the points' spread across the curve inside the end less the background's
+//! expected share.
 //! The end moves from the march's end, back or on along the tangent, only as far as the
 //! nearest position within half a nat of the likelihood's maximum
 //! (`END_LIKELIHOOD_MARGIN`); the counts' rule had no background and never went past the
@@ -2078,8 +2078,8 @@ fn noisy_end(
     let mut window: Vec<f64> = Vec::new();
     // Among outliers, each window sample's expected background intensity along the curve:
     // the background density times the length of the band's cross-section at its foot that
-    // lies in indexed cells (outliers elsewhere were dropped with their segments, or lie
-    // outside the points' box).
+    // lies in indexed cells and inside the outliers' box (outliers elsewhere were dropped
+    // with their segments, or there are none).
     let mut window_background: Vec<f64> = Vec::new();
     let reach = arc[line.len() - 1] - arc[0];
     // On dense data every `stride`-th point is enough: both counts shrink alike, and the
@@ -2112,8 +2112,11 @@ fn noisy_end(
         // another stretch of the curves (a spiral's next turn ahead of its inner end).
         if q > q_ref && q <= MARCH_SPARSE_GROWTH * rho {
             window.push(q);
-            if let (Some(b), Some(dir)) = (thinned_background, best.3.normalized()) {
-                window_background.push(b * covered(index, bbox, best.2, dir.perp(), rho));
+            if let Some(b) = thinned_background {
+                let across = best.3.normalized().map_or(2.0 * rho, |dir| {
+                    covered(index, bbox, best.2, dir.perp(), rho)
+                });
+                window_background.push(b * across);
             }
         }
         if q >= q0 {
@@ -2156,7 +2159,7 @@ fn noisy_end(
     let span = (q_ref, MARCH_SPARSE_GROWTH * rho);
     let likely = sigma.and_then(|s| {
         if thinned_background.is_some() {
-            likely_end_among(&mut window, &window_background, span, s)
+            likely_end_among(&window, &window_background, span, s)
         } else {
             likely_end(&mut window, span, s)
         }
@@ -2228,8 +2231,7 @@ fn likely_end(qs: &mut [f64], (q_ref, q_hi): (f64, f64), sigma: f64) -> Option<f
     }
     qs.sort_unstable_by(f64::total_cmp);
     let n = qs.len() as f64;
-    let cdf = |z: f64| 0.5 * libm::erfc(-z.max(-30.0) / std::f64::consts::SQRT_2);
-    let psi = |z: f64| z * cdf(z) + (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let (cdf, psi) = (normal_cdf, normal_psi);
     let loglik = |e: f64| {
         // I(e): the integral of Φ((e − q)/σ) over the window.
         let integral = sigma * (psi((e - q_ref) / sigma) - psi((e - q_hi) / sigma));
@@ -2252,6 +2254,16 @@ fn likely_end(qs: &mut [f64], (q_ref, q_hi): (f64, f64), sigma: f64) -> Option<f
         .map(|(e, _)| e)
 }
 
+/// The standard normal distribution function `Φ(z)` (below −30 taken as at −30).
+fn normal_cdf(z: f64) -> f64 {
+    0.5 * libm::erfc(-z.max(-30.0) / std::f64::consts::SQRT_2)
+}
+
+/// `ψ(z) = z·Φ(z) + φ(z)`, the integral of `Φ` up to `z`.
+fn normal_psi(z: f64) -> f64 {
+    z * normal_cdf(z) + (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt()
+}
+
 /// The maximum-likelihood end among outliers: like [`likely_end`], with a background term.
 /// The samples at positions `qs` (in the window `(q_ref, q_hi]`) are a Poisson process of
 /// intensity `λ·Φ((e − q)/σ) + βᵢ` along the curve, `βᵢ` (`background`, one per sample) the
@@ -2265,7 +2277,7 @@ fn likely_end(qs: &mut [f64], (q_ref, q_hi): (f64, f64), sigma: f64) -> Option<f
 /// itself where it is among them (see that constant). `None` with fewer than
 /// [`END_MIN_SAMPLES`] samples. (Written by hand: a two-parameter search.)
 fn likely_end_among(
-    qs: &mut [f64],
+    qs: &[f64],
     background: &[f64],
     (q_ref, q_hi): (f64, f64),
     sigma: f64,
@@ -2274,8 +2286,7 @@ fn likely_end_among(
         return None;
     }
     let n = qs.len() as f64;
-    let cdf = |z: f64| 0.5 * libm::erfc(-z.max(-30.0) / std::f64::consts::SQRT_2);
-    let psi = |z: f64| z * cdf(z) + (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let (cdf, psi) = (normal_cdf, normal_psi);
     let mut phi = vec![0.0; qs.len()];
     let loglik = |e: f64, phi: &mut [f64]| {
         let integral = sigma * (psi((e - q_ref) / sigma) - psi((e - q_hi) / sigma));
@@ -3580,7 +3591,7 @@ mod tests {
                 .iter()
                 .map(|&q| if q <= edge { beta } else { 0.0 })
                 .collect();
-            let e = likely_end_among(&mut qs.clone(), &background, (lo, hi), sigma).unwrap();
+            let e = likely_end_among(&qs, &background, (lo, hi), sigma).unwrap();
             with.push((e - truth) / sigma);
             without.push((likely_end(&mut qs, (lo, hi), sigma).unwrap() - truth) / sigma);
         }
