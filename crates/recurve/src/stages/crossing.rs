@@ -105,42 +105,75 @@ pub fn join_tees(
     let mut joined = 0;
     // Points made here (incidence 3) are not junctions to straighten again.
     let made = set.vertices.len() as u32;
-    let rounds = out.incidence().iter().filter(|&&i| i == 3).count();
-    for _ in 0..rounds {
-        let Some(best) = best_tee(&out, radius, h, made, (index, width)) else {
+    // Junctions with no tee: they stay so until a curve through them is replaced (the same
+    // curves, points and radii give the same answer), and are not tried again before.
+    let mut none = std::collections::HashSet::new();
+    // Each pass joins, straightest first, the tees whose curves no straighter tee of the pass
+    // replaces (a tee's answer depends only on the curves through its junction); one tee at
+    // a time cost a pass over the set per tee (a comb of 453 tees: 3.3 s).
+    loop {
+        let mut found = tees(&out, radius, h, made, (index, width), &mut none);
+        if found.is_empty() {
             break;
-        };
-        apply(&mut out, best);
-        joined += 1;
+        }
+        found.sort_by(|a, b| b.score.total_cmp(&a.score));
+        let mut used = std::collections::HashSet::new();
+        let chosen: Vec<Crossing> = found
+            .into_iter()
+            .filter(|k| {
+                let free = k.replaced.iter().all(|c| !used.contains(c));
+                if free {
+                    used.extend(k.replaced.iter().copied());
+                }
+                free
+            })
+            .collect();
+        let new_curves: usize = chosen.iter().map(|k| k.curves.len()).sum();
+        joined += chosen.len();
+        apply_all(&mut out, chosen);
+        for c in &out.curves[out.curves.len() - new_curves..] {
+            for v in &c.verts {
+                none.remove(v);
+            }
+        }
     }
     (out, joined)
 }
 
-/// The straightest tee of `set`, if any, among vertices of incidence 3 below `made`.
-fn best_tee(
+/// The tee at each vertex of incidence 3 below `made` that has one (the straightest of its
+/// pairings); the others go into `none`.
+fn tees(
     set: &CurveSet,
     radius: &[f64],
     h: f64,
     made: u32,
     (index, width): (&PointIndex, f64),
-) -> Option<Crossing> {
+    none: &mut std::collections::HashSet<u32>,
+) -> Vec<Crossing> {
     let inc = set.incidence();
+    let at = Junctions::of(set, &inc);
     let pos = &set.vertices;
     let r_at = |v: u32| radius.get(v as usize).copied().unwrap_or(h).max(h);
     let cos_turn = MAX_TURN_DEG.to_radians().cos();
     let band = (2.0 * width).max(h);
-    let mut best: Option<Crossing> = None;
+    let mut found: Vec<Crossing> = Vec::new();
     for (v, _) in inc
         .iter()
         .enumerate()
         .filter(|(v, &i)| i == 3 && (*v as u32) < made)
     {
         let v = v as u32;
+        if none.contains(&v) {
+            continue;
+        }
+        let mut here: Option<Crossing> = None;
         let reach = (2.0 * h).max(r_at(v));
-        let Some((pieces, 0, touched)) = cut(set, &[v], 2.0 * reach) else {
+        let Some((pieces, 0, touched)) = cut(set, &at, &[v], 2.0 * reach) else {
+            none.insert(v);
             continue;
         };
         let Some(slots) = slots_of(pos, &pieces, reach).filter(|s| s.len() == 3) else {
+            none.insert(v);
             continue;
         };
         // The moments of the points along slot `k`'s arm, over [reach, 3·reach] of arc from
@@ -167,7 +200,7 @@ fn best_tee(
                 continue;
             };
             let score = (-slots[a].4.dot(chord)).min(slots[b].4.dot(chord));
-            if score < cos_turn || best.as_ref().is_some_and(|k| k.score >= score) {
+            if score < cos_turn || here.as_ref().is_some_and(|k| k.score >= score) {
                 continue;
             }
             // The stem, at a clear angle to the bar.
@@ -196,20 +229,53 @@ fn best_tee(
             }
             let mut mate = [0usize; 3];
             (mate[a], mate[b], mate[c]) = (b, a, c);
-            best = Some(Crossing {
+            here = Some(Crossing {
                 replaced: touched.clone(),
                 curves: trace(&pieces, &slots, &mate),
                 x,
                 score,
             });
         }
+        match here {
+            None => {
+                none.insert(v);
+            }
+            Some(k) => found.push(k),
+        }
     }
-    best
+    found
 }
 
 /// Smallest angle between a tee's stem and its bar's chord, degrees: a shallower fork is a Y
 /// or two strokes merging, whose wedge the bar's line would cut (module docs, "Tees").
 pub const MIN_TEE_DEG: f64 = 60.0;
+
+/// The curves through each junction vertex (incidence 3 or more) of a set, so that cutting at
+/// a junction visits only its own curves: `join_tees` and `join_crossings` cut at every
+/// junction in every round, and over every curve that cost O(junctions × vertices) a round (a
+/// comb of 500 tees: Stage 10b 0.2 → 0.9 s, and Stage 14b's reruns 1.4 → 13.5 s).
+struct Junctions(std::collections::HashMap<u32, Vec<usize>>);
+
+impl Junctions {
+    fn of(set: &CurveSet, inc: &[u32]) -> Self {
+        let mut map: std::collections::HashMap<u32, Vec<usize>> = Default::default();
+        for (ci, c) in set.curves.iter().enumerate() {
+            for &v in &c.verts {
+                if inc[v as usize] >= 3 {
+                    let list = map.entry(v).or_default();
+                    if list.last() != Some(&ci) {
+                        list.push(ci);
+                    }
+                }
+            }
+        }
+        Junctions(map)
+    }
+
+    fn curves(&self, v: u32) -> impl Iterator<Item = usize> + '_ {
+        self.0.get(&v).into_iter().flatten().copied()
+    }
+}
 
 /// A piece of a curve cut at a junction cluster: its vertices in curve order, and whether
 /// its first and its last vertex lie in the cluster (*slots*, where it may be joined).
@@ -309,12 +375,18 @@ fn clusters(set: &CurveSet, inc: &[u32], bridge_max: impl Fn(u32, u32) -> f64) -
 /// to the same vertex.
 fn cut(
     set: &CurveSet,
+    at: &Junctions,
     cluster: &[u32],
     bridge_max: f64,
 ) -> Option<(Vec<Piece>, usize, Vec<usize>)> {
     let inside = |v: u32| cluster.contains(&v);
     let (mut pieces, mut bridges, mut touched) = (Vec::new(), 0, Vec::new());
-    for (ci, c) in set.curves.iter().enumerate() {
+    // Only the curves through the cluster's vertices, in curve order.
+    let mut through: Vec<usize> = cluster.iter().flat_map(|v| at.curves(*v)).collect();
+    through.sort_unstable();
+    through.dedup();
+    for ci in through {
+        let c = &set.curves[ci];
         let Some(first) = c.verts.iter().position(|&v| inside(v)) else {
             continue;
         };
@@ -475,6 +547,7 @@ fn slots_of(pos: &[Point], pieces: &[Piece], reach: f64) -> Option<Vec<Slot>> {
 /// The straightest crossing of `set`, if any, among clusters of vertices below `made`.
 fn best_crossing(set: &CurveSet, radius: &[f64], h: f64, made: u32) -> Option<Crossing> {
     let inc = set.incidence();
+    let at = Junctions::of(set, &inc);
     let pos = &set.vertices;
     let r_at = |v: u32| radius.get(v as usize).copied().unwrap_or(h).max(h);
     let reach_of = |u: u32, v: u32| (2.0 * h).max(r_at(u).max(r_at(v)));
@@ -485,7 +558,7 @@ fn best_crossing(set: &CurveSet, radius: &[f64], h: f64, made: u32) -> Option<Cr
             continue;
         }
         let reach = cluster.iter().map(|&v| reach_of(v, v)).fold(0.0, f64::max);
-        let Some((pieces, bridges, touched)) = cut(set, &cluster, 2.0 * reach) else {
+        let Some((pieces, bridges, touched)) = cut(set, &at, &cluster, 2.0 * reach) else {
             continue;
         };
         if bridges + 1 != cluster.len() {
@@ -532,27 +605,37 @@ fn best_crossing(set: &CurveSet, radius: &[f64], h: f64, made: u32) -> Option<Cr
 
 /// Replaces the curves through the crossing's cluster by its two through-curves.
 fn apply(set: &mut CurveSet, k: Crossing) {
-    let x = set.vertices.len() as u32;
-    set.vertices.push(k.x);
+    apply_all(set, vec![k]);
+}
+
+/// [`apply`] for crossings (or tees) that replace disjoint sets of curves: the curves left in
+/// their order, then each one's new curves.
+fn apply_all(set: &mut CurveSet, ks: Vec<Crossing>) {
+    let replaced: std::collections::HashSet<usize> =
+        ks.iter().flat_map(|k| k.replaced.iter().copied()).collect();
     let mut curves: Vec<CurveRef> = set
         .curves
         .iter()
         .enumerate()
-        .filter(|(ci, _)| !k.replaced.contains(ci))
+        .filter(|(ci, _)| !replaced.contains(ci))
         .map(|(_, c)| c.clone())
         .collect();
-    for mut c in k.curves {
-        for v in &mut c.verts {
-            if *v == u32::MAX {
-                *v = x;
+    for k in ks {
+        let x = set.vertices.len() as u32;
+        set.vertices.push(k.x);
+        for mut c in k.curves {
+            for v in &mut c.verts {
+                if *v == u32::MAX {
+                    *v = x;
+                }
             }
+            // Two arms that meet again at their far ends make a loop.
+            if !c.closed && c.verts.len() >= 4 && c.verts[0] == c.verts[c.verts.len() - 1] {
+                c.verts.pop();
+                c.closed = true;
+            }
+            curves.push(c);
         }
-        // Two arms that meet again at their far ends make a loop.
-        if !c.closed && c.verts.len() >= 4 && c.verts[0] == c.verts[c.verts.len() - 1] {
-            c.verts.pop();
-            c.closed = true;
-        }
-        curves.push(c);
     }
     set.curves = curves;
 }
