@@ -1382,10 +1382,13 @@ impl Pipeline {
         estimates.noise_width = noise_width;
 
         let smoothed_curves = normals::smooth_features(&refit_curves, grid.h, &p.feature);
-        let background_box = (estimates.background_density > 0.0)
+        lap(&mut t.feature);
+
+        // Read only by the ends among outliers (Stage 10b's likelihood with a background).
+        let ends_read = p.corners.extend_ends && p.corners.likely_ends;
+        let background_box = (ends_read && estimates.background_density > 0.0)
             .then(|| components::background_box(&normalized.points, &grid, &components))
             .flatten();
-        lap(&mut t.feature);
 
         let (refined_curves, corner_report) = corners::refine(
             &smoothed_curves,

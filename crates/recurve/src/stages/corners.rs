@@ -2007,16 +2007,14 @@ fn noisy_end(
     trim: bool,
     index: &PointIndex,
 ) -> NoisyEnd {
-    let (sigma, background) = match model {
-        EndModel::Counts => (None, None),
-        EndModel::Quiet(s) => (Some(s), None),
+    let (sigma, background, bbox) = match model {
+        EndModel::Counts => (None, None, None),
+        EndModel::Quiet(s) => (Some(s), None, None),
         EndModel::Among {
-            sigma, background, ..
-        } => (Some(sigma), Some(background)),
-    };
-    let bbox = match model {
-        EndModel::Among { bbox, .. } => bbox,
-        _ => None,
+            sigma,
+            background,
+            bbox,
+        } => (Some(sigma), Some(background), bbox),
     };
     let Some(&last) = path.last() else {
         return NoisyEnd::TooFew;

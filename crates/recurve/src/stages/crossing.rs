@@ -177,23 +177,24 @@ fn tees(
             continue;
         };
         // The moments of the points along slot `k`'s arm, over [reach, 3·reach] of arc from
-        // the junction (within `band` of its chord there), about `origin`.
-        let arm = |k: usize, origin: Point| -> Option<Moments> {
-            let (piece, first, at, p, _) = slots[k];
-            let verts: Vec<u32> = if first {
-                pieces[piece].verts.clone()
-            } else {
-                pieces[piece].verts.iter().rev().copied().collect()
-            };
-            let far = pos[verts[walk(pos, &verts, at, 2.0 * reach)?] as usize];
-            let mut m = Moments::default();
-            index.for_each_near(p.lerp(far, 0.5), 0.5 * p.dist(far) + band, |q| {
-                let c = q.closest_on_segment(p, far);
-                if c != p && c != far && q.dist(c) <= band {
-                    m.add(q - origin);
-                }
-            });
-            Some(m)
+        // the junction (within `band` of its chord there), about the junction; each arm's
+        // once, when a pairing first needs it.
+        let origin = pos[v as usize];
+        let fitted: [std::cell::OnceCell<Option<Moments>>; 3] = Default::default();
+        let arm = |k: usize| -> Option<Moments> {
+            *fitted[k].get_or_init(|| {
+                let (piece, first, at, p, _) = slots[k];
+                let verts = pieces[piece].oriented(first);
+                let far = pos[verts[walk(pos, &verts, at, 2.0 * reach)?] as usize];
+                let mut m = Moments::default();
+                index.for_each_near(p.lerp(far, 0.5), 0.5 * p.dist(far) + band, |q| {
+                    let c = q.closest_on_segment(p, far);
+                    if c != p && c != far && q.dist(c) <= band {
+                        m.add(q - origin);
+                    }
+                });
+                Some(m)
+            })
         };
         for (a, b, c) in [(0, 1, 2), (0, 2, 1), (1, 2, 0)] {
             let Some(chord) = (slots[b].3 - slots[a].3).normalized() else {
@@ -209,9 +210,7 @@ fn tees(
             }
             // Lines fitted to the points: the bar's to both its arms' (taken as one straight
             // stroke across the junction), the stem's to its own; X where they meet.
-            let origin = pos[v as usize];
-            let (Some(ma), Some(mb), Some(mc)) = (arm(a, origin), arm(b, origin), arm(c, origin))
-            else {
+            let (Some(ma), Some(mb), Some(mc)) = (arm(a), arm(b), arm(c)) else {
                 continue;
             };
             let (Some((cb, nb, _)), Some((cs, ns, _))) = ((ma + mb).line(), mc.line()) else {
@@ -284,6 +283,17 @@ struct Piece {
     segment: u32,
     slot_first: bool,
     slot_last: bool,
+}
+
+impl Piece {
+    /// The piece's vertices from its first end (`first`) or from its last.
+    fn oriented(&self, first: bool) -> Vec<u32> {
+        if first {
+            self.verts.clone()
+        } else {
+            self.verts.iter().rev().copied().collect()
+        }
+    }
 }
 
 /// A slot: piece, whether it is the piece's first end, the position of `P` in the piece
@@ -524,11 +534,7 @@ fn slots_of(pos: &[Point], pieces: &[Piece], reach: f64) -> Option<Vec<Slot>> {
             }) {
                 continue;
             }
-            let verts: Vec<u32> = if first {
-                piece.verts.clone()
-            } else {
-                piece.verts.iter().rev().copied().collect()
-            };
+            let verts = piece.oriented(first);
             let (p, far, pp, dir) = walk(pos, &verts, 0, reach).and_then(|p| {
                 let far = walk(pos, &verts, p, reach)?;
                 let (pp, pf) = (pos[verts[p] as usize], pos[verts[far] as usize]);
